@@ -1,0 +1,2 @@
+behavior:
+  glob_fail_fast: false

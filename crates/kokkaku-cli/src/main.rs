@@ -1,0 +1,2 @@
+//! The `kokkaku` binary.
+fn main() {}

@@ -1,0 +1,231 @@
+//! A take as read from a file: per sensor a time series of position, orientation and validity,
+//! all in the canonical frame (right-handed, y up, metres).
+
+use std::collections::BTreeMap;
+
+use glam::{DQuat, DVec3};
+
+use crate::frame::{AxisConvention, LengthUnit};
+
+/// One sensor (station, bird, segment, marker) of a take.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sensor {
+    /// The sensor's name or station id exactly as the file gives it (`S1`, `2`, `RFWT`).
+    pub name: String,
+    /// Position per frame, canonical frame, metres. Invalid samples hold whatever the file had
+    /// (converted), so nothing is lost; consult [`valid`](Self::valid) before using one.
+    pub positions: Vec<DVec3>,
+    /// Orientation per frame (sensor frame to canonical frame, unit quaternion) where the
+    /// dialect has one; `None` for positions-only dialects.
+    pub orientations: Option<Vec<DQuat>>,
+    /// Per-frame validity: `false` for a dropout the reader could see (an error byte, a zero
+    /// record, a missing cell). The engine adds its own cleaning on top.
+    pub valid: Vec<bool>,
+    /// The device's raw status byte per frame where the dialect has one (Polhemus error byte,
+    /// Ascension quality), kept so that no information is dropped.
+    pub status: Option<Vec<u8>>,
+}
+
+impl Sensor {
+    /// A sensor with `frames` samples at the origin, identity orientation where `oriented`,
+    /// all valid: a starting point that readers fill in.
+    ///
+    /// ```
+    /// let s = kokkaku_model::Sensor::new("S1", 3, true);
+    /// assert_eq!(s.positions.len(), 3);
+    /// assert!(s.orientations.is_some());
+    /// ```
+    pub fn new(name: impl Into<String>, frames: usize, oriented: bool) -> Self {
+        Sensor {
+            name: name.into(),
+            positions: vec![DVec3::ZERO; frames],
+            orientations: oriented.then(|| vec![DQuat::IDENTITY; frames]),
+            valid: vec![true; frames],
+            status: None,
+        }
+    }
+
+    /// Number of frames this sensor holds.
+    pub fn frames(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Number of samples marked invalid.
+    ///
+    /// ```
+    /// let mut s = kokkaku_model::Sensor::new("S1", 4, false);
+    /// s.valid[2] = false;
+    /// assert_eq!(s.invalid_count(), 1);
+    /// ```
+    pub fn invalid_count(&self) -> usize {
+        self.valid.iter().filter(|v| !**v).count()
+    }
+}
+
+/// What a reader converted from on the way to the canonical frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SourceFrame {
+    /// The file's length unit.
+    pub unit: LengthUnit,
+    /// How the file's axes lie in the canonical frame.
+    pub axes: AxisConvention,
+    /// `true` when the file itself says (a units line, a header); `false` when the reader
+    /// assumed its dialect's convention (trackers' native frame, say).
+    pub declared: bool,
+    /// A human description of the source frame, e.g. `x forward, y right, z down (Polhemus
+    /// source frame)`.
+    pub description: String,
+}
+
+impl SourceFrame {
+    /// Already canonical: metres, right-handed, y up.
+    ///
+    /// ```
+    /// let f = kokkaku_model::SourceFrame::canonical();
+    /// assert_eq!(f.unit, kokkaku_model::LengthUnit::Metres);
+    /// ```
+    pub fn canonical() -> Self {
+        SourceFrame {
+            unit: LengthUnit::Metres,
+            axes: AxisConvention::Y_UP,
+            declared: false,
+            description: "right-handed, y up".into(),
+        }
+    }
+}
+
+/// A whole take: sensors × frames in the canonical frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recording {
+    /// The sensors in file order.
+    pub sensors: Vec<Sensor>,
+    /// Frames per second, if the file says or implies it.
+    pub frame_rate: Option<f64>,
+    /// What the reader converted from.
+    pub source: SourceFrame,
+    /// Free metadata from the file (header keys, comments), sorted by key.
+    pub metadata: BTreeMap<String, String>,
+    /// What the reader repaired or skipped without failing (a resynchronised binary stream, a
+    /// short last row), one line each; the CLI reports them as warnings.
+    pub reader_notes: Vec<String>,
+}
+
+impl Recording {
+    /// An empty recording in the given source frame.
+    pub fn new(source: SourceFrame) -> Self {
+        Recording {
+            sensors: Vec::new(),
+            frame_rate: None,
+            source,
+            metadata: BTreeMap::new(),
+            reader_notes: Vec::new(),
+        }
+    }
+
+    /// Number of frames (the longest sensor's; readers keep them equal).
+    ///
+    /// ```
+    /// use kokkaku_model::{Recording, Sensor, SourceFrame};
+    /// let mut r = Recording::new(SourceFrame::canonical());
+    /// r.sensors.push(Sensor::new("a", 10, false));
+    /// assert_eq!(r.frame_count(), 10);
+    /// ```
+    pub fn frame_count(&self) -> usize {
+        self.sensors.iter().map(Sensor::frames).max().unwrap_or(0)
+    }
+
+    /// `true` when every sensor carries orientations (a 6-DOF take).
+    pub fn has_orientations(&self) -> bool {
+        !self.sensors.is_empty() && self.sensors.iter().all(|s| s.orientations.is_some())
+    }
+
+    /// Checks the invariants readers promise: every sensor has the same number of frames in
+    /// every channel, orientations are unit quaternions, positions are finite where valid.
+    /// Returns a description of the first violation.
+    pub fn check_invariants(&self) -> Result<(), String> {
+        let n = self.frame_count();
+        for s in &self.sensors {
+            if s.positions.len() != n || s.valid.len() != n {
+                return Err(format!(
+                    "sensor `{}` has {} frames, not {n}",
+                    s.name,
+                    s.frames()
+                ));
+            }
+            if let Some(o) = &s.orientations {
+                if o.len() != n {
+                    return Err(format!("sensor `{}` has {} orientations", s.name, o.len()));
+                }
+                if let Some(i) = o
+                    .iter()
+                    .zip(&s.valid)
+                    .position(|(q, v)| *v && (q.length() - 1.0).abs() > 1e-6)
+                {
+                    return Err(format!(
+                        "sensor `{}` frame {i}: orientation not unit",
+                        s.name
+                    ));
+                }
+            }
+            if let Some(st) = &s.status
+                && st.len() != n
+            {
+                return Err(format!("sensor `{}` has {} status bytes", s.name, st.len()));
+            }
+            if let Some(i) = s
+                .positions
+                .iter()
+                .zip(&s.valid)
+                .position(|(p, v)| *v && !p.is_finite())
+            {
+                return Err(format!(
+                    "sensor `{}` frame {i}: valid but not finite",
+                    s.name
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Bytes of heap memory the sample arrays take (for the memory budget).
+    pub fn heap_bytes(&self) -> usize {
+        self.sensors
+            .iter()
+            .map(|s| {
+                s.positions.capacity() * size_of::<DVec3>()
+                    + s.orientations
+                        .as_ref()
+                        .map_or(0, |o| o.capacity() * size_of::<DQuat>())
+                    + s.valid.capacity()
+                    + s.status.as_ref().map_or(0, Vec::capacity)
+                    + s.name.capacity()
+            })
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fifteen_sensors_five_thousand_frames_fit_well_under_ten_megabytes() {
+        let mut r = Recording::new(SourceFrame::canonical());
+        for i in 0..15 {
+            let mut s = Sensor::new(format!("S{i}"), 5000, true);
+            s.status = Some(vec![0; 5000]);
+            r.sensors.push(s);
+        }
+        assert!(r.check_invariants().is_ok());
+        let bytes = r.heap_bytes();
+        assert!(bytes < 5_000_000, "{bytes} bytes");
+    }
+
+    #[test]
+    fn invariants_catch_ragged_sensors() {
+        let mut r = Recording::new(SourceFrame::canonical());
+        r.sensors.push(Sensor::new("a", 3, true));
+        r.sensors.push(Sensor::new("b", 2, true));
+        assert!(r.check_invariants().unwrap_err().contains("`b`"));
+    }
+}
