@@ -17,6 +17,7 @@ mod labeling;
 mod part;
 mod recording;
 mod registry;
+mod summary;
 
 pub use error::{Location, ProbeError, ReadError, ReadErrorKind, WriteError};
 pub use format::{
@@ -25,8 +26,9 @@ pub use format::{
 pub use frame::{Axis, AxisConvention, EulerOrder, LengthUnit, SignedAxis, quat_from_euler_deg};
 pub use labeling::{Labeling, SensorLabel};
 pub use part::{Limb, Part, Side};
-pub use recording::{Recording, Sensor, SourceFrame};
+pub use recording::{Recording, Sensor, SourceFrame, rate_from_period_text};
 pub use registry::{DuplicateFormatId, Registry};
+pub use summary::{RecordingSummary, SensorSummary};
 
 /// Re-exports used by [`register_format!`]; not part of the public API.
 #[doc(hidden)]

@@ -229,3 +229,35 @@ mod tests {
         assert!(r.check_invariants().unwrap_err().contains("`b`"));
     }
 }
+
+/// The frame rate a printed frame period stands for.
+///
+/// Files print the period rounded (`0.008333` for 120 Hz); the rate is snapped to the whole
+/// number of hertz whose period prints the same at the same number of decimals, so 120 Hz
+/// reads back as 120, not 120.0048. Otherwise the plain reciprocal.
+///
+/// ```
+/// use kokkaku_model::rate_from_period_text;
+/// assert_eq!(rate_from_period_text("0.008333"), Some(120.0));
+/// assert_eq!(rate_from_period_text("0.00833333"), Some(120.0));
+/// assert_eq!(rate_from_period_text("0.0125"), Some(80.0));
+/// assert_eq!(rate_from_period_text("0.0123"), Some(1.0 / 0.0123));
+/// assert_eq!(rate_from_period_text("0"), None);
+/// ```
+pub fn rate_from_period_text(period: &str) -> Option<f64> {
+    let t = period.trim();
+    let seconds: f64 = t.parse().ok()?;
+    if !(seconds.is_finite() && seconds > 0.0) {
+        return None;
+    }
+    let decimals = t
+        .split_once('.')
+        .map_or(0, |(_, d)| d.bytes().take_while(u8::is_ascii_digit).count());
+    let half_ulp = 0.5 * 10f64.powi(-(decimals as i32)) + 1e-15;
+    let whole = (1.0 / seconds).round();
+    if whole >= 1.0 && (1.0 / whole - seconds).abs() <= half_ulp {
+        Some(whole)
+    } else {
+        Some(1.0 / seconds)
+    }
+}

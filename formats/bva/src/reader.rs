@@ -1,0 +1,220 @@
+//! [`BvaReader`]: segment blocks to a [`Recording`] in the canonical frame.
+
+use glam::{DQuat, DVec3};
+use kokkaku_model::{
+    AxisConvention, Confidence, EulerOrder, FormatInfo, FormatReader, LengthUnit, ReadError,
+    ReadErrorKind, ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
+    quat_from_euler_deg,
+};
+
+use crate::error::ID;
+use crate::parse::{self, Channel, SegmentBlock, UnitWord};
+
+/// The Biovision BVA / VPM reader and writer.
+pub struct BvaReader;
+
+static INFO: FormatInfo = FormatInfo {
+    id: ID,
+    name: "Biovision BVA / VPM",
+    description: "Biovision BVA (also VPM): per-segment world position and Z-X-Y Euler rotation, text",
+    extensions: &["bva", "vpm"],
+    orientations: true,
+};
+
+impl FormatReader for BvaReader {
+    fn info(&self) -> &'static FormatInfo {
+        &INFO
+    }
+
+    fn sniff(&self, head: &[u8]) -> Option<Confidence> {
+        crate::sniff::sniff(head)
+    }
+
+    fn read(&self, input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
+        let text = as_text(input, origin)?;
+        let blocks = parse::file(text, origin, opts)?;
+        to_recording(&blocks, text, origin, opts)
+    }
+
+    fn has_writer(&self) -> bool {
+        true
+    }
+
+    fn write(&self, recording: &Recording, opts: &WriteOptions) -> Result<Vec<u8>, WriteError> {
+        crate::writer::write(recording, opts)
+    }
+}
+
+/// The input as text, or an error at the first byte that is not UTF-8.
+fn as_text<'a>(input: &'a [u8], origin: &str) -> Result<&'a str, ReadError> {
+    match std::str::from_utf8(input) {
+        Ok(t) => Ok(t),
+        Err(e) => {
+            let at = e.valid_up_to();
+            // Safe prefix: everything before the fault is valid UTF-8.
+            let prefix = std::str::from_utf8(&input[..at]).unwrap_or("");
+            Err(ReadError::text(
+                ReadErrorKind::Syntax,
+                ID,
+                origin,
+                prefix,
+                at,
+                0,
+                format!(
+                    "expected text, found the binary byte 0x{:02x} at byte {at}",
+                    input[at]
+                ),
+            ))
+        }
+    }
+}
+
+fn to_recording(
+    blocks: &[SegmentBlock],
+    text: &str,
+    origin: &str,
+    opts: &ReadOptions,
+) -> Result<Recording, ReadError> {
+    let first = &blocks[0];
+    let unit = length_unit(first);
+    let mut recording = Recording::new(SourceFrame {
+        unit,
+        axes: AxisConvention::Y_UP,
+        declared: first.units_declared,
+        description: "right-handed, y up (BVA world frame)".into(),
+    });
+    recording.frame_rate = first.frame_rate;
+    if !first.units_declared {
+        recording
+            .reader_notes
+            .push("no units line: assumed INCHES, DEGREES, PERCENT".into());
+    }
+    let frames = blocks.iter().map(SegmentBlock::frames).max().unwrap_or(0);
+    for block in blocks {
+        if length_unit(block) != unit {
+            return Err(mixed(
+                block,
+                text,
+                origin,
+                "every segment to use the same length unit",
+            ));
+        }
+        if (block.frame_time - first.frame_time).abs() > 1e-9 {
+            recording.reader_notes.push(format!(
+                "segment `{}` has frame time {} s, the first segment {} s; the first is used",
+                block.name, block.frame_time, first.frame_time
+            ));
+        }
+        if block.frames() < frames {
+            if opts.strict {
+                return Err(mixed(
+                    block,
+                    text,
+                    origin,
+                    "every segment to have the same number of frames",
+                ));
+            }
+            recording.reader_notes.push(format!(
+                "segment `{}` has {} frames, others {frames}: padded with invalid samples",
+                block.name,
+                block.frames()
+            ));
+        }
+        recording
+            .sensors
+            .push(segment_sensor(block, frames, &mut recording.reader_notes));
+    }
+    Ok(recording)
+}
+
+fn mixed(block: &SegmentBlock, text: &str, origin: &str, expected: &str) -> ReadError {
+    ReadError::text(
+        ReadErrorKind::Inconsistent,
+        ID,
+        origin,
+        text,
+        block.frames_line,
+        0,
+        format!("segment `{}`: expected {expected}", block.name),
+    )
+}
+
+/// The block's translation unit (the parser checked every translation column has one).
+fn length_unit(block: &SegmentBlock) -> LengthUnit {
+    block
+        .channels
+        .iter()
+        .zip(&block.units)
+        .find_map(|(c, u)| match (c, u) {
+            (Channel::XTran, UnitWord::Length(l)) => Some(*l),
+            _ => None,
+        })
+        .unwrap_or(LengthUnit::Inches)
+}
+
+fn segment_sensor(block: &SegmentBlock, frames: usize, notes: &mut Vec<String>) -> Sensor {
+    let column = |c: Channel| block.channels.iter().position(|x| *x == c);
+    let tran = [
+        column(Channel::XTran),
+        column(Channel::YTran),
+        column(Channel::ZTran),
+    ];
+    let rot = [
+        column(Channel::XRot),
+        column(Channel::YRot),
+        column(Channel::ZRot),
+    ];
+    let scale = [
+        column(Channel::XScale),
+        column(Channel::YScale),
+        column(Channel::ZScale),
+    ];
+    let has_rot = rot.iter().any(Option::is_some);
+    let to_degrees = |i: Option<usize>| match i.map(|i| block.units[i]) {
+        Some(UnitWord::Radians) => 180.0 / std::f64::consts::PI,
+        _ => 1.0,
+    };
+    let rot_scale = [to_degrees(rot[0]), to_degrees(rot[1]), to_degrees(rot[2])];
+    let unit = length_unit(block);
+    let width = block.channels.len();
+
+    let mut sensor = Sensor::new(block.name.clone(), frames, has_rot);
+    let mut odd_scale = false;
+    for f in 0..frames {
+        let Some(row) = block.values.get(f * width..(f + 1) * width) else {
+            sensor.valid[f] = false;
+            continue;
+        };
+        let get = |i: Option<usize>| i.map_or(0.0, |i| row[i]);
+        let p = DVec3::new(get(tran[0]), get(tran[1]), get(tran[2]));
+        sensor.positions[f] = AxisConvention::Y_UP.position_to_canonical(p, unit);
+        let mut valid = p.is_finite();
+        if let Some(o) = sensor.orientations.as_mut() {
+            let (x, y, z) = (
+                get(rot[0]) * rot_scale[0],
+                get(rot[1]) * rot_scale[1],
+                get(rot[2]) * rot_scale[2],
+            );
+            // R = Rz(ZROT)·Rx(XROT)·Ry(YROT): the DataShop readme's Z-X-Y order.
+            let q = quat_from_euler_deg(EulerOrder::Zxy, z, x, y);
+            if q.is_finite() {
+                o[f] = q.normalize();
+            } else {
+                o[f] = DQuat::IDENTITY;
+                valid = false;
+            }
+        }
+        sensor.valid[f] = valid;
+        odd_scale |= scale
+            .iter()
+            .flatten()
+            .any(|&i| (row[i] - 100.0).abs() > 1e-6);
+    }
+    if odd_scale {
+        notes.push(format!(
+            "segment `{}` has scale channels other than 100 %; scale is not kept",
+            block.name
+        ));
+    }
+    sensor
+}
