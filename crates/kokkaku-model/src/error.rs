@@ -36,7 +36,7 @@ impl Location {
     pub fn in_text(text: &str, offset: usize) -> Location {
         let offset = offset.min(text.len());
         let before = &text.as_bytes()[..offset];
-        let line = before.iter().filter(|b| **b == b'\n').count() + 1;
+        let line = before.split(|b| *b == b'\n').count();
         let line_start = before
             .iter()
             .rposition(|b| *b == b'\n')

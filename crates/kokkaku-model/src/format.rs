@@ -66,6 +66,7 @@ impl Default for ReadOptions {
 
 /// Options for a dialect's writer: the frame and units to write in.
 #[derive(Clone, Debug, PartialEq)]
+#[derive(Default)]
 pub struct WriteOptions {
     /// Length unit to write; `None` for the dialect's own default.
     pub unit: Option<LengthUnit>,
@@ -76,15 +77,6 @@ pub struct WriteOptions {
     pub params: BTreeMap<String, String>,
 }
 
-impl Default for WriteOptions {
-    fn default() -> Self {
-        WriteOptions {
-            unit: None,
-            axes: None,
-            params: BTreeMap::new(),
-        }
-    }
-}
 
 /// A reader for one historical dialect.
 pub trait FormatReader: Send + Sync + 'static {

@@ -116,6 +116,7 @@ impl SignedAxis {
     }
 
     /// The opposite direction.
+    #[must_use]
     pub fn flipped(self) -> Self {
         SignedAxis::new(self.axis, !self.negative)
     }

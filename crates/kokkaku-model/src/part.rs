@@ -68,7 +68,7 @@ impl Part {
         Part::RightFoot,
     ];
 
-    /// The snake_case name used in reports, CSV and BVH joints.
+    /// The `snake_case` name used in reports, CSV and BVH joints.
     ///
     /// ```
     /// assert_eq!(kokkaku_model::Part::LeftForearm.name(), "left_forearm");
@@ -174,6 +174,7 @@ impl Part {
     /// assert_eq!(Part::LeftHand.mirrored(), Part::RightHand);
     /// assert_eq!(Part::Hips.mirrored(), Part::Hips);
     /// ```
+    #[must_use]
     pub fn mirrored(self) -> Part {
         match (self.side(), self.limb()) {
             (Some(side), Some((limb, place))) => {

@@ -204,32 +204,6 @@ impl Recording {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn fifteen_sensors_five_thousand_frames_fit_well_under_ten_megabytes() {
-        let mut r = Recording::new(SourceFrame::canonical());
-        for i in 0..15 {
-            let mut s = Sensor::new(format!("S{i}"), 5000, true);
-            s.status = Some(vec![0; 5000]);
-            r.sensors.push(s);
-        }
-        assert!(r.check_invariants().is_ok());
-        let bytes = r.heap_bytes();
-        assert!(bytes < 5_000_000, "{bytes} bytes");
-    }
-
-    #[test]
-    fn invariants_catch_ragged_sensors() {
-        let mut r = Recording::new(SourceFrame::canonical());
-        r.sensors.push(Sensor::new("a", 3, true));
-        r.sensors.push(Sensor::new("b", 2, true));
-        assert!(r.check_invariants().unwrap_err().contains("`b`"));
-    }
-}
-
 /// The frame rate a printed frame period stands for.
 ///
 /// Files print the period rounded (`0.008333` for 120 Hz); the rate is snapped to the whole
@@ -253,11 +227,37 @@ pub fn rate_from_period_text(period: &str) -> Option<f64> {
     let decimals = t
         .split_once('.')
         .map_or(0, |(_, d)| d.bytes().take_while(u8::is_ascii_digit).count());
-    let half_ulp = 0.5 * 10f64.powi(-(decimals as i32)) + 1e-15;
+    let half_ulp = 0.5 * 10f64.powi(-i32::try_from(decimals).unwrap_or(i32::MAX)) + 1e-15;
     let whole = (1.0 / seconds).round();
     if whole >= 1.0 && (1.0 / whole - seconds).abs() <= half_ulp {
         Some(whole)
     } else {
         Some(1.0 / seconds)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fifteen_sensors_five_thousand_frames_fit_well_under_ten_megabytes() {
+        let mut r = Recording::new(SourceFrame::canonical());
+        for i in 0..15 {
+            let mut s = Sensor::new(format!("S{i}"), 5000, true);
+            s.status = Some(vec![0; 5000]);
+            r.sensors.push(s);
+        }
+        assert!(r.check_invariants().is_ok());
+        let bytes = r.heap_bytes();
+        assert!(bytes < 5_000_000, "{bytes} bytes");
+    }
+
+    #[test]
+    fn invariants_catch_ragged_sensors() {
+        let mut r = Recording::new(SourceFrame::canonical());
+        r.sensors.push(Sensor::new("a", 3, true));
+        r.sensors.push(Sensor::new("b", 2, true));
+        assert!(r.check_invariants().unwrap_err().contains("`b`"));
     }
 }

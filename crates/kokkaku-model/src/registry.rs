@@ -3,6 +3,7 @@
 //! Order never changes a result: readers are sorted by id, the best confidence wins, a file
 //! ending only breaks ties, and a remaining tie is an error naming the candidates.
 
+use std::fmt::Write as _;
 use std::sync::OnceLock;
 
 use crate::error::ProbeError;
@@ -151,7 +152,9 @@ fn escape_head(head: &[u8]) -> String {
             b'\n' => out.push_str("\\n"),
             b'\r' => out.push_str("\\r"),
             b'\t' => out.push_str("\\t"),
-            _ => out.push_str(&format!("\\x{b:02x}")),
+            _ => {
+                let _ = write!(out, "\\x{b:02x}");
+            }
         }
     }
     out.push('"');

@@ -172,7 +172,7 @@ impl<'a> Lines<'a> {
 /// `segment_line := "Segment:" ws* name` — the name is the rest of the line, trimmed.
 ///
 /// ```text
-/// Segment:	steve:LSHO
+/// Segment:    steve:LSHO
 /// ```
 fn segment_line(input: &str) -> PResult<'_, &str> {
     preceded(
@@ -199,7 +199,7 @@ fn frames_line(input: &str) -> PResult<'_, u64> {
     .parse(input)
 }
 
-/// `frame_time_line := ("Frame Time:" | "Frames Time:") ws* seconds ws*` — the DataShop readme
+/// `frame_time_line := ("Frame Time:" | "Frames Time:") ws* seconds ws*` — the `DataShop` readme
 /// spells it the second way.
 fn frame_time_line(input: &str) -> PResult<'_, (f64, &str)> {
     preceded(
@@ -372,54 +372,7 @@ fn segment_block(
     let frame_rate = kokkaku_model::rate_from_period_text(frame_time_text);
 
     let channels_at = header_line(lines, text, origin, "the channel names line")?;
-    let names = line_rule(
-        words,
-        channels_at,
-        "channel names (XTRAN YTRAN ZTRAN …)",
-        text,
-        origin,
-    )?;
-    let mut channels = Vec::with_capacity(names.len());
-    for word in names {
-        let Some(ch) = Channel::from_word(word) else {
-            let col = word.as_ptr() as usize - channels_at.text.as_ptr() as usize;
-            return Err(syntax(
-                origin,
-                text,
-                channels_at.offset + col,
-                word.len(),
-                format!(
-                    "expected a channel name (XTRAN, YROT, ZSCALE, …), found `{}`",
-                    shorten(word)
-                ),
-            ));
-        };
-        if channels.contains(&ch) {
-            let col = word.as_ptr() as usize - channels_at.text.as_ptr() as usize;
-            return Err(syntax(
-                origin,
-                text,
-                channels_at.offset + col,
-                word.len(),
-                format!("channel `{word}` appears twice"),
-            ));
-        }
-        channels.push(ch);
-    }
-    for needed in [Channel::XTran, Channel::YTran, Channel::ZTran] {
-        if !channels.contains(&needed) {
-            return Err(syntax(
-                origin,
-                text,
-                channels_at.offset,
-                channels_at.text.len(),
-                format!(
-                    "expected a `{}` channel among the channel names",
-                    needed.word()
-                ),
-            ));
-        }
-    }
+    let channels = channels_line(channels_at, text, origin)?;
 
     // The units line is optional in practice: a file may go straight to numbers.
     let (units, units_declared) = match lines.peek_line() {
@@ -441,53 +394,13 @@ fn segment_block(
         }
     };
 
-    let width = channels.len();
-    // Never trust the declared count for the allocation: a header may lie.
-    let remaining = text.len().saturating_sub(lines.pos) / (2 * width).max(1) + 1;
-    let mut values = Vec::with_capacity(declared.min(remaining) * width);
-    for row in 0..declared {
-        let Some(line) = lines.peek_line().filter(|l| !l.text.trim().is_empty()) else {
-            let (kind, at) = match lines.peek_line() {
-                None => (ReadErrorKind::Truncated, text.len()),
-                Some(l) => (ReadErrorKind::Syntax, l.offset),
-            };
-            return Err(ReadError::text(
-                kind,
-                ID,
-                origin,
-                text,
-                at,
-                0,
-                format!("segment `{name}` declares {declared} frames but the data end after {row}"),
-            ));
-        };
-        if segment_line(line.text.trim_start()).is_ok() {
-            return Err(ReadError::text(
-                ReadErrorKind::Inconsistent,
-                ID,
-                origin,
-                text,
-                frames_at.offset,
-                frames_at.text.len(),
-                format!("segment `{name}` declares {declared} frames but has {row} rows"),
-            ));
-        }
-        lines.next_line();
-        data_row(line, width, &mut values, text, origin)?;
-    }
-    if let Some(extra) = lines.peek_line()
-        && starts_like_number(extra.text)
-    {
-        return Err(ReadError::text(
-            ReadErrorKind::Inconsistent,
-            ID,
-            origin,
-            text,
-            extra.offset,
-            extra.text.len(),
-            format!("segment `{name}` declares {declared} frames but has more rows"),
-        ));
-    }
+    let rows = Rows {
+        name: &name,
+        declared,
+        width: channels.len(),
+        frames_at,
+    };
+    let values = rows.read(lines, text, origin)?;
     Ok(SegmentBlock {
         name,
         frames_line: frames_at.offset,
@@ -498,6 +411,123 @@ fn segment_block(
         units_declared,
         values,
     })
+}
+
+/// `channels_line := channel (ws channel)*`, each channel once, the three translations required.
+///
+/// ```text
+/// XTRAN    YTRAN    ZTRAN    XROT    YROT    ZROT    XSCALE    YSCALE    ZSCALE
+/// ```
+fn channels_line(line: Line<'_>, text: &str, origin: &str) -> Result<Vec<Channel>, ReadError> {
+    let names = line_rule(
+        words,
+        line,
+        "channel names (XTRAN YTRAN ZTRAN …)",
+        text,
+        origin,
+    )?;
+    let mut channels = Vec::with_capacity(names.len());
+    for word in names {
+        let col = word.as_ptr() as usize - line.text.as_ptr() as usize;
+        let fault = |message: String| syntax(origin, text, line.offset + col, word.len(), message);
+        match Channel::from_word(word) {
+            None => {
+                return Err(fault(format!(
+                    "expected a channel name (XTRAN, YROT, ZSCALE, …), found `{}`",
+                    shorten(word)
+                )));
+            }
+            Some(ch) if channels.contains(&ch) => {
+                return Err(fault(format!("channel `{word}` appears twice")));
+            }
+            Some(ch) => channels.push(ch),
+        }
+    }
+    for needed in [Channel::XTran, Channel::YTran, Channel::ZTran] {
+        if !channels.contains(&needed) {
+            return Err(syntax(
+                origin,
+                text,
+                line.offset,
+                line.text.len(),
+                format!(
+                    "expected a `{}` channel among the channel names",
+                    needed.word()
+                ),
+            ));
+        }
+    }
+    Ok(channels)
+}
+
+/// The data rows of one segment block: exactly `declared` rows of `width` numbers.
+struct Rows<'n, 'a> {
+    name: &'n str,
+    declared: usize,
+    width: usize,
+    frames_at: Line<'a>,
+}
+
+impl Rows<'_, '_> {
+    fn read(&self, lines: &mut Lines<'_>, text: &str, origin: &str) -> Result<Vec<f64>, ReadError> {
+        let (name, declared, width) = (self.name, self.declared, self.width);
+        // Never trust the declared count for the allocation: a header may lie.
+        let remaining = text.len().saturating_sub(lines.pos) / (2 * width).max(1) + 1;
+        let mut values = Vec::with_capacity(declared.min(remaining) * width);
+        for row in 0..declared {
+            let Some(line) = lines.peek_line().filter(|l| !l.text.trim().is_empty()) else {
+                let (kind, at) = match lines.peek_line() {
+                    None => (ReadErrorKind::Truncated, text.len()),
+                    Some(l) => (ReadErrorKind::Syntax, l.offset),
+                };
+                return Err(ReadError::text(
+                    kind,
+                    ID,
+                    origin,
+                    text,
+                    at,
+                    0,
+                    format!(
+                        "segment `{name}` declares {declared} frames but the data end after {row}"
+                    ),
+                ));
+            };
+            if segment_line(line.text.trim_start()).is_ok() {
+                return Err(self.mismatch(text, origin, &format!("has {row} rows")));
+            }
+            lines.next_line();
+            data_row(line, width, &mut values, text, origin)?;
+        }
+        if let Some(extra) = lines.peek_line()
+            && starts_like_number(extra.text)
+        {
+            return Err(ReadError::text(
+                ReadErrorKind::Inconsistent,
+                ID,
+                origin,
+                text,
+                extra.offset,
+                extra.text.len(),
+                format!("segment `{name}` declares {declared} frames but has more rows"),
+            ));
+        }
+        Ok(values)
+    }
+
+    fn mismatch(&self, text: &str, origin: &str, what: &str) -> ReadError {
+        ReadError::text(
+            ReadErrorKind::Inconsistent,
+            ID,
+            origin,
+            text,
+            self.frames_at.offset,
+            self.frames_at.text.len(),
+            format!(
+                "segment `{}` declares {} frames but {what}",
+                self.name, self.declared
+            ),
+        )
+    }
 }
 
 fn starts_like_number(line: &str) -> bool {
@@ -523,7 +553,7 @@ fn default_units(channels: &[Channel]) -> Vec<UnitWord> {
 /// `units_line := unit_word (ws unit_word)*`, one per channel.
 ///
 /// ```text
-/// INCHES	INCHES	INCHES	DEGREES	DEGREES	DEGREES	PERCENT	PERCENT	PERCENT
+/// INCHES    INCHES    INCHES    DEGREES    DEGREES    DEGREES    PERCENT    PERCENT    PERCENT
 /// ```
 fn units_line(
     line: Line<'_>,
@@ -555,17 +585,19 @@ fn units_line(
     for (word, channel) in found.iter().zip(channels) {
         let col = word.as_ptr() as usize - line.text.as_ptr() as usize;
         let unit = UnitWord::from_word(word);
-        let fits = match (unit, channel) {
-            (Some(UnitWord::Length(_)), Channel::XTran | Channel::YTran | Channel::ZTran)
-            | (
+        let fits = matches!(
+            (unit, channel),
+            (
+                Some(UnitWord::Length(_)),
+                Channel::XTran | Channel::YTran | Channel::ZTran
+            ) | (
                 Some(UnitWord::Degrees | UnitWord::Radians),
-                Channel::XRot | Channel::YRot | Channel::ZRot,
+                Channel::XRot | Channel::YRot | Channel::ZRot
+            ) | (
+                Some(UnitWord::Percent),
+                Channel::XScale | Channel::YScale | Channel::ZScale
             )
-            | (Some(UnitWord::Percent), Channel::XScale | Channel::YScale | Channel::ZScale) => {
-                true
-            }
-            _ => false,
-        };
+        );
         match unit {
             Some(u) if fits => units.push(u),
             _ => {
@@ -658,8 +690,8 @@ mod tests {
         assert_eq!(frames_line("Frames:\t277"), Ok(("", 277)));
         assert!(frames_line("Frames: x").is_err());
         assert_eq!(
-            frame_time_line("Frame Time:\t0.008333"),
-            Ok(("", (0.008333, "0.008333")))
+            frame_time_line("Frame Time:\t0.125"),
+            Ok(("", (0.125, "0.125")))
         );
         assert_eq!(frame_time_line("Frames Time: 0.5"), Ok(("", (0.5, "0.5"))));
         assert_eq!(

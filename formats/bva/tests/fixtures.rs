@@ -7,7 +7,7 @@ use kokkaku_model::{FormatReader, ReadOptions, WriteOptions};
 fn origin(path: &std::path::Path) -> String {
     format!(
         "fixtures/bva/{}",
-        path.file_name().unwrap().to_string_lossy()
+        path.file_name().unwrap_or_default().to_string_lossy()
     )
 }
 
@@ -19,7 +19,8 @@ fn ok_fixtures_read() {
             .read(&bytes, &origin(path), &ReadOptions::default())
             .unwrap_or_else(|e| panic!("{e}"));
         rec.check_invariants().unwrap();
-        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true }, {
+        let suffix = path.file_name().unwrap().to_string_lossy().into_owned();
+        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true, snapshot_suffix => suffix }, {
             insta::assert_yaml_snapshot!(rec.summary());
         });
     });
@@ -74,7 +75,8 @@ fn err_fixtures_fail_with_a_located_diagnostic() {
             .render_report(&mut rendered, &err)
             .unwrap();
         let text = format!("{err}\n\n{rendered}");
-        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true }, {
+        let suffix = path.file_name().unwrap().to_string_lossy().into_owned();
+        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true, snapshot_suffix => suffix }, {
             insta::assert_snapshot!(text);
         });
     });

@@ -1,0 +1,108 @@
+//! The command line, as `shared/spec/cli.md` fixes it.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+/// kokkaku (骨格, "skeleton"): rescue legacy motion-capture takes — read every tracker
+/// dialect, label each sensor with its body part, write modern formats.
+#[derive(Debug, Parser)]
+#[command(name = "kokkaku", version, about, long_about = None)]
+pub(crate) struct Cli {
+    #[command(subcommand)]
+    pub(crate) command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub(crate) enum Command {
+    /// List the dialects this build reads.
+    Formats(FormatsArgs),
+    /// Show what a reader finds in a file: sensors, frames, rate, units, dropouts.
+    Inspect(InspectArgs),
+    /// Label every sensor of a take with its body part; print the YAML report.
+    Label(LabelCommandArgs),
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct FormatsArgs {
+    /// Print as YAML.
+    #[arg(long)]
+    pub(crate) yaml: bool,
+}
+
+/// How to read an input file.
+#[derive(Debug, Args, Clone)]
+pub(crate) struct ReadArgs {
+    /// Use this reader instead of detecting the dialect (`kokkaku formats` lists the ids).
+    #[arg(long, value_name = "ID")]
+    pub(crate) format: Option<String>,
+    /// Fail on any deviation instead of repairing historical quirks.
+    #[arg(long)]
+    pub(crate) strict: bool,
+    /// A dialect-specific reader setting, `KEY=VALUE` (each reader's README lists its keys).
+    #[arg(long = "reader-opt", value_name = "KEY=VALUE")]
+    pub(crate) reader_opts: Vec<String>,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct InspectArgs {
+    /// The file to inspect.
+    pub(crate) file: PathBuf,
+    #[command(flatten)]
+    pub(crate) read: ReadArgs,
+    /// Print as YAML.
+    #[arg(long)]
+    pub(crate) yaml: bool,
+}
+
+/// The labelling method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum MethodArg {
+    /// Joint fits, plan search, hinge sense: right where the paper breaks (default).
+    Robust,
+    /// The paper's nine steps exactly.
+    Paper,
+}
+
+/// The handedness of the file's frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum HandednessArg {
+    /// Right-handed (every dialect we know).
+    Right,
+    /// Written by software that mirrored an axis.
+    Left,
+}
+
+/// How to label a take (shared by `label` and `convert`).
+#[derive(Debug, Args, Clone)]
+pub(crate) struct LabelArgs {
+    /// Labelling method.
+    #[arg(long, value_enum, default_value = "robust")]
+    pub(crate) method: MethodArg,
+    /// Up axis: `auto` (the data decide, the file's declared frame as prior) or one of
+    /// x, -x, y, -y, z, -z (axes of the canonical frame the reader produced).
+    #[arg(long, default_value = "auto", allow_hyphen_values = true)]
+    pub(crate) up: String,
+    /// Handedness of the file's frame (default: what the reader declares, right).
+    #[arg(long, value_enum)]
+    pub(crate) handedness: Option<HandednessArg>,
+    /// Use only this frame range, `A..B` (e.g. `0..100`).
+    #[arg(long, value_name = "A..B")]
+    pub(crate) frames: Option<String>,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct LabelCommandArgs {
+    /// The take to label.
+    pub(crate) file: PathBuf,
+    #[command(flatten)]
+    pub(crate) read: ReadArgs,
+    #[command(flatten)]
+    pub(crate) label: LabelArgs,
+    /// Add the graph after each labelling step to the report.
+    #[arg(long)]
+    pub(crate) trace: bool,
+    /// Write the report here (atomically) instead of stdout.
+    #[arg(short = 'o', long = "output", value_name = "REPORT.yaml")]
+    pub(crate) output: Option<PathBuf>,
+}

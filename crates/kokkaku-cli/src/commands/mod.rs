@@ -1,0 +1,5 @@
+//! One module per subcommand.
+
+pub(crate) mod formats;
+pub(crate) mod inspect;
+pub(crate) mod label;

@@ -1,0 +1,139 @@
+//! Loading one input: read the bytes (read-only, size-limited), pick the reader, parse.
+
+use std::path::Path;
+
+use kokkaku_model::{FormatReader, ReadOptions, Recording, Registry};
+use miette::{Diagnostic, IntoDiagnostic, Report};
+
+use crate::args::ReadArgs;
+
+/// The largest file read into memory; legacy takes are a few MB, so this only stops accidents.
+const MAX_INPUT_BYTES: u64 = 2 << 30;
+
+/// A file read and parsed.
+pub(crate) struct Loaded {
+    pub(crate) reader: &'static dyn FormatReader,
+    pub(crate) recording: Recording,
+}
+
+/// Why one input could not be loaded.
+#[derive(Debug, thiserror::Error, Diagnostic)]
+pub(crate) enum LoadError {
+    #[error("{path}: cannot read the file: {source}")]
+    #[diagnostic(code(kokkaku::io))]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: the file is {size} bytes, more than the {MAX_INPUT_BYTES}-byte limit")]
+    #[diagnostic(code(kokkaku::too_large))]
+    TooLarge { path: String, size: u64 },
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Probe(#[from] kokkaku_model::ProbeError),
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Read(#[from] kokkaku_model::ReadError),
+}
+
+/// The reader options from the command line.
+pub(crate) fn read_options(args: &ReadArgs) -> miette::Result<ReadOptions> {
+    let mut opts = ReadOptions {
+        strict: args.strict,
+        ..ReadOptions::default()
+    };
+    for kv in &args.reader_opts {
+        let Some((k, v)) = kv.split_once('=') else {
+            return Err(miette::miette!(
+                code = "kokkaku::usage",
+                "--reader-opt `{kv}`: expected KEY=VALUE"
+            ));
+        };
+        opts.params.insert(k.trim().to_owned(), v.trim().to_owned());
+    }
+    Ok(opts)
+}
+
+/// Reads a file's bytes; the file is opened read-only and never modified.
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, LoadError> {
+    let shown = path.display().to_string();
+    let meta = std::fs::metadata(path).map_err(|source| LoadError::Io {
+        path: shown.clone(),
+        source,
+    })?;
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(LoadError::TooLarge {
+            path: shown,
+            size: meta.len(),
+        });
+    }
+    std::fs::read(path).map_err(|source| LoadError::Io {
+        path: shown,
+        source,
+    })
+}
+
+/// Picks the reader (`--format` or the probe) and parses.
+pub(crate) fn load_bytes(
+    bytes: &[u8],
+    origin: &str,
+    format: Option<&str>,
+    opts: &ReadOptions,
+) -> Result<Loaded, LoadError> {
+    let registry = Registry::global();
+    let reader = match format {
+        Some(id) => registry.get(id)?,
+        None => registry.probe(bytes, origin)?,
+    };
+    let recording = reader.read(bytes, origin, opts)?;
+    Ok(Loaded { reader, recording })
+}
+
+/// Reads and parses one file.
+pub(crate) fn load(path: &Path, args: &ReadArgs) -> miette::Result<Loaded> {
+    let opts = read_options(args)?;
+    let bytes = read_bytes(path).map_err(Report::new)?;
+    load_bytes(
+        &bytes,
+        &path.display().to_string(),
+        args.format.as_deref(),
+        &opts,
+    )
+    .map_err(Report::new)
+}
+
+/// Writes `text` to stdout, or to `path` atomically (temporary file, then rename).
+pub(crate) fn emit(text: &str, path: Option<&Path>) -> miette::Result<()> {
+    match path {
+        None => {
+            print!("{text}");
+            Ok(())
+        }
+        Some(p) => write_atomically(p, text.as_bytes()).into_diagnostic(),
+    }
+}
+
+/// Writes a file so that a crash leaves either the old file or the whole new one.
+pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.kokkaku-tmp-{}", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
