@@ -206,12 +206,12 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     let mut v = Vec::new();
 
     // The paper's three data-set shapes, shuffled: also written in every dialect.
-    let mut s = take(&var(Motion::BonOdori, 101, 1.58, 60.0, 300));
+    let mut s = take(&var(Motion::BonOdori, 101, 1.58, 60.0, 240));
     s.shuffle = true;
     s.missing = vec![LeftForearm, RightShin];
     v.push(FixtureSpec::synthetic(s, None, None, true));
 
-    let mut s = take(&var(Motion::Kata, 102, 1.78, 60.0, 300));
+    let mut s = take(&var(Motion::Kata, 102, 1.78, 60.0, 240));
     s.shuffle = true;
     v.push(FixtureSpec::synthetic(s, Some(Inches), z_down, true));
 
@@ -226,7 +226,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     ));
 
     // Names, frames and units.
-    let mut s = take(&var(Motion::WalkCircle, 104, 1.85, 50.0, 300));
+    let mut s = take(&var(Motion::WalkCircle, 104, 1.85, 50.0, 200));
     s.shuffle = true;
     s.anonymous = true;
     v.push(FixtureSpec::synthetic(
@@ -236,7 +236,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
         false,
     ));
 
-    let s = take(&var(Motion::TurnInPlace, 105, 1.72, 120.0, 360));
+    let s = take(&var(Motion::TurnInPlace, 105, 1.72, 120.0, 300));
     v.push(FixtureSpec::synthetic(s, Some(Centimetres), z_down, false));
 
     let mut s = take(&var(Motion::Idle, 106, 1.62, 30.0, 200));
@@ -247,7 +247,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     };
     v.push(FixtureSpec::synthetic(s, None, None, false));
 
-    let s = take(&var(Motion::LieDown, 107, 1.49, 30.0, 300));
+    let s = take(&var(Motion::LieDown, 107, 1.49, 30.0, 240));
     v.push(FixtureSpec::synthetic(
         s,
         Some(Inches),
@@ -255,7 +255,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
         false,
     ));
 
-    let mut s = take(&var(Motion::ArmsBehind, 108, 1.90, 60.0, 300));
+    let mut s = take(&var(Motion::ArmsBehind, 108, 1.90, 60.0, 200));
     s.shuffle = true;
     v.push(FixtureSpec::synthetic(s, None, None, false));
 
@@ -264,13 +264,13 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     s.heading_deg = 0.0;
     v.push(FixtureSpec::synthetic(s, None, None, false));
 
-    let mut s = take(&var(Motion::Kata, 110, 1.70, 100.0, 400));
+    let mut s = take(&var(Motion::Kata, 110, 1.70, 60.0, 240));
     s.shuffle = true;
     s.heading_deg = 0.0;
     v.push(FixtureSpec::synthetic(s, None, None, false));
 
     // Tracker artefacts.
-    let mut s = take(&var(Motion::WalkBackForth, 111, 1.80, 60.0, 300));
+    let mut s = take(&var(Motion::WalkBackForth, 111, 1.80, 60.0, 200));
     s.shuffle = true;
     s.artefacts = Artefacts {
         dropouts: 6,
@@ -279,7 +279,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     };
     v.push(FixtureSpec::synthetic(s, None, None, false));
 
-    let mut s = take(&var(Motion::WalkCircle, 112, 1.55, 60.0, 300));
+    let mut s = take(&var(Motion::WalkCircle, 112, 1.55, 60.0, 200));
     s.shuffle = true;
     s.artefacts = Artefacts {
         flips: 3,
@@ -287,7 +287,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     };
     v.push(FixtureSpec::synthetic(s, None, z_down, false));
 
-    let mut s = take(&var(Motion::Kata, 113, 1.68, 60.0, 300));
+    let mut s = take(&var(Motion::Kata, 113, 1.68, 60.0, 240));
     s.shuffle = true;
     s.artefacts = Artefacts {
         drift: 0.02,
@@ -295,7 +295,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     };
     v.push(FixtureSpec::synthetic(s, None, None, false));
 
-    let mut s = take(&var(Motion::BonOdori, 114, 1.60, 60.0, 300));
+    let mut s = take(&var(Motion::BonOdori, 114, 1.60, 60.0, 240));
     s.shuffle = true;
     s.missing = vec![LeftUpperArm, RightForearm, LeftThigh, RightShin];
     s.artefacts = Artefacts {
@@ -309,7 +309,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     v.push(FixtureSpec::synthetic(s, None, None, false));
 
     // A 240 Hz device, 13 sensors.
-    let mut s = take(&var(Motion::Idle, 115, 1.45, 240.0, 400));
+    let mut s = take(&var(Motion::Idle, 115, 1.45, 240.0, 300));
     s.shuffle = true;
     s.missing = vec![RightForearm, LeftThigh];
     v.push(FixtureSpec::synthetic(s, None, None, false));

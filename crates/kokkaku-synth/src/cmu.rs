@@ -354,7 +354,8 @@ pub struct CmuSpec {
     pub step: usize,
     /// At most this many frames (fewer if the clip ends).
     pub frames: usize,
-    /// The clip's frame rate, Hz (CMU: 120); used for naming, the file's frame time wins.
+    /// The clip's nominal frame rate, Hz (CMU: 120); the file's frame time wins where it
+    /// disagrees by more than 0.1 %.
     pub source_rate_hz: f64,
     /// Metres per file unit.
     pub unit_m: f64,
@@ -369,14 +370,14 @@ pub struct CmuSpec {
 }
 
 impl CmuSpec {
-    /// 300 frames at 60 Hz from source frame 200 of `clip`, 15 clean sensors in order.
+    /// 240 frames at 60 Hz from source frame 200 of `clip`, 15 clean sensors in order.
     pub fn new(clip: &str, seed: u64) -> Self {
         CmuSpec {
             clip: clip.to_owned(),
             seed,
             start: 200,
             step: 2,
-            frames: 300,
+            frames: 240,
             source_rate_hz: 120.0,
             unit_m: CMU_UNIT_M,
             missing: Vec::new(),
@@ -413,7 +414,13 @@ pub fn generate(text: &str, spec: &CmuSpec) -> Result<Take, BvhError> {
             ),
         });
     }
-    let rate_hz = 1.0 / (bvh.frame_time * step as f64);
+    // CMU writes 1/120 s as `.0083333`; take the nominal rate where the file agrees with it.
+    let file_rate = 1.0 / (bvh.frame_time * step as f64);
+    let rate_hz = if (file_rate / spec.rate_hz() - 1.0).abs() < 1e-3 {
+        spec.rate_hz()
+    } else {
+        file_rate
+    };
     let u = spec.unit_m;
     let poses: Vec<Vec<(DQuat, DVec3)>> = used
         .iter()
