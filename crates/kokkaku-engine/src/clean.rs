@@ -1,0 +1,518 @@
+//! Clean samples: mask dropouts, repair hemisphere flips, mask outliers.
+//!
+//! Input: any [`Recording`] whose invariants hold (equal frame counts per channel).
+//! Output: a [`CleanTake`], a view of the recording (no sample is copied) with a validity mask
+//! per sample, a sign per sample (hemisphere repair), an optional mirror (left-handed files),
+//! and per-sensor [`CleaningCounts`]. A valid sample of a `CleanTake` is finite, not a zero
+//! record, not a frozen repeat, on the body's side of the transmitter and not a lone spike.
+//!
+//! Why these rules: magnetic trackers emit frames of zeros, repeat the last record while a
+//! sensor drops out, and report positions of the wrong hemisphere (all three coordinates
+//! negated about the transmitter) when a sensor crosses the transmitter's plane. One such
+//! sample moves a mean and blows up a variance; a joint fit with 5 % zero records left in gets
+//! the skeleton wrong (`labelling.md`).
+
+use std::ops::Range;
+
+use glam::{DMat3, DQuat, DVec3};
+use kokkaku_model::{Recording, Sensor};
+
+use crate::Handedness;
+
+/// What cleaning did to one sensor.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct CleaningCounts {
+    /// Samples the reader already marked invalid.
+    pub reader_invalid: usize,
+    /// Zero records (position exactly at the origin).
+    pub zero_records: usize,
+    /// Frozen repeats (position and orientation exactly equal to the previous sample).
+    pub frozen: usize,
+    /// Samples with a NaN or infinite value.
+    pub nan: usize,
+    /// Samples whose position was negated back into the body's hemisphere.
+    pub flips_repaired: usize,
+    /// Lone spikes masked as outliers.
+    pub outliers_masked: usize,
+    /// Samples left valid.
+    pub valid: usize,
+}
+
+/// A cleaned view of a recording over a frame range: validity masks, hemisphere repair and
+/// the handedness mirror, without copying the samples.
+#[derive(Clone, Debug)]
+pub struct CleanTake<'a> {
+    rec: &'a Recording,
+    start: usize,
+    len: usize,
+    /// Per sensor, per frame (`i * len + t`).
+    valid: Vec<bool>,
+    /// Per sensor, per frame: `true` where the stored position is negated (flip repair).
+    negate: Vec<bool>,
+    /// Mirror x (left-handed source).
+    mirror: bool,
+    /// Negate every position (the whole take was in the other hemisphere).
+    reflected: bool,
+    oriented: bool,
+    scale: f64,
+    /// Per sensor, in file order.
+    pub counts: Vec<CleaningCounts>,
+    /// What cleaning found worth saying (many dropouts, a sensor with no valid sample).
+    pub warnings: Vec<String>,
+}
+
+impl<'a> CleanTake<'a> {
+    /// The recording this view is of.
+    pub fn recording(&self) -> &'a Recording {
+        self.rec
+    }
+
+    /// Number of sensors.
+    pub fn sensors(&self) -> usize {
+        self.rec.sensors.len()
+    }
+
+    /// Number of frames in the view.
+    pub fn frames(&self) -> usize {
+        self.len
+    }
+
+    /// The recording's frame index of the view's frame 0.
+    pub fn frame_offset(&self) -> usize {
+        self.start
+    }
+
+    /// `true` when every sensor has orientations.
+    pub fn has_orientations(&self) -> bool {
+        self.oriented
+    }
+
+    /// A robust body size (median distance of a sensor from the body's median point), in the
+    /// recording's length unit; thresholds are relative to it so that units do not matter.
+    pub fn scale(&self) -> f64 {
+        self.scale
+    }
+
+    /// Whether sample `t` of sensor `i` is valid.
+    #[inline]
+    pub fn valid(&self, i: usize, t: usize) -> bool {
+        self.valid[i * self.len + t]
+    }
+
+    /// The validity mask of sensor `i`.
+    pub fn valid_mask(&self, i: usize) -> &[bool] {
+        &self.valid[i * self.len..(i + 1) * self.len]
+    }
+
+    /// Number of valid samples of sensor `i`.
+    pub fn valid_count(&self, i: usize) -> usize {
+        self.valid_mask(i).iter().filter(|v| **v).count()
+    }
+
+    /// The cleaned position of sensor `i` at view frame `t` (flip repaired, mirrored,
+    /// reflected as decided).
+    #[inline]
+    pub fn position(&self, i: usize, t: usize) -> DVec3 {
+        let mut p = self.rec.sensors[i].positions[self.start + t];
+        if self.negate[i * self.len + t] != self.reflected {
+            p = -p;
+        }
+        if self.mirror {
+            p.x = -p.x;
+        }
+        p
+    }
+
+    /// The orientation of sensor `i` at view frame `t` as a rotation matrix (sensor to
+    /// canonical frame), mirrored where the source was left-handed.
+    #[inline]
+    pub fn rotation(&self, i: usize, t: usize) -> Option<DMat3> {
+        let q = self.rec.sensors[i].orientations.as_ref()?[self.start + t];
+        let m = DMat3::from_quat(q);
+        Some(if self.mirror { mirror_rotation(m) } else { m })
+    }
+
+    /// Whether the whole take was point-reflected back into the body's hemisphere.
+    pub fn reflected(&self) -> bool {
+        self.reflected
+    }
+
+    /// Point-reflects every position (the take started in the wrong hemisphere of the
+    /// transmitter; only the declared up can tell, see `labelling.md`).
+    pub fn set_reflected(&mut self, reflected: bool) {
+        self.reflected = reflected;
+    }
+
+    /// Whether x is mirrored (left-handed source).
+    pub fn mirrored(&self) -> bool {
+        self.mirror
+    }
+
+    /// Up to `max` view frames, evenly spread over the frames where at least `min_frac` of
+    /// the sensors are valid; sorted ascending.
+    pub fn spread_frames(&self, max: usize, min_frac: f64) -> Vec<usize> {
+        let n = self.sensors();
+        let need = ((n as f64) * min_frac).ceil() as usize;
+        let good: Vec<usize> = (0..self.len)
+            .filter(|&t| (0..n).filter(|&i| self.valid(i, t)).count() >= need)
+            .collect();
+        spread(&good, max)
+    }
+}
+
+/// Up to `max` elements of `items`, evenly spread (all of them if there are few).
+pub(crate) fn spread(items: &[usize], max: usize) -> Vec<usize> {
+    if items.len() <= max || max == 0 {
+        return items.to_vec();
+    }
+    (0..max)
+        .map(|k| items[(k * items.len() + items.len() / 2) / max])
+        .collect()
+}
+
+/// M·R·M for M = diag(−1, 1, 1): a rotation seen in the x-mirrored frame.
+fn mirror_rotation(m: DMat3) -> DMat3 {
+    let mut c = m.to_cols_array_2d();
+    // Entry (row r, col c) changes sign when exactly one of r, c is x (index 0).
+    for (col, column) in c.iter_mut().enumerate() {
+        for (row, v) in column.iter_mut().enumerate() {
+            if (row == 0) != (col == 0) {
+                *v = -*v;
+            }
+        }
+    }
+    DMat3::from_cols_array_2d(&c)
+}
+
+fn finite_quat(q: DQuat) -> bool {
+    q.is_finite()
+}
+
+/// Cleans a recording over `frames` (clamped; all frames when `None`), mirroring x for a
+/// left-handed source.
+pub fn clean(
+    recording: &Recording,
+    frames: Option<Range<usize>>,
+    handedness: Handedness,
+) -> CleanTake<'_> {
+    let total = recording.frame_count();
+    let range = frames.map_or(0..total, |r| r.start.min(total)..r.end.min(total));
+    let (start, len) = (range.start, range.end.saturating_sub(range.start));
+    let n = recording.sensors.len();
+    let mut take = CleanTake {
+        rec: recording,
+        start,
+        len,
+        valid: vec![false; n * len],
+        negate: vec![false; n * len],
+        mirror: handedness == Handedness::Left,
+        reflected: false,
+        oriented: recording.has_orientations(),
+        scale: 1.0,
+        counts: vec![CleaningCounts::default(); n],
+        warnings: Vec::new(),
+    };
+    for (i, s) in recording.sensors.iter().enumerate() {
+        let c = mask_dropouts(s, start, len, &mut take.valid[i * len..(i + 1) * len]);
+        take.counts[i] = c;
+    }
+    take.scale = body_scale(&take);
+    let jump = 0.2 * take.scale;
+    for i in 0..n {
+        let (valid, negate) = (
+            &take.valid[i * len..(i + 1) * len],
+            &mut take.negate[i * len..(i + 1) * len],
+        );
+        repair_flips(&recording.sensors[i].positions[start..start + len], valid, negate, jump);
+    }
+    align_hemispheres(&mut take);
+    for i in 0..n {
+        take.counts[i].outliers_masked = mask_spikes(&mut take, i);
+        take.counts[i].flips_repaired = (0..len)
+            .filter(|&t| take.negate[i * len + t] && take.valid[i * len + t])
+            .count();
+        take.counts[i].valid = take.valid_count(i);
+    }
+    for (i, s) in recording.sensors.iter().enumerate() {
+        let v = take.counts[i].valid;
+        if len > 0 && v * 2 < len {
+            take.warnings.push(format!(
+                "sensor `{}`: only {v} of {len} samples valid after cleaning",
+                s.name
+            ));
+        }
+    }
+    take
+}
+
+/// Marks reader-invalid, non-finite, zero and frozen samples invalid; returns the counts.
+fn mask_dropouts(s: &Sensor, start: usize, len: usize, valid: &mut [bool]) -> CleaningCounts {
+    let mut c = CleaningCounts::default();
+    let pos = &s.positions[start..start + len];
+    let ori = s.orientations.as_ref().map(|o| &o[start..start + len]);
+    let mut prev: Option<usize> = None;
+    for t in 0..len {
+        let p = pos[t];
+        let q = ori.map(|o| o[t]);
+        let ok = if !s.valid[start + t] {
+            c.reader_invalid += 1;
+            false
+        } else if !p.is_finite() || q.is_some_and(|q| !finite_quat(q)) {
+            c.nan += 1;
+            false
+        } else if p == DVec3::ZERO {
+            c.zero_records += 1;
+            false
+        } else if let Some(u) = prev.filter(|&u| u + 1 == t)
+            && pos[u] == p
+            && ori.is_none_or(|o| o[u] == o[t])
+        {
+            // An exact repeat of the previous record: the tracker re-sent stale data. The
+            // first sample of the run is genuine and stays.
+            c.frozen += 1;
+            // Keep comparing against the genuine sample, so the whole run goes.
+            prev = Some(t);
+            valid[t] = false;
+            continue;
+        } else {
+            true
+        };
+        valid[t] = ok;
+        prev = Some(t);
+    }
+    c
+}
+
+/// Median distance of a valid sensor from the coordinate-wise median of the valid sensors,
+/// over a few spread frames: robust to flipped and dropped samples.
+fn body_scale(take: &CleanTake<'_>) -> f64 {
+    let n = take.sensors();
+    let frames = spread(&(0..take.len).collect::<Vec<_>>(), 64);
+    let mut dists = Vec::with_capacity(frames.len() * n);
+    let mut buf: Vec<f64> = Vec::with_capacity(n);
+    let mut pts: Vec<DVec3> = Vec::with_capacity(n);
+    for t in frames {
+        pts.clear();
+        pts.extend(
+            (0..n)
+                .filter(|&i| take.valid(i, t))
+                .map(|i| take.rec.sensors[i].positions[take.start + t]),
+        );
+        if pts.len() < 3 {
+            continue;
+        }
+        let mut med = DVec3::ZERO;
+        for k in 0..3 {
+            buf.clear();
+            buf.extend(pts.iter().map(|p| p[k]));
+            med[k] = median(&mut buf);
+        }
+        dists.extend(pts.iter().map(|p| p.distance(med)));
+    }
+    let s = median(&mut dists);
+    if s.is_finite() && s > 0.0 { s } else { 1.0 }
+}
+
+/// The median of `v` (reorders it); NaN for an empty slice.
+pub(crate) fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mid = v.len() / 2;
+    let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+    *m
+}
+
+/// Finds sign jumps (all three coordinates negated about the transmitter, a jump longer than
+/// `jump`) between consecutive valid samples and negates the samples after each odd jump, so
+/// the sensor stays in the hemisphere it started in.
+fn repair_flips(pos: &[DVec3], valid: &[bool], negate: &mut [bool], jump: f64) {
+    let mut flipped = false;
+    let mut prev: Option<DVec3> = None;
+    for t in 0..pos.len() {
+        if !valid[t] {
+            continue;
+        }
+        let p = pos[t];
+        if let Some(s) = prev {
+            let step = p.distance(s);
+            // p ≈ −s: the sum is short compared with the jump. A sensor that really moves
+            // fast near the transmitter also makes a short sum, hence the jump threshold.
+            if step > jump && (p + s).length() < 0.35 * step {
+                flipped = !flipped;
+            }
+        }
+        negate[t] = flipped;
+        prev = Some(p);
+    }
+}
+
+/// Puts every sensor in the hemisphere of the body as a whole: a sensor that started in the
+/// other hemisphere (and so was repaired to the wrong one) is nearer the others negated.
+fn align_hemispheres(take: &mut CleanTake<'_>) {
+    let n = take.sensors();
+    let frames = spread(&(0..take.len).collect::<Vec<_>>(), 200);
+    for i in 0..n {
+        let (mut keep, mut flip) = (0usize, 0usize);
+        for &t in &frames {
+            if !take.valid(i, t) {
+                continue;
+            }
+            let others: Vec<DVec3> = (0..n)
+                .filter(|&j| j != i && take.valid(j, t))
+                .map(|j| take.position(j, t))
+                .collect();
+            if others.is_empty() {
+                continue;
+            }
+            let p = take.position(i, t);
+            // Nearest-other distance is robust to the other sensors' own errors.
+            let near = |q: DVec3| {
+                others
+                    .iter()
+                    .map(|o| o.distance_squared(q))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            if near(-p) < near(p) {
+                flip += 1;
+            } else {
+                keep += 1;
+            }
+        }
+        if flip > keep {
+            let len = take.len;
+            for v in &mut take.negate[i * len..(i + 1) * len] {
+                *v = !*v;
+            }
+        }
+    }
+}
+
+/// Masks lone spikes: a valid sample far from both valid neighbours that agree with each
+/// other. Returns the number masked.
+fn mask_spikes(take: &mut CleanTake<'_>, i: usize) -> usize {
+    let len = take.len;
+    let idx: Vec<usize> = (0..len).filter(|&t| take.valid(i, t)).collect();
+    if idx.len() < 5 {
+        return 0;
+    }
+    let mut steps: Vec<f64> = idx
+        .windows(2)
+        .map(|w| take.position(i, w[1]).distance(take.position(i, w[0])))
+        .collect();
+    let med = median(&mut steps);
+    let tau = (0.1 * take.scale).max(8.0 * med);
+    let mut masked = Vec::new();
+    for w in idx.windows(3) {
+        let (a, b, c) = (
+            take.position(i, w[0]),
+            take.position(i, w[1]),
+            take.position(i, w[2]),
+        );
+        let (d1, d2, d0) = (a.distance(b), b.distance(c), a.distance(c));
+        let m = d1.min(d2);
+        if m > tau && d0 < 0.5 * m {
+            masked.push(w[1]);
+        }
+    }
+    if let Some(ori) = take.rec.sensors[i].orientations.as_ref() {
+        // Orientation spikes: an angle jump out and back.
+        let q = |t: usize| ori[take.start + t];
+        for w in idx.windows(3) {
+            let (a, b, c) = (q(w[0]), q(w[1]), q(w[2]));
+            let ang = |x: DQuat, y: DQuat| 2.0 * x.dot(y).abs().min(1.0).acos();
+            let (d1, d2, d0) = (ang(a, b), ang(b, c), ang(a, c));
+            let m = d1.min(d2);
+            if m > 0.6 && d0 < 0.5 * m {
+                masked.push(w[1]);
+            }
+        }
+    }
+    masked.sort_unstable();
+    masked.dedup();
+    for &t in &masked {
+        take.valid[i * len + t] = false;
+    }
+    masked.len()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kokkaku_model::SourceFrame;
+
+    fn rec(frames: usize) -> Recording {
+        let mut r = Recording::new(SourceFrame::canonical());
+        for k in 0..4 {
+            let mut s = Sensor::new(format!("S{k}"), frames, true);
+            for t in 0..frames {
+                let a = t as f64 * 0.01;
+                s.positions[t] = DVec3::new(1.0 + 0.1 * k as f64 + 0.01 * a.sin(), 0.5 * k as f64, 0.3 + a.cos() * 0.01);
+                s.orientations.as_mut().unwrap()[t] = DQuat::from_rotation_y(a);
+            }
+            r.sensors.push(s);
+        }
+        r
+    }
+
+    #[test]
+    fn zero_frozen_and_nan_samples_are_masked() {
+        let mut r = rec(50);
+        r.sensors[0].positions[10] = DVec3::ZERO;
+        r.sensors[1].positions[20] = r.sensors[1].positions[19];
+        r.sensors[1].orientations.as_mut().unwrap()[20] = r.sensors[1].orientations.as_ref().unwrap()[19];
+        r.sensors[1].positions[21] = r.sensors[1].positions[19];
+        r.sensors[1].orientations.as_mut().unwrap()[21] = r.sensors[1].orientations.as_ref().unwrap()[19];
+        r.sensors[2].positions[30].x = f64::NAN;
+        let c = clean(&r, None, Handedness::Right);
+        assert_eq!(c.counts[0].zero_records, 1);
+        assert!(!c.valid(0, 10));
+        assert_eq!(c.counts[1].frozen, 2);
+        assert!(c.valid(1, 19) && !c.valid(1, 20) && !c.valid(1, 21));
+        assert_eq!(c.counts[2].nan, 1);
+        assert_eq!(c.counts[3].valid, 50);
+    }
+
+    #[test]
+    fn a_hemisphere_flip_is_repaired() {
+        let mut r = rec(60);
+        for t in 25..40 {
+            r.sensors[2].positions[t] = -r.sensors[2].positions[t];
+        }
+        let c = clean(&r, None, Handedness::Right);
+        assert_eq!(c.counts[2].flips_repaired, 15);
+        for t in 0..60 {
+            assert!((c.position(2, t) - r.sensors[2].positions[if t < 25 || t >= 40 { t } else { 0 }]).x.abs() < 0.1);
+        }
+    }
+
+    #[test]
+    fn a_sensor_starting_in_the_wrong_hemisphere_joins_the_body() {
+        let mut r = rec(60);
+        for t in 0..30 {
+            r.sensors[1].positions[t] = -r.sensors[1].positions[t];
+        }
+        let c = clean(&r, None, Handedness::Right);
+        assert!(c.position(1, 0).x > 0.0);
+        assert!(c.position(1, 59).x > 0.0);
+    }
+
+    #[test]
+    fn a_lone_spike_is_masked() {
+        let mut r = rec(60);
+        r.sensors[3].positions[33] += DVec3::new(0.5, 0.0, 0.0);
+        let c = clean(&r, None, Handedness::Right);
+        assert_eq!(c.counts[3].outliers_masked, 1);
+        assert!(!c.valid(3, 33));
+    }
+
+    #[test]
+    fn mirroring_keeps_rotations_proper_and_consistent() {
+        let m = DMat3::from_quat(DQuat::from_euler(glam::EulerRot::ZYX, 0.3, -0.7, 1.1));
+        let mm = mirror_rotation(m);
+        assert!((mm.determinant() - 1.0).abs() < 1e-12);
+        let v = DVec3::new(0.2, 0.5, -0.4);
+        let flip = |v: DVec3| DVec3::new(-v.x, v.y, v.z);
+        assert!((mm * flip(v) - flip(m * v)).length() < 1e-12);
+    }
+}

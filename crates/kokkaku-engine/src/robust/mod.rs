@@ -1,0 +1,236 @@
+//! `--method robust`, the default: the paper's structure where it is sound, and the data's
+//! strongest evidence where it breaks (`labelling.md`, "What works").
+//!
+//! Input: a [`CleanTake`] of 11 to 15 sensors. Output: a part per sensor (or `None` where it
+//! cannot decide, named in the warnings), a confidence per label from the decisions' margins,
+//! the up axis, and whether the take had to be point-reflected.
+//!
+//! 6-DOF takes: joint-fit residual for every pair on a few hundred spread frames (high-passed
+//! too, against field drift, when that fits the body plan clearly better); the exact best body
+//! plan ([`plan`]); up axis from the labelled head and feet ([`crate::up`]); left and right
+//! from the hinges ([`sides`]). Positions-only takes fall back to positional cues
+//! ([`positional`]), and say so.
+
+pub(crate) mod confidence;
+pub(crate) mod fits;
+pub(crate) mod plan;
+pub(crate) mod positional;
+pub(crate) mod sides;
+
+use kokkaku_model::{Axis, Part, Side, SignedAxis};
+
+use crate::clean::CleanTake;
+use crate::trace::{TraceStep, step};
+use crate::up::decide_up;
+use crate::{LabelOptions, MethodResult, UpChoice};
+use fits::{FitTable, Samples};
+use plan::Plan;
+
+/// Frames sampled for the fits.
+pub(crate) const FIT_FRAMES: usize = 240;
+/// Fewest valid sampled frames for a labelling worth the name.
+const MIN_FRAMES: usize = 30;
+/// Plans kept for the margins.
+const KEEP_PLANS: usize = 6;
+
+pub(crate) fn undecided(n: usize, warnings: Vec<String>, trace: Vec<TraceStep>) -> MethodResult {
+    MethodResult {
+        parts: vec![None; n],
+        confidence: vec![0.0; n],
+        warnings,
+        trace,
+        up: SignedAxis::new(Axis::Y, false),
+        up_margin: 0.0,
+        reflected: false,
+    }
+}
+
+pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
+    let n = take.sensors();
+    let mut warnings = Vec::new();
+    let mut trace = Vec::new();
+    if !(11..=15).contains(&n) {
+        warnings.push(format!(
+            "robust: no body plan has {n} sensors; every sensor left undecided"
+        ));
+        return undecided(n, warnings, trace);
+    }
+    if !take.has_orientations() {
+        warnings.push(
+            "positions only: joint fits need orientations; topology from distance rigidity, \
+             left/right from the paper's in-front assumption per frame (weaker cues)"
+                .into(),
+        );
+        let mut r = positional::run(take, opts);
+        warnings.append(&mut r.warnings);
+        r.warnings = warnings;
+        return r;
+    }
+    let frames = take.spread_frames(FIT_FRAMES, 0.8);
+    if frames.len() < MIN_FRAMES {
+        warnings.push(format!(
+            "precondition not met: only {} frames with most sensors valid (need {MIN_FRAMES})",
+            frames.len()
+        ));
+        if frames.len() < 8 {
+            return undecided(n, warnings, trace);
+        }
+    }
+    let samples = Samples::new(take, frames.clone());
+    let bones = n < 15;
+    let fits = FitTable::new(&samples, bones);
+    let (joint, skip) = (fits.joint_costs(), fits.skip_costs());
+    let mut result = plan::search(n, &joint, &skip, KEEP_PLANS);
+    let mut used_fits = fits;
+    let mut used_samples = samples;
+    // Field drift: fit the fast part of the motion too, and keep it where the body plan fits
+    // clearly better that way.
+    let window = (take.recording().frame_rate.unwrap_or(60.0) * 0.5 * used_samples.len() as f64
+        / take.frames().max(1) as f64)
+        .round()
+        .max(2.0) as usize;
+    if let Some(best) = result.plans.first() {
+        let hp = used_samples.high_passed(window);
+        let hp_fits = FitTable::new(&hp, bones);
+        let hp_result = plan::search(n, &hp_fits.joint_costs(), &hp_fits.skip_costs(), KEEP_PLANS);
+        if let Some(hp_best) = hp_result.plans.first() {
+            // Compare the relative margin of each: cost of the best plan against its typical
+            // non-edge residual, so the two scales (high-passed residuals are smaller) agree.
+            let q = quality(best, &joint, n);
+            let hq = quality(hp_best, &hp_fits.joint_costs(), n);
+            if hq < 0.7 * q {
+                warnings.push(format!(
+                    "field drift suspected: labelled from high-passed signals (plan fit {hq:.3} against {q:.3})"
+                ));
+                result = hp_result;
+                used_fits = hp_fits;
+                used_samples = hp;
+            }
+        }
+    }
+    if !result.exhaustive {
+        warnings.push("robust: plan search budget ran out; the best plan found may not be the best".into());
+    }
+    let Some(best) = result.plans.first().cloned() else {
+        warnings.push("robust: no body plan fits; every sensor left undecided".into());
+        return undecided(n, warnings, trace);
+    };
+    let roles_note = format!("best plan cost {:.4}", best.cost);
+    let mut parts = vec![None; n];
+    parts[best.hips] = Some(Part::Hips);
+    parts[best.chest] = Some(Part::Chest);
+    parts[best.head] = Some(Part::Head);
+    trace.push(step("plan_search", &parts, best.edges(), roles_note));
+
+    // Up axis and hemisphere, from the plan's head and feet.
+    let feet = [
+        *best.chains[2].sensors.last().unwrap_or(&0),
+        *best.chains[3].sensors.last().unwrap_or(&0),
+    ];
+    let forced = match opts.up {
+        UpChoice::Auto => None,
+        UpChoice::Axis(a) => Some(a),
+    };
+    let all_frames: Vec<usize> = crate::clean::spread(&(0..take.frames()).collect::<Vec<_>>(), 600);
+    let up = decide_up(take, best.head, feet, &all_frames, forced);
+    if up.reflect {
+        warnings.push(
+            "hemisphere: the body is upside down along the declared up; positions point-reflected through the transmitter"
+                .into(),
+        );
+    }
+    if forced.is_none() && up.axis != SignedAxis::new(Axis::Y, false) {
+        warnings.push(format!(
+            "up axis: the data say {} is up, not the declared +y",
+            up.axis
+        ));
+    }
+    if up.upright.is_empty() {
+        warnings.push("precondition not met: no upright frames".into());
+    }
+    let pos_sign = if up.reflect { -1.0 } else { 1.0 };
+    let (sides, _left, notes) = sides::decide(&used_samples, &used_fits, &best, pos_sign);
+    warnings.extend(notes.into_iter().map(|s| format!("robust: {s}")));
+    apply_sides(&best, &sides.iter().map(|s| (s.left, s.right)).collect::<Vec<_>>(), &mut parts);
+    trace.push(step(
+        "sides",
+        &parts,
+        best.edges(),
+        format!(
+            "arms margin {:.2}, legs margin {:.2}",
+            sides[0].margin, sides[1].margin
+        ),
+    ));
+    let side_margin = [sides[0].margin, sides[1].margin];
+    let confidence = confidence::per_sensor(&result.plans, n, &best, side_margin);
+    confidence::warn_low(&parts, &confidence, take, &mut warnings);
+    trace.push(step("up", &parts, best.edges(), format!("up {} (margin {:.2})", up.axis, up.margin)));
+    MethodResult {
+        parts,
+        confidence,
+        warnings,
+        trace,
+        up: up.axis,
+        up_margin: up.margin,
+        reflected: up.reflect,
+    }
+}
+
+/// A plan's mean edge residual relative to the median residual of all pairs: small when the
+/// plan's edges stand out clearly from the rest.
+fn quality(plan: &Plan, joint: &[f64], n: usize) -> f64 {
+    let mut all: Vec<f64> = (0..n)
+        .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+        .map(|(i, j)| joint[i * n + j])
+        .filter(|v| v.is_finite())
+        .collect();
+    let med = crate::clean::median(&mut all);
+    plan.cost / (n - 1) as f64 / med.max(1e-300)
+}
+
+/// Writes the limb parts of a plan with the given (left chain, right chain) pairs for arms
+/// and legs.
+pub(crate) fn apply_sides(plan: &Plan, pairs: &[(usize, usize)], parts: &mut [Option<Part>]) {
+    for &(l, r) in pairs {
+        for (ci, side) in [(l, Side::Left), (r, Side::Right)] {
+            let c = &plan.chains[ci];
+            for (s, place) in c.sensors.iter().zip(&c.places) {
+                parts[*s] = Part::limb_part(side, c.limb, *place);
+            }
+        }
+    }
+}
+
+/// Development diagnostics: true-edge residuals, per-sensor cheapest edges, true plan cost.
+pub(crate) fn debug(rec: &kokkaku_model::Recording, truth: &[Part]) -> String {
+    use std::fmt::Write;
+    let take = crate::clean::clean(rec, None, crate::Handedness::Right);
+    let n = take.sensors();
+    let frames = take.spread_frames(FIT_FRAMES, 0.8);
+    let s = Samples::new(&take, frames);
+    let fits = FitTable::new(&s, n < 15);
+    let (j, k) = (fits.joint_costs(), fits.skip_costs());
+    let mut out = String::new();
+    let present = |p: Part| truth.contains(&p);
+    let mut true_cost = 0.0;
+    for (c, &pc) in truth.iter().enumerate() {
+        let Some(pp) = pc.parent_among(present) else { continue };
+        let p = truth.iter().position(|&x| x == pp).unwrap_or(0);
+        let direct = pc.full_parent() == Some(pp);
+        let cost = if direct { j[p * n + c] } else { k[p * n + c] };
+        true_cost += cost;
+        let mut others: Vec<(f64, usize)> = (0..n).filter(|&u| u != c).map(|u| (j[u * n + c].min(k[u * n + c]), u)).collect();
+        others.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let _ = writeln!(
+            out,
+            "{:>15} <- {:>15} {} {:.4}   cheapest: {}",
+            pc.name(),
+            pp.name(),
+            if direct { "J" } else { "S" },
+            cost,
+            others.iter().take(3).map(|(v, u)| format!("{}:{v:.4}", truth[*u].name())).collect::<Vec<_>>().join(" ")
+        );
+    }
+    let _ = writeln!(out, "true plan cost {true_cost:.4}, scale {:.3}", take.scale());
+    out
+}

@@ -1,0 +1,133 @@
+//! The positions-only fallback (dialects without orientations).
+//!
+//! Input: a [`CleanTake`] without orientations, 11 to 15 sensors. Output: the best body plan
+//! under distance rigidity (cost of an edge: the standard deviation of the two sensors'
+//! distance), the middle sensor of a one-middle chain placed by rigidity (an upper arm keeps
+//! its distance to the chest better than to the hand, a forearm the other way), left and right
+//! by a per-frame vote of the paper's step 7 in the performer's facing frame (forward: where
+//! the hands and feet are, on average, from the hips in that frame). All weaker than the
+//! joint fits; the caller warns.
+
+use glam::DVec3;
+use kokkaku_model::{Axis, Part, SignedAxis};
+
+use super::plan::{self, Plan};
+use super::{KEEP_PLANS, apply_sides, confidence, undecided};
+use crate::clean::{CleanTake, spread};
+use crate::stats::pair_stats;
+use crate::trace::step;
+use crate::up::decide_up;
+use crate::{LabelOptions, MethodResult, UpChoice};
+
+pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
+    let n = take.sensors();
+    let mut warnings = Vec::new();
+    let stats = pair_stats(take);
+    let mut cost = vec![f64::INFINITY; n * n];
+    for i in 0..n {
+        for j in 0..n {
+            if i != j {
+                let s = stats.get(i, j);
+                // MAD is robust to what cleaning missed; 1.4826 makes it a standard deviation.
+                let sd = (1.4826 * s.mad).max(s.var.sqrt() * 0.25);
+                if s.count > 0 && sd.is_finite() {
+                    cost[i * n + j] = sd;
+                }
+            }
+        }
+    }
+    let result = plan::search(n, &cost, &cost, KEEP_PLANS);
+    let Some(mut best) = result.plans.first().cloned() else {
+        warnings.push("positions only: no body plan fits".into());
+        return undecided(n, warnings, Vec::new());
+    };
+    // Place the middle of one-middle chains by rigidity.
+    for ci in 0..best.chains.len() {
+        let c = best.chains[ci].clone();
+        if let [x, k] = c.sensors[..] {
+            let hub = if ci < 2 { best.chest } else { best.hips };
+            let place = usize::from(cost[hub * n + x] > cost[x * n + k]);
+            best.chains[ci].places[0] = place;
+        }
+    }
+    let mut parts = vec![None; n];
+    parts[best.hips] = Some(Part::Hips);
+    parts[best.chest] = Some(Part::Chest);
+    parts[best.head] = Some(Part::Head);
+    let mut trace = vec![step("plan_search", &parts, best.edges(), format!("best plan cost {:.4}", best.cost))];
+    let feet = [
+        *best.chains[2].sensors.last().unwrap_or(&0),
+        *best.chains[3].sensors.last().unwrap_or(&0),
+    ];
+    let forced = match opts.up {
+        UpChoice::Auto => None,
+        UpChoice::Axis(a) => Some(a),
+    };
+    let frames = spread(&(0..take.frames()).collect::<Vec<_>>(), 600);
+    let up = decide_up(take, best.head, feet, &frames, forced);
+    if up.reflect {
+        warnings.push("hemisphere: the body is upside down along the declared up; positions point-reflected".into());
+    }
+    if forced.is_none() && up.axis != SignedAxis::new(Axis::Y, false) {
+        warnings.push(format!("up axis: the data say {} is up, not the declared +y", up.axis));
+    }
+    let sign = if up.reflect { -1.0 } else { 1.0 };
+    let (pairs, margins) = vote_sides(take, &best, up.axis.unit(), sign, &frames);
+    apply_sides(&best, &pairs, &mut parts);
+    trace.push(step("sides", &parts, best.edges(), format!("margins {margins:?}")));
+    let conf = confidence::per_sensor(&result.plans, n, &best, margins);
+    confidence::warn_low(&parts, &conf, take, &mut warnings);
+    MethodResult {
+        parts,
+        confidence: conf,
+        warnings,
+        trace,
+        up: up.axis,
+        up_margin: up.margin,
+        reflected: up.reflect,
+    }
+}
+
+/// Per frame, in the facing frame: forward from the hips to the mean of the extremities
+/// (horizontal), left = up × forward; each chain pair votes by its sensors' mean position.
+fn vote_sides(
+    take: &CleanTake<'_>,
+    plan: &Plan,
+    up: DVec3,
+    sign: f64,
+    frames: &[usize],
+) -> (Vec<(usize, usize)>, [f64; 2]) {
+    let flat = |v: DVec3| v - up * v.dot(up);
+    let ends: Vec<usize> = plan.chains.iter().filter_map(|c| c.sensors.last().copied()).collect();
+    let mut out = Vec::new();
+    let mut margins = [0.0; 2];
+    for (k, (a, b)) in [(0usize, 1usize), (2, 3)].into_iter().enumerate() {
+        let (mut va, mut vb) = (0usize, 0usize);
+        for &t in frames {
+            let all = std::iter::once(plan.hips)
+                .chain(ends.iter().copied())
+                .chain(plan.chains[a].sensors.iter().copied())
+                .chain(plan.chains[b].sensors.iter().copied())
+                .all(|i| take.valid(i, t));
+            if !all {
+                continue;
+            }
+            let hips = take.position(plan.hips, t) * sign;
+            let fwd = flat(ends.iter().map(|&e| take.position(e, t) * sign - hips).sum::<DVec3>());
+            let left = up.cross(fwd);
+            let mean = |c: usize| {
+                let s = &plan.chains[c].sensors;
+                s.iter().map(|&i| take.position(i, t) * sign).sum::<DVec3>() / s.len() as f64
+            };
+            if (mean(a) - mean(b)).dot(left) > 0.0 {
+                va += 1;
+            } else {
+                vb += 1;
+            }
+        }
+        let total = (va + vb).max(1) as f64;
+        margins[k] = (va.abs_diff(vb)) as f64 / total;
+        out.push(if va >= vb { (a, b) } else { (b, a) });
+    }
+    (out, margins)
+}

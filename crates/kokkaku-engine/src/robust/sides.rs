@@ -1,0 +1,186 @@
+//! Left and right from the sense of the hinges (6-DOF takes).
+//!
+//! Input: the subsampled frames, the pair fits, the chosen plan, and the sign of the positions
+//! (−1 when the take is point-reflected). Output: for each pair of chains (arms, legs), which
+//! one is left, with a margin in 0..1.
+//!
+//! Why it works whatever the performer does: a knee flexes by a positive rotation about the
+//! body's left axis (the ankle goes back), an elbow by a positive rotation about the right axis
+//! (the hand comes forward); of the two senses of a hinge's axis, flexion is the one whose
+//! rotation shortens the limb. The flexion axis is fixed in the proximal sensor's frame, so
+//! it can be carried into the hips' frame in every frame and averaged (a vote over frames).
+//! The four limbs' estimates are combined; then the chain whose hub-side joint centre lies
+//! further along the left axis (in the hub's frame, where joint centres are fixed) is left.
+//! Across a missing segment the same holds (shoulder and elbow flex the same way; for a leg
+//! only the knee shortens it, which the correlation picks up).
+
+use glam::{DMat3, DQuat, DVec3};
+use kokkaku_model::Limb;
+
+use super::fits::{FitTable, Samples};
+use super::plan::{Chain, Plan};
+use crate::linalg::sym_eigen3;
+
+/// The side decision for one pair of chains.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct SideDecision {
+    /// Index in `plan.chains` of the left chain.
+    pub(crate) left: usize,
+    /// Index of the right chain.
+    pub(crate) right: usize,
+    /// 0..1.
+    pub(crate) margin: f64,
+}
+
+/// Hinge evidence of one chain.
+struct Hinge {
+    /// The body's left axis as this limb sees it, in the hips' frame (unit or zero).
+    left_in_hips: DVec3,
+    /// 0..1: how clearly the flexion sense showed and how steady the axis was.
+    weight: f64,
+}
+
+/// The proximal and distal sensors of the chain's hinge, and the end of the limb length.
+fn hinge_pair(chain: &Chain, hub: usize) -> (usize, usize, usize) {
+    let end = chain.sensors[chain.sensors.len() - 1];
+    match chain.sensors[..] {
+        [u, f, _] => (u, f, end),
+        [x, _] if chain.places[0] == 0 => (x, end, end),
+        [x, _] => (hub, x, end),
+        _ => (hub, end, end),
+    }
+}
+
+fn rot_vec(m: DMat3) -> DVec3 {
+    let (axis, angle) = DQuat::from_mat3(&m).normalize().to_axis_angle();
+    let a = if angle > std::f64::consts::PI {
+        angle - 2.0 * std::f64::consts::PI
+    } else {
+        angle
+    };
+    axis * a
+}
+
+fn hinge(s: &Samples, fits: &FitTable, plan: &Plan, chain: &Chain) -> Hinge {
+    let hub = if chain.limb == Limb::Arm { plan.chest } else { plan.hips };
+    let (p, d, end) = hinge_pair(chain, hub);
+    let first_skip = chain.places[0] == 1;
+    let hub_pt = fits.hub_point(hub, chain.sensors[0], first_skip);
+    let hips = plan.hips;
+    let ok = |k: usize| [p, d, end, hub, hips].iter().all(|&i| s.ok(k, i));
+    let len = |k: usize| (s.r(k, hub) * hub_pt + s.p(k, hub)).distance(s.p(k, end));
+    let mut omegas: Vec<(DVec3, f64)> = Vec::new();
+    let mut scatter = DMat3::ZERO;
+    for k in 0..s.len().saturating_sub(1) {
+        if !(ok(k) && ok(k + 1)) {
+            continue;
+        }
+        let rel0 = s.r(k, p).transpose() * s.r(k, d);
+        let rel1 = s.r(k + 1, p).transpose() * s.r(k + 1, d);
+        let w = rot_vec(rel1 * rel0.transpose());
+        let dl = len(k + 1) - len(k);
+        scatter += DMat3::from_cols(w * w.x, w * w.y, w * w.z);
+        omegas.push((w, dl));
+    }
+    if omegas.len() < 4 {
+        return Hinge {
+            left_in_hips: DVec3::ZERO,
+            weight: 0.0,
+        };
+    }
+    let (vals, vecs) = sym_eigen3(scatter);
+    let mut axis = vecs[0];
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for (w, dl) in &omegas {
+        let x = w.dot(axis);
+        sxy += x * dl;
+        sxx += x * x;
+        syy += dl * dl;
+    }
+    if sxy > 0.0 {
+        // Flexion shortens the limb: the positive sense is the one that correlates negatively.
+        axis = -axis;
+    }
+    let corr = sxy.abs() / (sxx * syy).sqrt().max(1e-300);
+    // How much of the relative rotation is about one axis (a hinge: all of it).
+    let planar = if vals[0] > 0.0 { (vals[0] - vals[1]) / vals[0] } else { 0.0 };
+    // Carry the flexion axis into the hips' frame in every valid frame and average.
+    let (mut sum, mut c) = (DVec3::ZERO, 0usize);
+    for k in 0..s.len() {
+        if s.ok(k, p) && s.ok(k, hips) {
+            sum += s.r(k, hips).transpose() * (s.r(k, p) * axis);
+            c += 1;
+        }
+    }
+    if c == 0 {
+        return Hinge {
+            left_in_hips: DVec3::ZERO,
+            weight: 0.0,
+        };
+    }
+    let mean = sum / c as f64;
+    let steady = mean.length();
+    let flex = mean.normalize_or_zero();
+    let left = if chain.limb == Limb::Leg { flex } else { -flex };
+    Hinge {
+        left_in_hips: left,
+        weight: corr * steady * planar.sqrt(),
+    }
+}
+
+/// Decides left and right for the arms and the legs of a plan.
+pub(crate) fn decide(
+    s: &Samples,
+    fits: &FitTable,
+    plan: &Plan,
+    pos_sign: f64,
+) -> (Vec<SideDecision>, DVec3, Vec<String>) {
+    let mut notes = Vec::new();
+    let hinges: Vec<Hinge> = plan.chains.iter().map(|c| hinge(s, fits, plan, c)).collect();
+    let mut total = DVec3::ZERO;
+    for h in &hinges {
+        total += h.left_in_hips * h.weight;
+    }
+    let left_h = total.normalize_or_zero();
+    // Agreement of the limbs with the combined axis, weighted.
+    let wsum: f64 = hinges.iter().map(|h| h.weight).sum();
+    let agree = if wsum > 0.0 { total.length() / wsum } else { 0.0 };
+    for (k, h) in hinges.iter().enumerate() {
+        if h.weight > 0.0 && h.left_in_hips.dot(left_h) < 0.0 {
+            notes.push(format!(
+                "hinge of chain {k} disagrees with the other limbs on the left axis"
+            ));
+        }
+    }
+    // The left axis in the chest's frame, averaged over frames.
+    let (mut lc, mut cnt) = (DVec3::ZERO, 0usize);
+    for k in 0..s.len() {
+        if s.ok(k, plan.hips) && s.ok(k, plan.chest) {
+            lc += s.r(k, plan.chest).transpose() * (s.r(k, plan.hips) * left_h);
+            cnt += 1;
+        }
+    }
+    let left_c = if cnt > 0 { lc.normalize_or_zero() } else { left_h };
+    let strength = (wsum.min(1.0) * agree).clamp(0.0, 1.0);
+    let mut out = Vec::new();
+    for (a, b) in [(0usize, 1usize), (2, 3)] {
+        let (ca, cb) = (&plan.chains[a], &plan.chains[b]);
+        let (hub, axis) = if ca.limb == Limb::Arm {
+            (plan.chest, left_c)
+        } else {
+            (plan.hips, left_h)
+        };
+        let ja = fits.hub_point(hub, ca.sensors[0], ca.places[0] == 1) * pos_sign;
+        let jb = fits.hub_point(hub, cb.sensors[0], cb.places[0] == 1) * pos_sign;
+        let diff = ja - jb;
+        let d = diff.dot(axis);
+        let cos = d.abs() / diff.length().max(1e-300);
+        let (left, right) = if d > 0.0 { (a, b) } else { (b, a) };
+        out.push(SideDecision {
+            left,
+            right,
+            margin: (cos * 1.5).min(1.0) * strength.sqrt(),
+        });
+    }
+    (out, left_h, notes)
+}
