@@ -19,7 +19,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use kokkaku_model::{FormatReader, ReadOptions, WriteOptions};
+use kokkaku_model::{FormatReader, LengthUnit, ReadOptions, WriteOptions};
 use kokkaku_synth::{FixtureKind, FixtureSpec, PRIMARY_DIALECT, axes_token, generate_fixture};
 
 /// Where the committed scenes live, relative to the project root.
@@ -115,7 +115,7 @@ fn render(
             truth.info.insert(
                 "written_unit".into(),
                 spec.unit
-                    .map_or_else(|| "dialect default".into(), |u| u.short_name()),
+                    .map_or_else(|| "dialect default".into(), LengthUnit::short_name),
             );
             truth.info.insert(
                 "written_axes".into(),
@@ -153,7 +153,7 @@ fn readme_row(spec: &FixtureSpec, take: &kokkaku_synth::Take, dialects: &[&str])
         "{} {}",
         spec.axes.map_or_else(|| "default".into(), axes_token),
         spec.unit
-            .map_or_else(|| "default".into(), |u| u.short_name())
+            .map_or_else(|| "default".into(), LengthUnit::short_name)
     );
     format!(
         "| `{}` | {what} | {} | {} @ {rate} Hz | {height} | {seed} | {written} | {} |",

@@ -347,7 +347,8 @@ pub fn catalogue() -> Vec<FixtureSpec> {
 
 /// Long takes for benchmarks (`cargo xtask fixtures --full`, written to `scratch/full/`):
 /// the paper's three data-set sizes (15 sensors × 4,576 frames, 13 × 2,702, 11 × 2,980),
-/// every motion at 3,000–5,000 frames, and the CMU clips at full length.
+/// every motion at 5,000 frames with artefacts, and the CMU clips at full length. Names end in
+/// the frame count (`kata_n15_shuffled_4576f`; `…_allf` for whole clips).
 pub fn full_catalogue() -> Vec<FixtureSpec> {
     use Part::{LeftForearm, LeftShin, LeftUpperArm, RightForearm, RightThigh};
     let mut v = Vec::new();
@@ -382,6 +383,14 @@ pub fn full_catalogue() -> Vec<FixtureSpec> {
         c.step = 1;
         c.frames = usize::MAX;
         v.push(FixtureSpec::cmu(c, None, None));
+    }
+    // The frame count ends each name, so a benchmark can pick the paper's sizes.
+    for f in &mut v {
+        let frames = match &f.kind {
+            FixtureKind::Synthetic(s) => s.frames.to_string(),
+            FixtureKind::Cmu(_) => "all".to_owned(),
+        };
+        f.stem = format!("{}_{frames}f", f.stem);
     }
     v
 }

@@ -1,0 +1,109 @@
+//! Real motion: the project's copies of the CMU clips parse, map onto our parts, and give
+//! takes whose truth is rigid and whose left and right are the performer's own.
+
+use std::path::PathBuf;
+
+use glam::DVec3;
+use kokkaku_model::Part;
+use kokkaku_synth::cmu::{self, CmuSpec};
+
+fn clip(name: &str) -> String {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/sources/cmu")
+        .join(format!("{name}.bvh"));
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+#[test]
+fn clips_parse_with_their_frame_counts_and_joint_names() {
+    for (name, frames) in [("131_01", 994), ("131_02", 1247), ("131_03", 1102)] {
+        let b = cmu::parse(&clip(name)).unwrap();
+        assert_eq!(b.frames.len(), frames, "{name}");
+        assert_eq!(b.joints.len(), 31, "{name}");
+        assert!((b.frame_time - 1.0 / 120.0).abs() < 1e-6);
+        let map = cmu::map_joints(&b).unwrap();
+        let name_of = |p: Part| b.joints[map[p.index()]].name.as_str();
+        assert_eq!(name_of(Part::Chest), "Chest2");
+        assert_eq!(name_of(Part::LeftUpperArm), "LeftShoulder");
+        assert_eq!(name_of(Part::LeftThigh), "LeftHip");
+        assert_eq!(name_of(Part::RightFoot), "RightAnkle");
+        assert_eq!(name_of(Part::RightHand), "RightWrist");
+    }
+}
+
+#[test]
+fn virtual_sensors_have_rigid_truth_and_a_human_size() {
+    for name in ["131_01", "131_02", "131_03"] {
+        let mut spec = CmuSpec::new(name, 7);
+        spec.shuffle = true;
+        spec.missing = vec![Part::LeftForearm, Part::RightShin];
+        let t = cmu::generate(&clip(name), &spec).unwrap();
+        let rec = &t.recording;
+        rec.check_invariants().unwrap();
+        assert_eq!(rec.sensors.len(), 13);
+        assert_eq!(rec.frame_count(), 240);
+        assert_eq!(rec.frame_rate, Some(60.0));
+        let mut parts = t.truth.parts.clone();
+        parts.sort();
+        assert_eq!(parts.len(), 13);
+        assert!(!parts.contains(&Part::LeftForearm));
+        for (s, st) in rec.sensors.iter().zip(&t.truth.sensors) {
+            // Every sensor carries at least its own joint; its distance to it never changes.
+            assert!(
+                st.joints_local
+                    .contains_key(kokkaku_synth::joint_name(st.part))
+            );
+            let o = s.orientations.as_ref().unwrap();
+            for (joint, local) in &st.joints_local {
+                for ((p, q), truth) in s.positions.iter().zip(o).zip(&t.truth.joints[joint]) {
+                    let carried = *p + *q * *local;
+                    assert!((carried - *truth).length() < 2e-3, "{name} {joint}");
+                }
+            }
+        }
+        let j = &t.truth.joints;
+        let stature = j["neck"][0].y - t.truth.floor_y;
+        assert!((1.2..1.8).contains(&stature), "{name}: neck at {stature} m");
+        let thigh = (j["left_hip"][0] - j["left_knee"][0]).length();
+        assert!((0.3..0.5).contains(&thigh), "{name}: thigh {thigh} m");
+        // In front of the transmitter (its +z), far enough for a flip to be a real jump.
+        assert!(j["hips"].iter().all(|p| p.z > 0.5));
+    }
+}
+
+#[test]
+fn the_walker_walks_forward_with_left_on_its_left() {
+    let t = cmu::generate(&clip("131_01"), &CmuSpec::new("131_01", 1)).unwrap();
+    let j = &t.truth.joints;
+    let n = j["hips"].len();
+    let mut agree = 0;
+    let mut moving = 0;
+    for f in 10..n {
+        let v = j["hips"][f] - j["hips"][f - 10];
+        let v = DVec3::new(v.x, 0.0, v.z);
+        if v.length() < 0.05 {
+            continue;
+        }
+        moving += 1;
+        // Right-handed, y up: left = up × forward, so forward = left × up.
+        let left = j["left_hip"][f] - j["right_hip"][f];
+        let forward = DVec3::new(left.x, 0.0, left.z).cross(DVec3::Y);
+        if forward.dot(v) > 0.0 {
+            agree += 1;
+        }
+    }
+    assert!(moving > 100, "{moving}");
+    // Pelvis rotation in the gait and the start and stop blur single frames; a mirrored
+    // take would agree in a small minority.
+    assert!(agree * 4 > moving * 3, "{agree} of {moving}");
+}
+
+#[test]
+fn a_clip_without_the_needed_joints_is_an_error() {
+    let text = clip("131_01").replace("JOINT Head", "JOINT Kopf");
+    let e = cmu::generate(&text, &CmuSpec::new("x", 1)).unwrap_err();
+    assert!(e.message.contains("head"), "{e}");
+    let mut spec = CmuSpec::new("x", 1);
+    spec.start = 5000;
+    assert!(cmu::generate(&clip("131_01"), &spec).is_err());
+}
