@@ -17,6 +17,7 @@ mod labeling;
 mod part;
 mod recording;
 mod registry;
+mod skeleton;
 mod summary;
 
 pub use error::{Location, ProbeError, ReadError, ReadErrorKind, WriteError};
@@ -28,6 +29,7 @@ pub use labeling::{Labeling, SensorLabel};
 pub use part::{Limb, Part, Side};
 pub use recording::{Recording, Sensor, SourceFrame, rate_from_period_text};
 pub use registry::{DuplicateFormatId, Registry};
+pub use skeleton::{SensorPose, Skeleton, SkeletonJoint};
 pub use summary::{RecordingSummary, SensorSummary};
 
 /// Re-exports used by [`register_format!`]; not part of the public API.
