@@ -19,7 +19,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use kokkaku_model::{FormatReader, LengthUnit, ReadOptions, WriteOptions};
+use kokkaku_model::{FormatReader, LengthUnit, ReadOptions, WriteError, WriteOptions};
 use kokkaku_synth::{FixtureKind, FixtureSpec, PRIMARY_DIALECT, axes_token, generate_fixture};
 
 /// Where the committed scenes live, relative to the project root.
@@ -86,22 +86,32 @@ fn render(
     let mut rows = Vec::new();
     for spec in specs {
         let take = generate_fixture(spec, &sources).map_err(anyhow::Error::msg)?;
-        let opts = WriteOptions {
-            unit: spec.unit,
-            axes: spec.axes,
-            ..WriteOptions::default()
-        };
         let mut dialects = Vec::new();
         for reader in &writers {
             let info = reader.info();
             if !(spec.everywhere || info.id == PRIMARY_DIALECT) {
                 continue;
             }
+            // A writer that cannot express the fixture's frame or unit (a device protocol that
+            // knows only inches) gets the take in its own convention, named accordingly; the
+            // primary dialect must take every variant.
+            let (written, bytes) = match write_one(*reader, spec, &take) {
+                Ok(bytes) => (spec.clone(), bytes),
+                Err(WriteError::Unsupported { .. })
+                    if info.id != PRIMARY_DIALECT
+                        && (spec.unit.is_some() || spec.axes.is_some()) =>
+                {
+                    let own = spec.in_dialect_convention();
+                    let bytes = write_one(*reader, &own, &take)
+                        .with_context(|| format!("writing {}/{}", info.id, own.stem))?;
+                    (own, bytes)
+                }
+                Err(e) => {
+                    return Err(e).with_context(|| format!("writing {}/{}", info.id, spec.stem));
+                }
+            };
             let ext = info.extensions.first().copied().unwrap_or("txt");
-            let name = format!("{}/{}.{ext}", info.id, spec.stem);
-            let bytes = reader
-                .write(&take.recording, &opts)
-                .with_context(|| format!("writing {name}"))?;
+            let name = format!("{}/{}.{ext}", info.id, written.stem);
             let back = reader
                 .read(&bytes, &name, &ReadOptions::default())
                 .map_err(|e| anyhow::anyhow!("{name} does not read back: {e}"))?;
@@ -111,22 +121,28 @@ fn render(
                 bail!("{name} reads back with a different shape");
             }
             let mut truth = take.truth.clone();
+            // Names as this dialect's reader gives them (a device protocol may only number
+            // its stations).
+            for (t, s) in truth.sensors.iter_mut().zip(&back.sensors) {
+                t.name.clone_from(&s.name);
+            }
             truth.info.insert("format".into(), info.id.into());
             truth.info.insert(
                 "written_unit".into(),
-                spec.unit
+                written
+                    .unit
                     .map_or_else(|| "dialect default".into(), LengthUnit::short_name),
             );
             truth.info.insert(
                 "written_axes".into(),
-                spec.axes.map_or_else(
+                written.axes.map_or_else(
                     || "dialect default".into(),
                     |a| format!("{} ({a})", axes_token(a)),
                 ),
             );
             files.insert(name, bytes);
             files.insert(
-                format!("{}/{}.truth.yaml", info.id, spec.stem),
+                format!("{}/{}.truth.yaml", info.id, written.stem),
                 truth.to_yaml().into_bytes(),
             );
             dialects.push(info.id);
@@ -137,6 +153,20 @@ fn render(
         files.insert("README.md".into(), readme(&rows).into_bytes());
     }
     Ok(files)
+}
+
+/// One take in one dialect, in the fixture's unit and axes.
+fn write_one(
+    reader: &dyn FormatReader,
+    spec: &FixtureSpec,
+    take: &kokkaku_synth::Take,
+) -> Result<Vec<u8>, WriteError> {
+    let opts = WriteOptions {
+        unit: spec.unit,
+        axes: spec.axes,
+        ..WriteOptions::default()
+    };
+    reader.write(&take.recording, &opts)
 }
 
 fn readme_row(spec: &FixtureSpec, take: &kokkaku_synth::Take, dialects: &[&str]) -> String {
@@ -318,10 +348,15 @@ mod tests {
             for reader in writers() {
                 let info = reader.info();
                 let ext = info.extensions.first().copied().unwrap_or("txt");
-                let name = format!("{}/{}.{ext}", info.id, spec.stem);
+                let path = |stem: &str| format!("{}/{stem}.{ext}", info.id);
+                let present = files.contains_key(&path(&spec.stem))
+                    || (info.id != PRIMARY_DIALECT
+                        && files.contains_key(&path(&spec.in_dialect_convention().stem)));
                 let expected = spec.everywhere || info.id == PRIMARY_DIALECT;
-                assert_eq!(files.contains_key(&name), expected, "{name}");
+                assert_eq!(present, expected, "{} {}", info.id, spec.stem);
             }
         }
+        let takes = files.keys().filter(|k| !k.ends_with(".truth.yaml")).count();
+        assert_eq!(takes * 2, files.len(), "every take has its truth file");
     }
 }

@@ -212,10 +212,18 @@ pub fn clean(
         counts: vec![CleaningCounts::default(); n],
         warnings: Vec::new(),
     };
+    let mut frozen = vec![false; n * len];
     for (i, s) in recording.sensors.iter().enumerate() {
-        let c = mask_dropouts(s, start, len, &mut take.valid[i * len..(i + 1) * len]);
+        let c = mask_dropouts(
+            s,
+            start,
+            len,
+            &mut take.valid[i * len..(i + 1) * len],
+            &mut frozen[i * len..(i + 1) * len],
+        );
         take.counts[i] = c;
     }
+    unfreeze_still_body(&mut take, &frozen);
     take.scale = body_scale(&take);
     let jump = 0.2 * take.scale;
     for i in 0..n {
@@ -223,7 +231,12 @@ pub fn clean(
             &take.valid[i * len..(i + 1) * len],
             &mut take.negate[i * len..(i + 1) * len],
         );
-        repair_flips(&recording.sensors[i].positions[start..start + len], valid, negate, jump);
+        repair_flips(
+            &recording.sensors[i].positions[start..start + len],
+            valid,
+            negate,
+            jump,
+        );
     }
     align_hemispheres(&mut take);
     for i in 0..n {
@@ -246,7 +259,13 @@ pub fn clean(
 }
 
 /// Marks reader-invalid, non-finite, zero and frozen samples invalid; returns the counts.
-fn mask_dropouts(s: &Sensor, start: usize, len: usize, valid: &mut [bool]) -> CleaningCounts {
+fn mask_dropouts(
+    s: &Sensor,
+    start: usize,
+    len: usize,
+    valid: &mut [bool],
+    frozen: &mut [bool],
+) -> CleaningCounts {
     let mut c = CleaningCounts::default();
     let pos = &s.positions[start..start + len];
     let ori = s.orientations.as_ref().map(|o| &o[start..start + len]);
@@ -273,6 +292,7 @@ fn mask_dropouts(s: &Sensor, start: usize, len: usize, valid: &mut [bool]) -> Cl
             // Keep comparing against the genuine sample, so the whole run goes.
             prev = Some(t);
             valid[t] = false;
+            frozen[t] = true;
             continue;
         } else {
             true
@@ -281,6 +301,24 @@ fn mask_dropouts(s: &Sensor, start: usize, len: usize, valid: &mut [bool]) -> Cl
         prev = Some(t);
     }
     c
+}
+
+/// Sensors that repeat exactly at the same frame, three or more at once, are a body held
+/// still in noise-free data, not dropouts (a tracker drops one sensor at a time, and real
+/// data always jitter): their samples are valid again.
+fn unfreeze_still_body(take: &mut CleanTake<'_>, frozen: &[bool]) {
+    let (n, len) = (take.sensors(), take.len);
+    for t in 0..len {
+        let count = (0..n).filter(|&i| frozen[i * len + t]).count();
+        if count >= 3 {
+            for i in 0..n {
+                if frozen[i * len + t] {
+                    take.valid[i * len + t] = true;
+                    take.counts[i].frozen -= 1;
+                }
+            }
+        }
+    }
 }
 
 /// Median distance of a valid sensor from the coordinate-wise median of the valid sensors,
@@ -418,8 +456,15 @@ fn mask_spikes(take: &mut CleanTake<'_>, i: usize) -> usize {
     if let Some(ori) = take.rec.sensors[i].orientations.as_ref() {
         // Orientation spikes: an angle jump out and back.
         let q = |t: usize| ori[take.start + t];
+        // |q₁·q₂| = cos(angle / 2): an angle over 0.6 rad is a dot under cos 0.3. Only then
+        // is the angle itself worth an acos.
+        let cos_min = 0.3f64.cos();
         for w in idx.windows(3) {
             let (a, b, c) = (q(w[0]), q(w[1]), q(w[2]));
+            let (c1, c2) = (a.dot(b).abs(), b.dot(c).abs());
+            if c1.max(c2) >= cos_min {
+                continue;
+            }
             let ang = |x: DQuat, y: DQuat| 2.0 * x.dot(y).abs().min(1.0).acos();
             let (d1, d2, d0) = (ang(a, b), ang(b, c), ang(a, c));
             let m = d1.min(d2);
@@ -443,11 +488,15 @@ mod tests {
 
     fn rec(frames: usize) -> Recording {
         let mut r = Recording::new(SourceFrame::canonical());
-        for k in 0..4 {
+        for k in 0..4i32 {
             let mut s = Sensor::new(format!("S{k}"), frames, true);
             for t in 0..frames {
                 let a = t as f64 * 0.01;
-                s.positions[t] = DVec3::new(1.0 + 0.1 * k as f64 + 0.01 * a.sin(), 0.5 * k as f64, 0.3 + a.cos() * 0.01);
+                s.positions[t] = DVec3::new(
+                    1.0 + 0.1 * f64::from(k) + 0.01 * a.sin(),
+                    0.5 * f64::from(k),
+                    0.3 + a.cos() * 0.01,
+                );
                 s.orientations.as_mut().unwrap()[t] = DQuat::from_rotation_y(a);
             }
             r.sensors.push(s);
@@ -460,9 +509,11 @@ mod tests {
         let mut r = rec(50);
         r.sensors[0].positions[10] = DVec3::ZERO;
         r.sensors[1].positions[20] = r.sensors[1].positions[19];
-        r.sensors[1].orientations.as_mut().unwrap()[20] = r.sensors[1].orientations.as_ref().unwrap()[19];
+        r.sensors[1].orientations.as_mut().unwrap()[20] =
+            r.sensors[1].orientations.as_ref().unwrap()[19];
         r.sensors[1].positions[21] = r.sensors[1].positions[19];
-        r.sensors[1].orientations.as_mut().unwrap()[21] = r.sensors[1].orientations.as_ref().unwrap()[19];
+        r.sensors[1].orientations.as_mut().unwrap()[21] =
+            r.sensors[1].orientations.as_ref().unwrap()[19];
         r.sensors[2].positions[30].x = f64::NAN;
         let c = clean(&r, None, Handedness::Right);
         assert_eq!(c.counts[0].zero_records, 1);
@@ -482,7 +533,13 @@ mod tests {
         let c = clean(&r, None, Handedness::Right);
         assert_eq!(c.counts[2].flips_repaired, 15);
         for t in 0..60 {
-            assert!((c.position(2, t) - r.sensors[2].positions[if t < 25 || t >= 40 { t } else { 0 }]).x.abs() < 0.1);
+            assert!(
+                (c.position(2, t)
+                    - r.sensors[2].positions[if (25..40).contains(&t) { 0 } else { t }])
+                .x
+                .abs()
+                    < 0.1
+            );
         }
     }
 

@@ -193,8 +193,33 @@ fn for_samples(parent: &Sensor, child: &Sensor, frames: &[usize], mut f: impl Fn
     }
 }
 
-/// The bone fit from relative samples.
+/// The bone fit from relative samples. The fit runs in units of the samples' RMS distance,
+/// so that its regularisation and stopping rules do not depend on the length unit.
 pub(crate) fn bone_from_samples(samples: &[RelSample]) -> BoneFit {
+    let n = samples.len();
+    let scale =
+        (samples.iter().map(|s| s.e.length_squared()).sum::<f64>() / n.max(1) as f64).sqrt();
+    if !(scale > 0.0 && scale.is_finite()) {
+        return bone_unit(samples);
+    }
+    let scaled: Vec<RelSample> = samples
+        .iter()
+        .map(|s| RelSample {
+            q: s.q,
+            e: s.e / scale,
+        })
+        .collect();
+    let b = bone_unit(&scaled);
+    BoneFit {
+        parent_offset: b.parent_offset * scale,
+        child_offset: b.child_offset * scale,
+        length: b.length * scale,
+        rms: b.rms * scale,
+        frames: b.frames,
+    }
+}
+
+fn bone_unit(samples: &[RelSample]) -> BoneFit {
     let n = samples.len();
     let fail = BoneFit {
         parent_offset: DVec3::ZERO,
@@ -330,9 +355,17 @@ mod tests {
                 let pp = DVec3::new(0.1 * a.cos(), 1.0, 0.0);
                 // Joint 1 at offset j1 on P; middle bone rotates; joint 2 at its end.
                 let j1 = rp * DVec3::new(0.0, -0.1, 0.05) + pp;
-                let rm = rp * DMat3::from_quat(DQuat::from_rotation_x(0.8 * (1.3 * a).sin()) * DQuat::from_rotation_z(0.5 * (0.7 * a).cos()));
+                let rm = rp
+                    * DMat3::from_quat(
+                        DQuat::from_rotation_x(0.8 * (1.3 * a).sin())
+                            * DQuat::from_rotation_z(0.5 * (0.7 * a).cos()),
+                    );
                 let j2 = j1 + rm * DVec3::new(0.0, -0.3, 0.0);
-                let rc = rm * DMat3::from_quat(DQuat::from_rotation_x(0.9 * (0.9 * a).sin().abs()) * DQuat::from_rotation_y(0.6 * (1.1 * a).sin()));
+                let rc = rm
+                    * DMat3::from_quat(
+                        DQuat::from_rotation_x(0.9 * (0.9 * a).sin().abs())
+                            * DQuat::from_rotation_y(0.6 * (1.1 * a).sin()),
+                    );
                 let pc = j2 - rc * DVec3::new(0.02, -0.15, 0.03);
                 RelSample::new(rp, pp, rc, pc)
             })
@@ -349,6 +382,9 @@ mod tests {
         for x in &s {
             acc.add(x);
         }
-        assert!(acc.finish().rms > 0.02, "a two-joint pair does not fit one joint");
+        assert!(
+            acc.finish().rms > 0.02,
+            "a two-joint pair does not fit one joint"
+        );
     }
 }

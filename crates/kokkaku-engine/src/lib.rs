@@ -14,8 +14,8 @@
 //!    and every warning, the cleaning counts, and (on request) a per-step trace.
 
 pub mod clean;
-mod linalg;
 pub mod jointfit;
+mod linalg;
 mod paper;
 mod robust;
 pub mod stats;

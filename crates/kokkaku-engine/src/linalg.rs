@@ -50,6 +50,8 @@ pub(crate) fn solve_spd(a: &[f64], b: &[f64], n: usize, ridge: f64) -> Option<Ve
 
 /// Eigenvalues (descending) and unit eigenvectors of a symmetric 3×3 matrix, by cyclic
 /// Jacobi rotations.
+// Indexing rows and columns by number follows the textbook form of the rotation.
+#[allow(clippy::needless_range_loop)]
 pub(crate) fn sym_eigen3(m: DMat3) -> ([f64; 3], [DVec3; 3]) {
     let mut a = m.to_cols_array_2d();
     let mut v = DMat3::IDENTITY.to_cols_array_2d();

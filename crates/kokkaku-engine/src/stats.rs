@@ -105,7 +105,11 @@ pub fn pair_stats(take: &CleanTake<'_>) -> PairTable {
             let s = PairStats {
                 count,
                 mean: if count > 0 { mean } else { f64::NAN },
-                var: if count > 0 { m2 / count as f64 } else { f64::NAN },
+                var: if count > 0 {
+                    m2 / count as f64
+                } else {
+                    f64::NAN
+                },
                 median: med,
                 mad,
             };

@@ -24,6 +24,8 @@ pub struct UpDecision {
     pub margin: f64,
     /// View frames where the body is upright along `axis`.
     pub upright: Vec<usize>,
+    /// Votes and floor spread per candidate axis, for the trace.
+    pub note: String,
     /// The whole take must be point-reflected (`-y` won against the declared `+y`, or the
     /// body is upside down along a forced axis).
     pub reflect: bool,
@@ -41,7 +43,8 @@ pub fn decide_up(
         .iter()
         .filter(|&&t| take.valid(head, t) && take.valid(feet[0], t) && take.valid(feet[1], t))
         .filter_map(|&t| {
-            let v = take.position(head, t) - 0.5 * (take.position(feet[0], t) + take.position(feet[1], t));
+            let v = take.position(head, t)
+                - 0.5 * (take.position(feet[0], t) + take.position(feet[1], t));
             (v.length() > 1e-9).then(|| (t, v.normalize()))
         })
         .collect();
@@ -63,6 +66,7 @@ pub fn decide_up(
             axis,
             margin: (up.abs_diff(down)) as f64 / total,
             upright,
+            note: format!("forced {a}: {up} frames upright, {down} upside down"),
             reflect,
         };
     }
@@ -76,18 +80,46 @@ pub fn decide_up(
             .then((y.2 == plus_y).cmp(&(x.2 == plus_y)))
             .then(x.1.total_cmp(&y.1))
     });
-    let (mut best, mut second) = (ranked[0], ranked[1]);
-    // A close vote (a take that lies down half the time): the floor decides.
-    if second.0 * 10 >= best.0 * 7 && second.1 < best.1 && second.2 != best.2.flipped() {
-        std::mem::swap(&mut best, &mut second);
-    }
+    // Of the axes a good share of frames stand upright along, the floor decides: along the
+    // true up the lowest sensor stays at the floor whether the performer stands, sits or lies,
+    // along any other axis it wanders with the body. A take that lies down most of the time
+    // outvotes its upright start, but not its floor.
+    let contenders: Vec<(usize, f64, SignedAxis)> = ranked
+        .iter()
+        .copied()
+        .filter(|r| r.0 as f64 >= 0.2 * total)
+        .collect();
+    let (best, second) = if contenders.len() >= 2 {
+        let mut c = contenders.clone();
+        c.sort_by(|x, y| x.1.total_cmp(&y.1).then(y.0.cmp(&x.0)));
+        // A floor that is not clearly steadier leaves the vote to decide.
+        if c[0].1 < 0.6 * c[1].1 {
+            (c[0], c[1])
+        } else {
+            (ranked[0], ranked[1])
+        }
+    } else {
+        (ranked[0], ranked[1])
+    };
     let margin = if best.0 == 0 {
         0.0
     } else {
-        (best.0 as f64 - second.0 as f64).max(0.0) / best.0 as f64
+        (1.0 - second.0 as f64 / best.0.max(1) as f64)
+            .clamp(0.0, 1.0)
+            .max(if second.1 > 0.0 {
+                (1.0 - best.1 / second.1).clamp(0.0, 1.0)
+            } else {
+                0.0
+            })
     };
     let reflect = best.2 == plus_y.flipped();
+    let note = ranked
+        .iter()
+        .map(|(v, f, a)| format!("{a}: {v} votes, floor {f:.3}"))
+        .collect::<Vec<_>>()
+        .join("; ");
     UpDecision {
+        note,
         axis: if reflect { plus_y } else { best.2 },
         margin,
         upright: upright(best.2),
@@ -99,8 +131,10 @@ pub fn decide_up(
 /// height along `a` over the frames: small for the true up (the floor).
 fn floor_spread(take: &CleanTake<'_>, frames: &[usize], a: SignedAxis) -> f64 {
     let u = a.unit();
+    let n = take.sensors();
     let mut lows: Vec<f64> = frames
         .iter()
+        .filter(|&&t| (0..n).filter(|&i| take.valid(i, t)).count() * 10 >= n * 8)
         .filter_map(|&t| {
             (0..take.sensors())
                 .filter(|&i| take.valid(i, t))

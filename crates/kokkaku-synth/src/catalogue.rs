@@ -102,15 +102,10 @@ fn stem_of(
     parts.join("_")
 }
 
-impl FixtureSpec {
-    /// A synthetic fixture, named from its spec.
-    pub fn synthetic(
-        spec: TakeSpec,
-        unit: Option<LengthUnit>,
-        axes: Option<AxisConvention>,
-        everywhere: bool,
-    ) -> Self {
-        let stem = stem_of(
+/// The name of a fixture of this kind written in this unit and these axes.
+fn name(kind: &FixtureKind, unit: Option<LengthUnit>, axes: Option<AxisConvention>) -> String {
+    match kind {
+        FixtureKind::Synthetic(spec) => stem_of(
             spec.motion.slug(),
             spec.present().len(),
             spec.shuffle,
@@ -121,19 +116,8 @@ impl FixtureSpec {
             spec.rate_hz,
             unit,
             axes,
-        );
-        FixtureSpec {
-            stem,
-            kind: FixtureKind::Synthetic(spec),
-            unit,
-            axes,
-            everywhere,
-        }
-    }
-
-    /// A CMU fixture, named from its spec (`cmu-131-01_n15_shuffled`).
-    pub fn cmu(spec: CmuSpec, unit: Option<LengthUnit>, axes: Option<AxisConvention>) -> Self {
-        let stem = stem_of(
+        ),
+        FixtureKind::Cmu(spec) => stem_of(
             &format!("cmu-{}", spec.clip.replace('_', "-")),
             15 - spec.missing.len(),
             spec.shuffle,
@@ -144,13 +128,50 @@ impl FixtureSpec {
             spec.rate_hz(),
             unit,
             axes,
-        );
+        ),
+    }
+}
+
+impl FixtureSpec {
+    /// A synthetic fixture, named from its spec.
+    pub fn synthetic(
+        spec: TakeSpec,
+        unit: Option<LengthUnit>,
+        axes: Option<AxisConvention>,
+        everywhere: bool,
+    ) -> Self {
+        let kind = FixtureKind::Synthetic(spec);
         FixtureSpec {
-            stem,
-            kind: FixtureKind::Cmu(spec),
+            stem: name(&kind, unit, axes),
+            kind,
+            unit,
+            axes,
+            everywhere,
+        }
+    }
+
+    /// A CMU fixture, named from its spec (`cmu-131-01_n15_shuffled`).
+    pub fn cmu(spec: CmuSpec, unit: Option<LengthUnit>, axes: Option<AxisConvention>) -> Self {
+        let kind = FixtureKind::Cmu(spec);
+        FixtureSpec {
+            stem: name(&kind, unit, axes),
+            kind,
             unit,
             axes,
             everywhere: false,
+        }
+    }
+
+    /// The same fixture written in the dialect's own unit and axes, renamed to match: for a
+    /// dialect whose writer cannot express the fixture's frame (a device protocol that only
+    /// knows inches, say).
+    #[must_use]
+    pub fn in_dialect_convention(&self) -> FixtureSpec {
+        FixtureSpec {
+            stem: name(&self.kind, None, None),
+            unit: None,
+            axes: None,
+            ..self.clone()
         }
     }
 }
@@ -201,6 +222,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     use LengthUnit::{Centimetres, Inches, Metres};
     use Part::{
         LeftForearm, LeftShin, LeftThigh, LeftUpperArm, RightForearm, RightShin, RightThigh,
+        RightUpperArm,
     };
     let z_down = Some(AxisConvention::TRACKER_Z_DOWN);
     let mut v = Vec::new();
@@ -208,7 +230,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     // The paper's three data-set shapes, shuffled: also written in every dialect.
     let mut s = take(&var(Motion::BonOdori, 101, 1.58, 60.0, 240));
     s.shuffle = true;
-    s.missing = vec![LeftForearm, RightShin];
+    s.missing = vec![LeftForearm, RightUpperArm, LeftThigh, RightShin];
     v.push(FixtureSpec::synthetic(s, None, None, true));
 
     let mut s = take(&var(Motion::Kata, 102, 1.78, 60.0, 240));
@@ -404,7 +426,9 @@ mod tests {
         let c = catalogue();
         let mut stems: Vec<&str> = c.iter().map(|f| f.stem.as_str()).collect();
         assert!(
-            stems.contains(&"bon-odori_n13_shuffled_no-left-forearm_no-right-shin"),
+            stems.contains(
+                &"bon-odori_n11_shuffled_no-right-upper-arm_no-left-forearm_no-left-thigh_no-right-shin"
+            ),
             "{stems:#?}"
         );
         assert!(stems.contains(&"kata_n15_shuffled_z-down_in"));
@@ -459,6 +483,12 @@ mod tests {
             if let FixtureKind::Synthetic(s) = &f.kind {
                 assert!((1.45..=1.90).contains(&s.height_m), "{}", f.stem);
                 assert!(s.missing.iter().all(|p| p.may_be_missing()), "{}", f.stem);
+                // Never both segments of one limb.
+                for p in &s.missing {
+                    let (limb, place) = p.limb().unwrap();
+                    let other = Part::limb_part(p.side().unwrap(), limb, 1 - place).unwrap();
+                    assert!(!s.missing.contains(&other), "{}", f.stem);
+                }
                 let n = s.present().len();
                 assert!((11..=15).contains(&n), "{}", f.stem);
                 assert!(s.frames <= 5000);

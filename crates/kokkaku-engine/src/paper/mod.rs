@@ -76,7 +76,11 @@ impl PaperState {
 
     /// The neighbours of sensor `i`, sorted by index.
     pub(crate) fn neighbours(&self, i: usize) -> Vec<usize> {
-        let mut v: Vec<usize> = self.g.neighbors(Self::node(i)).map(NodeIndex::index).collect();
+        let mut v: Vec<usize> = self
+            .g
+            .neighbors(Self::node(i))
+            .map(NodeIndex::index)
+            .collect();
         v.sort_unstable();
         v.dedup();
         v
@@ -106,6 +110,9 @@ impl PaperState {
 
 /// The outcome of one step: a note for the trace, or the reason the steps stop here.
 pub(crate) type StepResult = Result<String, String>;
+
+/// One step of the pipeline.
+type Step = fn(&mut PaperState) -> StepResult;
 
 /// Runs the nine steps.
 pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
@@ -148,7 +155,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         warnings: Vec::new(),
     };
     let mut trace = Vec::new();
-    let all: [(&str, fn(&mut PaperState) -> StepResult); 10] = [
+    let all: [(&str, Step); 10] = [
         ("s1_prune", steps::s1_prune::run),
         ("s2_head", steps::s2_head::run),
         ("s3_chest", steps::s3_chest::run),
@@ -161,10 +168,10 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         ("s8_arms", steps::s8_arms::run),
     ];
     let mut stopped = false;
-    for (name, f) in all.into_iter().chain(std::iter::once((
-        "s9_legs",
-        steps::s9_legs::run as fn(&mut PaperState) -> StepResult,
-    ))) {
+    for (name, f) in all
+        .into_iter()
+        .chain(std::iter::once(("s9_legs", steps::s9_legs::run as Step)))
+    {
         match f(&mut st) {
             Ok(note) => trace.push(st.trace(name, note)),
             Err(why) => {
@@ -177,7 +184,11 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         }
     }
     let _ = stopped;
-    let confidence = st.parts.iter().map(|p| if p.is_some() { 1.0 } else { 0.0 }).collect();
+    let confidence = st
+        .parts
+        .iter()
+        .map(|p| if p.is_some() { 1.0 } else { 0.0 })
+        .collect();
     MethodResult {
         parts: st.parts,
         confidence,

@@ -18,18 +18,26 @@ pub(crate) const LOW: f64 = 0.5;
 /// Confidence of each sensor's label under `best`.
 pub(crate) fn per_sensor(plans: &[Plan], n: usize, best: &Plan, side: [f64; 2]) -> Vec<f64> {
     let roles = best.roles(n);
-    let other_roles: Vec<(f64, Vec<(u8, usize, usize)>)> =
+    let other_roles: Vec<(f64, Vec<super::plan::Role>)> =
         plans.iter().skip(1).map(|p| (p.cost, p.roles(n))).collect();
     let fallback_gap = plans.last().map_or(f64::INFINITY, |p| p.cost - best.cost);
     let scale = best.cost.max(1e-12);
     (0..n)
         .map(|s| {
-            let gap = other_roles
-                .iter()
-                .find(|(_, r)| r[s] != roles[s])
-                .map_or(if plans.len() > 1 { fallback_gap } else { f64::INFINITY }, |(c, _)| c - best.cost);
+            let gap = other_roles.iter().find(|(_, r)| r[s] != roles[s]).map_or(
+                if plans.len() > 1 {
+                    fallback_gap
+                } else {
+                    f64::INFINITY
+                },
+                |(c, _)| c - best.cost,
+            );
             let r = (gap / scale).max(0.0);
-            let topo = if r.is_infinite() { 1.0 } else { r / (r + HALF_GAP) };
+            let topo = if r.is_infinite() {
+                1.0
+            } else {
+                r / (r + HALF_GAP)
+            };
             let side_m = match roles[s].0 {
                 3 => side[0],
                 4 => side[1],

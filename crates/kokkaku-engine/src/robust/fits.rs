@@ -181,7 +181,10 @@ impl FitTable {
                 .iter()
                 .zip(self.joint_costs())
                 .map(|(b, j)| {
-                    (b.rms + GEOMETRY * (b.parent_offset.length() + b.child_offset.length())).min(j)
+                    (b.rms
+                        + GEOMETRY
+                            * (b.parent_offset.length() + b.child_offset.length() + b.length))
+                        .min(j)
                 })
                 .collect(),
             None => self.joint_costs(),

@@ -27,9 +27,12 @@ use fits::{FitTable, Samples};
 use plan::Plan;
 
 /// Frames sampled for the fits.
-pub(crate) const FIT_FRAMES: usize = 240;
+pub(crate) const FIT_FRAMES: usize = 160;
 /// Fewest valid sampled frames for a labelling worth the name.
 const MIN_FRAMES: usize = 30;
+/// A plan whose edges fit this much better than the typical pair (mean edge residual over
+/// the median residual) is clean enough that high-passing cannot help.
+const DRIFT_CHECK: f64 = 0.15;
 /// Plans kept for the margins.
 const KEEP_PLANS: usize = 6;
 
@@ -45,6 +48,9 @@ pub(crate) fn undecided(n: usize, warnings: Vec<String>, trace: Vec<TraceStep>) 
     }
 }
 
+// One linear pipeline, step after step, each a few lines with its warning; splitting it
+// would only thread the same dozen values through helper signatures.
+#[allow(clippy::too_many_lines)]
 pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     let n = take.sensors();
     let mut warnings = Vec::new();
@@ -89,7 +95,11 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         / take.frames().max(1) as f64)
         .round()
         .max(2.0) as usize;
-    if let Some(best) = result.plans.first() {
+    let plain_q = result
+        .plans
+        .first()
+        .map_or(f64::INFINITY, |b| quality(b, &joint, n));
+    if let Some(best) = result.plans.first().filter(|_| plain_q > DRIFT_CHECK) {
         let hp = used_samples.high_passed(window);
         let hp_fits = FitTable::new(&hp, bones);
         let hp_result = plan::search(n, &hp_fits.joint_costs(), &hp_fits.skip_costs(), KEEP_PLANS);
@@ -109,13 +119,15 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         }
     }
     if !result.exhaustive {
-        warnings.push("robust: plan search budget ran out; the best plan found may not be the best".into());
+        warnings.push(
+            "robust: plan search budget ran out; the best plan found may not be the best".into(),
+        );
     }
     let Some(best) = result.plans.first().cloned() else {
         warnings.push("robust: no body plan fits; every sensor left undecided".into());
         return undecided(n, warnings, trace);
     };
-    let roles_note = format!("best plan cost {:.4}", best.cost);
+    let roles_note = format!("best plan cost {:.4} (fit quality {plain_q:.3})", best.cost);
     let mut parts = vec![None; n];
     parts[best.hips] = Some(Part::Hips);
     parts[best.chest] = Some(Part::Chest);
@@ -151,7 +163,11 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     let pos_sign = if up.reflect { -1.0 } else { 1.0 };
     let (sides, _left, notes) = sides::decide(&used_samples, &used_fits, &best, pos_sign);
     warnings.extend(notes.into_iter().map(|s| format!("robust: {s}")));
-    apply_sides(&best, &sides.iter().map(|s| (s.left, s.right)).collect::<Vec<_>>(), &mut parts);
+    apply_sides(
+        &best,
+        &sides.iter().map(|s| (s.left, s.right)).collect::<Vec<_>>(),
+        &mut parts,
+    );
     trace.push(step(
         "sides",
         &parts,
@@ -164,7 +180,12 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     let side_margin = [sides[0].margin, sides[1].margin];
     let confidence = confidence::per_sensor(&result.plans, n, &best, side_margin);
     confidence::warn_low(&parts, &confidence, take, &mut warnings);
-    trace.push(step("up", &parts, best.edges(), format!("up {} (margin {:.2})", up.axis, up.margin)));
+    trace.push(step(
+        "up",
+        &parts,
+        best.edges(),
+        format!("up {} (margin {:.2}); {}", up.axis, up.margin, up.note),
+    ));
     MethodResult {
         parts,
         confidence,
@@ -214,12 +235,32 @@ pub(crate) fn debug(rec: &kokkaku_model::Recording, truth: &[Part]) -> String {
     let present = |p: Part| truth.contains(&p);
     let mut true_cost = 0.0;
     for (c, &pc) in truth.iter().enumerate() {
-        let Some(pp) = pc.parent_among(present) else { continue };
+        let Some(pp) = pc.parent_among(present) else {
+            continue;
+        };
         let p = truth.iter().position(|&x| x == pp).unwrap_or(0);
         let direct = pc.full_parent() == Some(pp);
         let cost = if direct { j[p * n + c] } else { k[p * n + c] };
+        let raw = fits.joint[p * n + c].rms;
+        let mut raws: Vec<(f64, usize)> = (0..n)
+            .filter(|&u| u != c)
+            .map(|u| (fits.joint[u * n + c].rms, u))
+            .collect();
+        raws.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let _ = writeln!(
+            out,
+            "   raw {raw:.5}; raw cheapest {}",
+            raws.iter()
+                .take(3)
+                .map(|(v, u)| format!("{}:{v:.5}", truth[*u].name()))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
         true_cost += cost;
-        let mut others: Vec<(f64, usize)> = (0..n).filter(|&u| u != c).map(|u| (j[u * n + c].min(k[u * n + c]), u)).collect();
+        let mut others: Vec<(f64, usize)> = (0..n)
+            .filter(|&u| u != c)
+            .map(|u| (j[u * n + c].min(k[u * n + c]), u))
+            .collect();
         others.sort_by(|a, b| a.0.total_cmp(&b.0));
         let _ = writeln!(
             out,
@@ -228,9 +269,18 @@ pub(crate) fn debug(rec: &kokkaku_model::Recording, truth: &[Part]) -> String {
             pp.name(),
             if direct { "J" } else { "S" },
             cost,
-            others.iter().take(3).map(|(v, u)| format!("{}:{v:.4}", truth[*u].name())).collect::<Vec<_>>().join(" ")
+            others
+                .iter()
+                .take(3)
+                .map(|(v, u)| format!("{}:{v:.4}", truth[*u].name()))
+                .collect::<Vec<_>>()
+                .join(" ")
         );
     }
-    let _ = writeln!(out, "true plan cost {true_cost:.4}, scale {:.3}", take.scale());
+    let _ = writeln!(
+        out,
+        "true plan cost {true_cost:.4}, scale {:.3}",
+        take.scale()
+    );
     out
 }

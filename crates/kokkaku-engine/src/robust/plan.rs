@@ -26,6 +26,9 @@ pub(crate) struct Chain {
     pub(crate) places: Vec<usize>,
 }
 
+/// A sensor's role in a plan, left and right aside: (kind, place, end sensor of its chain).
+pub(crate) type Role = (u8, usize, usize);
+
 /// A complete body plan.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Plan {
@@ -39,7 +42,7 @@ pub(crate) struct Plan {
 
 impl Plan {
     /// A role key per sensor, independent of left and right: (kind, place, end sensor).
-    pub(crate) fn roles(&self, n: usize) -> Vec<(u8, usize, usize)> {
+    pub(crate) fn roles(&self, n: usize) -> Vec<Role> {
         let mut r = vec![(255, 0, usize::MAX); n];
         r[self.hips] = (0, 0, 0);
         r[self.chest] = (1, 0, 0);
@@ -58,7 +61,11 @@ impl Plan {
     pub(crate) fn edges(&self) -> Vec<(usize, usize)> {
         let mut e = vec![(self.hips, self.chest), (self.chest, self.head)];
         for c in &self.chains {
-            let hub = if c.limb == Limb::Arm { self.chest } else { self.hips };
+            let hub = if c.limb == Limb::Arm {
+                self.chest
+            } else {
+                self.hips
+            };
             let mut prev = hub;
             for &s in &c.sensors {
                 e.push((prev, s));
@@ -75,6 +82,8 @@ struct Cand {
     /// Cost of the chain's edges less its sensors' cheapest parent edges.
     excess: f64,
     /// Up to three sensors; `len` of them used.
+    /// The sensors as a bit set.
+    mask: u32,
     s: [usize; 3],
     places: [usize; 3],
     len: usize,
@@ -94,6 +103,13 @@ struct Search<'a> {
     budget: u64,
     /// A cutoff set from outside (iterative widening), on top of the kept plans' own.
     limit: f64,
+    /// Per sensor, the parents it may have (bit sets): its cheapest few by joint cost, and by
+    /// skip cost. The true parent is almost always among them; the rest cannot make a
+    /// competitive plan and only slow the search.
+    allow_j: Vec<u32>,
+    allow_k: Vec<u32>,
+    /// Chain candidates per hub, built on first use.
+    cands: Vec<Option<std::rc::Rc<Vec<Cand>>>>,
 }
 
 impl Search<'_> {
@@ -131,71 +147,56 @@ impl Search<'_> {
         self.best.truncate(self.keep);
     }
 
-    /// Chain candidates from `hub` among the unused sensors, cheapest first, whose excess over
-    /// their sensors' cheapest parent edges stays below `slack` (others cannot beat the
-    /// cutoff), with the end sensor greater than `min_end`.
-    fn chains(
-        &self,
-        hub: usize,
-        used: u32,
-        kinds: (bool, bool),
-        min_end: Option<usize>,
-        slack: f64,
-    ) -> Vec<Cand> {
-        let (allow_long, allow_short) = kinds;
-        let free: Vec<usize> = (0..self.n).filter(|&v| used & (1 << v) == 0).collect();
+    /// Every chain candidate from `hub`, sorted by excess (cost over its sensors' cheapest
+    /// parent edges), built once per hub and filtered during the search.
+    fn candidates(&mut self, hub: usize) -> std::rc::Rc<Vec<Cand>> {
+        if let Some(c) = &self.cands[hub] {
+            return c.clone();
+        }
+        let n = self.n;
         let mut out = Vec::new();
-        let end_ok = |e: usize| min_end.is_none_or(|m| e > m);
         let ex = |cost: f64, v: usize| cost - self.min_in[v];
-        for &u in &free {
+        let short = self.short > 0;
+        let (aj, ak) = (&self.allow_j, &self.allow_k);
+        let pj = |p: usize, c: usize| aj[c] & (1 << p) != 0;
+        let pk = |p: usize, c: usize| ak[c] & (1 << p) != 0;
+        for u in (0..n).filter(|&u| u != hub && (pj(hub, u) || pk(hub, u))) {
             let xu_joint = ex(self.j(hub, u), u);
             let xu_skip = ex(self.k(hub, u), u);
-            if xu_joint.min(xu_skip) >= slack {
-                continue;
-            }
-            for &w in &free {
-                if w == u {
-                    continue;
-                }
-                if allow_short && end_ok(w) {
+            for w in (0..n).filter(|&w| w != hub && w != u && (pj(u, w) || pk(u, w))) {
+                if short && (pj(hub, u) && pk(u, w) || pk(hub, u) && pj(u, w)) {
                     // u proximal with the middle missing after it, or u the middle with the
                     // proximal missing; both readings are plans (the second for margins).
                     let prox = xu_joint + ex(self.k(u, w), w);
                     let mid = xu_skip + ex(self.j(u, w), w);
                     for (excess, place) in [(prox, 0), (mid, 1)] {
-                        if excess < slack {
-                            out.push(Cand {
-                                excess,
-                                s: [u, w, 0],
-                                places: [place, 2, 0],
-                                len: 2,
-                            });
-                        }
+                        out.push(Cand {
+                            excess,
+                            mask: (1 << u) | (1 << w),
+                            s: [u, w, 0],
+                            places: [place, 2, 0],
+                            len: 2,
+                        });
                     }
                 }
-                if allow_long {
+                if self.short < 4 && pj(hub, u) && pj(u, w) {
                     let base = xu_joint + ex(self.j(u, w), w);
-                    if base >= slack {
-                        continue;
-                    }
-                    for &x in &free {
-                        if x != u && x != w && end_ok(x) {
-                            let excess = base + ex(self.j(w, x), x);
-                            if excess < slack {
-                                out.push(Cand {
-                                    excess,
-                                    s: [u, w, x],
-                                    places: [0, 1, 2],
-                                    len: 3,
-                                });
-                            }
-                        }
+                    for x in (0..n).filter(|&x| x != hub && x != u && x != w && pj(w, x)) {
+                        out.push(Cand {
+                            excess: base + ex(self.j(w, x), x),
+                            mask: (1 << u) | (1 << w) | (1 << x),
+                            s: [u, w, x],
+                            places: [0, 1, 2],
+                            len: 3,
+                        });
                     }
                 }
             }
         }
         out.sort_by(|a, b| a.excess.total_cmp(&b.excess).then(a.s.cmp(&b.s)));
-        out
+        let rc = std::rc::Rc::new(out);
+        self.cands[hub] = Some(rc.clone());
+        rc
     }
 
     fn run(&mut self) {
@@ -203,7 +204,7 @@ impl Search<'_> {
         let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
         for h in 0..n {
             for c in 0..n {
-                if h != c {
+                if h != c && self.allow_j[c] & (1 << h) != 0 {
                     pairs.push((self.j(h, c), h, c));
                 }
             }
@@ -216,7 +217,7 @@ impl Search<'_> {
                 continue;
             }
             let mut heads: Vec<(f64, usize)> = (0..n)
-                .filter(|&e| used & (1 << e) == 0)
+                .filter(|&e| used & (1 << e) == 0 && self.allow_j[e] & (1 << c) != 0)
                 .map(|e| (self.j(c, e), e))
                 .collect();
             heads.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -235,7 +236,15 @@ impl Search<'_> {
     }
 
     /// Places the remaining chains: arms (from the chest) first, then legs (from the hips).
-    fn limbs(&mut self, h: usize, c: usize, e: usize, used: u32, cost: f64, chains: &mut Vec<(Limb, Cand)>) {
+    fn limbs(
+        &mut self,
+        h: usize,
+        c: usize,
+        e: usize,
+        used: u32,
+        cost: f64,
+        chains: &mut Vec<(Limb, Cand)>,
+    ) {
         self.nodes += 1;
         if self.nodes > self.budget {
             return;
@@ -261,7 +270,11 @@ impl Search<'_> {
             }
             return;
         }
-        let (limb, hub) = if placed < 2 { (Limb::Arm, c) } else { (Limb::Leg, h) };
+        let (limb, hub) = if placed < 2 {
+            (Limb::Arm, c)
+        } else {
+            (Limb::Leg, h)
+        };
         let shorts_used = chains.iter().filter(|(_, k)| k.len == 2).count();
         let shorts_left = self.short - shorts_used;
         let chains_left = 4 - placed;
@@ -274,20 +287,28 @@ impl Search<'_> {
             None
         };
         let bound = self.bound(used);
-        let slack = self.cutoff() - cost - bound;
-        for cand in self.chains(hub, used, (allow_long, allow_short), min_end, slack) {
-            let mut u = used;
-            let mut chain_cost = cand.excess;
-            for &s in &cand.s[..cand.len] {
-                u |= 1 << s;
-                chain_cost += self.min_in[s];
-            }
-            let ncost = cost + chain_cost;
+        let cands = self.candidates(hub);
+        for cand in cands.iter() {
             if cost + bound + cand.excess >= self.cutoff() {
                 // Sorted by excess: nothing later can beat the cutoff either.
                 break;
             }
-            chains.push((limb, cand));
+            let long = cand.len == 3;
+            if cand.mask & used != 0
+                || (long && !allow_long)
+                || (!long && !allow_short)
+                || min_end.is_some_and(|m| cand.s[cand.len - 1] <= m)
+            {
+                continue;
+            }
+            let u = used | cand.mask;
+            let chain_cost = cand.excess
+                + cand.s[..cand.len]
+                    .iter()
+                    .map(|&s| self.min_in[s])
+                    .sum::<f64>();
+            let ncost = cost + chain_cost;
+            chains.push((limb, *cand));
             self.limbs(h, c, e, u, ncost, chains);
             chains.pop();
             if self.nodes > self.budget {
@@ -295,6 +316,20 @@ impl Search<'_> {
             }
         }
     }
+}
+
+/// Parents considered per sensor.
+const PARENTS: usize = 5;
+
+/// Per sensor, the `m` cheapest parents under `cost` as a bit set.
+fn allowed(n: usize, cost: &[f64], m: usize) -> Vec<u32> {
+    (0..n)
+        .map(|v| {
+            let mut p: Vec<usize> = (0..n).filter(|&u| u != v).collect();
+            p.sort_by(|&a, &b| cost[a * n + v].total_cmp(&cost[b * n + v]).then(a.cmp(&b)));
+            p.iter().take(m).fold(0u32, |acc, &u| acc | (1 << u))
+        })
+        .collect()
 }
 
 /// The result of a plan search.
@@ -312,7 +347,13 @@ pub(crate) fn search(n: usize, joint: &[f64], skip: &[f64], keep: usize) -> Plan
         .map(|v| {
             (0..n)
                 .filter(|&u| u != v)
-                .map(|u| joint[u * n + v].min(if n < 15 { skip[u * n + v] } else { f64::INFINITY }))
+                .map(|u| {
+                    joint[u * n + v].min(if n < 15 {
+                        skip[u * n + v]
+                    } else {
+                        f64::INFINITY
+                    })
+                })
                 .fold(f64::INFINITY, f64::min)
         })
         .collect();
@@ -327,6 +368,13 @@ pub(crate) fn search(n: usize, joint: &[f64], skip: &[f64], keep: usize) -> Plan
         nodes: 0,
         budget: 400_000,
         limit: f64::INFINITY,
+        cands: vec![None; n],
+        allow_j: allowed(n, joint, PARENTS),
+        allow_k: if n < 15 {
+            allowed(n, skip, PARENTS)
+        } else {
+            vec![0; n]
+        },
     };
     // Iterative widening: search under a cutoff just above the lower bound of any plan, and
     // widen it until enough plans are found. Each pass prunes hard; the first plans a wide
@@ -407,7 +455,12 @@ mod tests {
     fn missing_segments_take_skip_edges() {
         let parts: Vec<Part> = Part::ALL
             .into_iter()
-            .filter(|p| !matches!(p, Part::LeftForearm | Part::RightUpperArm | Part::LeftShin | Part::RightThigh))
+            .filter(|p| {
+                !matches!(
+                    p,
+                    Part::LeftForearm | Part::RightUpperArm | Part::LeftShin | Part::RightThigh
+                )
+            })
             .collect();
         check(&parts);
     }

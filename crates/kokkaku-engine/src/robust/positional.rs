@@ -54,7 +54,12 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     parts[best.hips] = Some(Part::Hips);
     parts[best.chest] = Some(Part::Chest);
     parts[best.head] = Some(Part::Head);
-    let mut trace = vec![step("plan_search", &parts, best.edges(), format!("best plan cost {:.4}", best.cost))];
+    let mut trace = vec![step(
+        "plan_search",
+        &parts,
+        best.edges(),
+        format!("best plan cost {:.4}", best.cost),
+    )];
     let feet = [
         *best.chains[2].sensors.last().unwrap_or(&0),
         *best.chains[3].sensors.last().unwrap_or(&0),
@@ -66,15 +71,26 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     let frames = spread(&(0..take.frames()).collect::<Vec<_>>(), 600);
     let up = decide_up(take, best.head, feet, &frames, forced);
     if up.reflect {
-        warnings.push("hemisphere: the body is upside down along the declared up; positions point-reflected".into());
+        warnings.push(
+            "hemisphere: the body is upside down along the declared up; positions point-reflected"
+                .into(),
+        );
     }
     if forced.is_none() && up.axis != SignedAxis::new(Axis::Y, false) {
-        warnings.push(format!("up axis: the data say {} is up, not the declared +y", up.axis));
+        warnings.push(format!(
+            "up axis: the data say {} is up, not the declared +y",
+            up.axis
+        ));
     }
     let sign = if up.reflect { -1.0 } else { 1.0 };
     let (pairs, margins) = vote_sides(take, &best, up.axis.unit(), sign, &frames);
     apply_sides(&best, &pairs, &mut parts);
-    trace.push(step("sides", &parts, best.edges(), format!("margins {margins:?}")));
+    trace.push(step(
+        "sides",
+        &parts,
+        best.edges(),
+        format!("margins {margins:?}"),
+    ));
     let conf = confidence::per_sensor(&result.plans, n, &best, margins);
     confidence::warn_low(&parts, &conf, take, &mut warnings);
     MethodResult {
@@ -98,7 +114,11 @@ fn vote_sides(
     frames: &[usize],
 ) -> (Vec<(usize, usize)>, [f64; 2]) {
     let flat = |v: DVec3| v - up * v.dot(up);
-    let ends: Vec<usize> = plan.chains.iter().filter_map(|c| c.sensors.last().copied()).collect();
+    let ends: Vec<usize> = plan
+        .chains
+        .iter()
+        .filter_map(|c| c.sensors.last().copied())
+        .collect();
     let mut out = Vec::new();
     let mut margins = [0.0; 2];
     for (k, (a, b)) in [(0usize, 1usize), (2, 3)].into_iter().enumerate() {
@@ -113,7 +133,11 @@ fn vote_sides(
                 continue;
             }
             let hips = take.position(plan.hips, t) * sign;
-            let fwd = flat(ends.iter().map(|&e| take.position(e, t) * sign - hips).sum::<DVec3>());
+            let fwd = flat(
+                ends.iter()
+                    .map(|&e| take.position(e, t) * sign - hips)
+                    .sum::<DVec3>(),
+            );
             let left = up.cross(fwd);
             let mean = |c: usize| {
                 let s = &plan.chains[c].sensors;

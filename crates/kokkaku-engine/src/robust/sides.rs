@@ -62,7 +62,11 @@ fn rot_vec(m: DMat3) -> DVec3 {
 }
 
 fn hinge(s: &Samples, fits: &FitTable, plan: &Plan, chain: &Chain) -> Hinge {
-    let hub = if chain.limb == Limb::Arm { plan.chest } else { plan.hips };
+    let hub = if chain.limb == Limb::Arm {
+        plan.chest
+    } else {
+        plan.hips
+    };
     let (p, d, end) = hinge_pair(chain, hub);
     let first_skip = chain.places[0] == 1;
     let hub_pt = fits.hub_point(hub, chain.sensors[0], first_skip);
@@ -103,7 +107,11 @@ fn hinge(s: &Samples, fits: &FitTable, plan: &Plan, chain: &Chain) -> Hinge {
     }
     let corr = sxy.abs() / (sxx * syy).sqrt().max(1e-300);
     // How much of the relative rotation is about one axis (a hinge: all of it).
-    let planar = if vals[0] > 0.0 { (vals[0] - vals[1]) / vals[0] } else { 0.0 };
+    let planar = if vals[0] > 0.0 {
+        (vals[0] - vals[1]) / vals[0]
+    } else {
+        0.0
+    };
     // Carry the flexion axis into the hips' frame in every valid frame and average.
     let (mut sum, mut c) = (DVec3::ZERO, 0usize);
     for k in 0..s.len() {
@@ -136,7 +144,11 @@ pub(crate) fn decide(
     pos_sign: f64,
 ) -> (Vec<SideDecision>, DVec3, Vec<String>) {
     let mut notes = Vec::new();
-    let hinges: Vec<Hinge> = plan.chains.iter().map(|c| hinge(s, fits, plan, c)).collect();
+    let hinges: Vec<Hinge> = plan
+        .chains
+        .iter()
+        .map(|c| hinge(s, fits, plan, c))
+        .collect();
     let mut total = DVec3::ZERO;
     for h in &hinges {
         total += h.left_in_hips * h.weight;
@@ -144,7 +156,11 @@ pub(crate) fn decide(
     let left_h = total.normalize_or_zero();
     // Agreement of the limbs with the combined axis, weighted.
     let wsum: f64 = hinges.iter().map(|h| h.weight).sum();
-    let agree = if wsum > 0.0 { total.length() / wsum } else { 0.0 };
+    let agree = if wsum > 0.0 {
+        total.length() / wsum
+    } else {
+        0.0
+    };
     for (k, h) in hinges.iter().enumerate() {
         if h.weight > 0.0 && h.left_in_hips.dot(left_h) < 0.0 {
             notes.push(format!(
@@ -160,7 +176,11 @@ pub(crate) fn decide(
             cnt += 1;
         }
     }
-    let left_c = if cnt > 0 { lc.normalize_or_zero() } else { left_h };
+    let left_c = if cnt > 0 {
+        lc.normalize_or_zero()
+    } else {
+        left_h
+    };
     let strength = (wsum.min(1.0) * agree).clamp(0.0, 1.0);
     let mut out = Vec::new();
     for (a, b) in [(0usize, 1usize), (2, 3)] {

@@ -10,9 +10,24 @@ use crate::stats::{PairStats, PairTable};
 /// v = 9. The graph holds an edge for every pair given.
 pub(crate) fn state(h: &[f64], pairs: &[(usize, usize, f64, f64)]) -> PaperState {
     let n = h.len();
-    let mut cells = vec![PairStats { count: 10, mean: 9.0, var: 9.0, median: 9.0, mad: 0.0 }; n * n];
+    let mut cells = vec![
+        PairStats {
+            count: 10,
+            mean: 9.0,
+            var: 9.0,
+            median: 9.0,
+            mad: 0.0
+        };
+        n * n
+    ];
     for &(i, j, m, v) in pairs {
-        let s = PairStats { count: 10, mean: m, var: v, median: m, mad: 0.0 };
+        let s = PairStats {
+            count: 10,
+            mean: m,
+            var: v,
+            median: m,
+            mad: 0.0,
+        };
         cells[i * n + j] = s;
         cells[j * n + i] = s;
     }

@@ -31,7 +31,10 @@ pub(crate) fn run(st: &mut PaperState) -> StepResult {
             }
         }
     }
-    Ok(format!("V = {mean_v:.3e}; kept {kept} of {} edges", vs.len()))
+    Ok(format!(
+        "V = {mean_v:.3e}; kept {kept} of {} edges",
+        vs.len()
+    ))
 }
 
 #[cfg(test)]
@@ -41,7 +44,11 @@ mod tests {
     #[test]
     fn edges_with_more_than_mean_variance_go() {
         // Variances 1, 1, 4 (pair 1–2): mean 2, so only 1–2 goes.
-        let mut st = state(&[0.0, 1.0, 2.0], &[(0, 1, 1.0, 1.0), (0, 2, 1.0, 1.0), (1, 2, 1.0, 4.0)]);
+        let mut st = state(
+            &[0.0, 1.0, 2.0],
+            &[(0, 1, 1.0, 1.0), (0, 2, 1.0, 1.0), (1, 2, 1.0, 4.0)],
+        );
+        st.g.clear_edges();
         super::run(&mut st).unwrap();
         assert!(st.has_edge(0, 1) && st.has_edge(0, 2) && !st.has_edge(1, 2));
     }

@@ -15,7 +15,10 @@ pub(crate) fn run(st: &mut PaperState) -> StepResult {
         .ok_or("no sensor is ever valid with the head")?;
     st.chest = Some(chest);
     st.set(chest, Part::Chest);
-    Ok(format!("chest: sensor {chest} (m = {:.3})", st.m(head, chest)))
+    Ok(format!(
+        "chest: sensor {chest} (m = {:.3})",
+        st.m(head, chest)
+    ))
 }
 
 #[cfg(test)]

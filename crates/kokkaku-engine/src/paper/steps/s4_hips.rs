@@ -14,13 +14,19 @@ pub(crate) fn run(st: &mut PaperState) -> StepResult {
     let by_m = |st: &PaperState, v: &mut Vec<usize>| {
         v.sort_by(|&a, &b| st.m(chest, a).total_cmp(&st.m(chest, b)).then(a.cmp(&b)));
     };
-    let mut surviving: Vec<usize> = st.neighbours(chest).into_iter().filter(|&j| j != head).collect();
+    let mut surviving: Vec<usize> = st
+        .neighbours(chest)
+        .into_iter()
+        .filter(|&j| j != head)
+        .collect();
     by_m(st, &mut surviving);
     let mut keep: Vec<usize> = surviving.iter().copied().take(3).collect();
     let mut note = String::new();
     if keep.len() < 3 {
         let mut rest: Vec<usize> = (0..st.n())
-            .filter(|&j| j != chest && j != head && !keep.contains(&j) && st.m(chest, j).is_finite())
+            .filter(|&j| {
+                j != chest && j != head && !keep.contains(&j) && st.m(chest, j).is_finite()
+            })
             .collect();
         by_m(st, &mut rest);
         let added = 3 - keep.len();
@@ -43,7 +49,9 @@ pub(crate) fn run(st: &mut PaperState) -> StepResult {
         .ok_or("the chest has no other neighbour")?;
     st.hips = Some(hips);
     st.set(hips, Part::Hips);
-    Ok(format!("chest keeps {keep:?} and the head; hips: sensor {hips}{note}"))
+    Ok(format!(
+        "chest keeps {keep:?} and the head; hips: sensor {hips}{note}"
+    ))
 }
 
 #[cfg(test)]
@@ -55,7 +63,13 @@ mod tests {
         // 0 head, 1 chest; 2, 3 arms (m 0.2, 0.25); 4 hips (m 0.3, lowest); 5 far (m 0.6).
         let mut st = state(
             &[1.7, 1.4, 1.2, 1.2, 1.0, 0.9],
-            &[(1, 2, 0.2, 0.0), (1, 3, 0.25, 0.0), (1, 4, 0.3, 0.0), (1, 5, 0.6, 0.0), (0, 1, 0.2, 9.0)],
+            &[
+                (1, 2, 0.2, 0.0),
+                (1, 3, 0.25, 0.0),
+                (1, 4, 0.3, 0.0),
+                (1, 5, 0.6, 0.0),
+                (0, 1, 0.2, 9.0),
+            ],
         );
         st.g.clear_edges();
         for (a, b) in [(1, 2), (1, 3), (1, 4), (1, 5)] {

@@ -13,7 +13,11 @@ use super::super::{PaperState, StepResult};
 
 pub(crate) fn hips_edges(st: &mut PaperState) -> StepResult {
     let (chest, hips) = (st.chest.ok_or("no chest")?, st.hips.ok_or("no hips")?);
-    let mut others: Vec<usize> = st.neighbours(hips).into_iter().filter(|&j| j != chest).collect();
+    let mut others: Vec<usize> = st
+        .neighbours(hips)
+        .into_iter()
+        .filter(|&j| j != chest)
+        .collect();
     others.sort_by(|&a, &b| st.m(hips, a).total_cmp(&st.m(hips, b)).then(a.cmp(&b)));
     let keep: Vec<usize> = others.iter().copied().take(2).collect();
     for &j in &others[keep.len()..] {
@@ -52,6 +56,8 @@ pub(crate) fn cross_edges(st: &mut PaperState) -> StepResult {
     Ok(format!("{removed} cross edge(s) deleted"))
 }
 
+// Every step has the same signature, so that the pipeline can run them in a list.
+#[allow(clippy::unnecessary_wraps)]
 pub(crate) fn triangles(st: &mut PaperState) -> StepResult {
     let mut removed = 0;
     loop {
@@ -62,7 +68,9 @@ pub(crate) fn triangles(st: &mut PaperState) -> StepResult {
             let in_triangle = st.neighbours(b).iter().any(|c| na.contains(c));
             if in_triangle {
                 let m = st.m(a, b);
-                if worst.is_none_or(|(wm, wa, wb)| m > wm || (m == wm && (a, b) < (wa, wb))) {
+                if worst.is_none_or(|(wm, wa, wb)| {
+                    m > wm || (m.total_cmp(&wm).is_eq() && (a, b) < (wa, wb))
+                }) {
                     worst = Some((m, a, b));
                 }
             }
@@ -84,7 +92,15 @@ mod tests {
 
     #[test]
     fn the_longest_edge_of_a_triangle_goes() {
-        let mut st = state(&[0.0; 4], &[(0, 1, 1.0, 0.0), (1, 2, 1.0, 0.0), (0, 2, 1.5, 0.0), (2, 3, 1.0, 0.0)]);
+        let mut st = state(
+            &[0.0; 4],
+            &[
+                (0, 1, 1.0, 0.0),
+                (1, 2, 1.0, 0.0),
+                (0, 2, 1.5, 0.0),
+                (2, 3, 1.0, 0.0),
+            ],
+        );
         super::triangles(&mut st).unwrap();
         assert!(!st.has_edge(0, 2));
         assert_eq!(st.edges().len(), 3);
@@ -95,7 +111,13 @@ mod tests {
         // 0 hips (h 1.0); 1, 2 knees (h 0.5); 3, 4 feet (h 0.1); knees joined left–right.
         let mut st = state(
             &[1.0, 0.5, 0.5, 0.1, 0.1],
-            &[(0, 1, 0.5, 0.0), (0, 2, 0.5, 0.0), (1, 2, 0.2, 0.0), (1, 3, 0.4, 0.0), (2, 4, 0.4, 0.0)],
+            &[
+                (0, 1, 0.5, 0.0),
+                (0, 2, 0.5, 0.0),
+                (1, 2, 0.2, 0.0),
+                (1, 3, 0.4, 0.0),
+                (2, 4, 0.4, 0.0),
+            ],
         );
         st.hips = Some(0);
         super::cross_edges(&mut st).unwrap();
@@ -107,7 +129,12 @@ mod tests {
     fn the_hips_keep_the_chest_and_two_legs() {
         let mut st = state(
             &[1.4, 1.0, 0.5, 0.5, 0.9],
-            &[(0, 1, 0.45, 0.0), (1, 2, 0.3, 0.0), (1, 3, 0.3, 0.0), (1, 4, 0.35, 0.0)],
+            &[
+                (0, 1, 0.45, 0.0),
+                (1, 2, 0.3, 0.0),
+                (1, 3, 0.3, 0.0),
+                (1, 4, 0.35, 0.0),
+            ],
         );
         st.chest = Some(0);
         st.hips = Some(1);

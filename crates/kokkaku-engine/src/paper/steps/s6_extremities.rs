@@ -8,9 +8,14 @@ use super::super::{PaperState, StepResult};
 
 pub(crate) fn run(st: &mut PaperState) -> StepResult {
     let head = st.head.ok_or("no head")?;
-    let mut leaves: Vec<usize> = (0..st.n()).filter(|&i| i != head && st.degree(i) == 1).collect();
+    let mut leaves: Vec<usize> = (0..st.n())
+        .filter(|&i| i != head && st.degree(i) == 1)
+        .collect();
     if leaves.len() != 4 {
-        return Err(format!("{} nodes of degree 1 besides the head, not 4: {leaves:?}", leaves.len()));
+        return Err(format!(
+            "{} nodes of degree 1 besides the head, not 4: {leaves:?}",
+            leaves.len()
+        ));
     }
     leaves.sort_by(|&a, &b| st.h[b].total_cmp(&st.h[a]).then(a.cmp(&b)));
     st.hands = leaves[..2].to_vec();
@@ -27,7 +32,13 @@ mod tests {
         // A star around 0 (chest) with head 1 and leaves 2..6.
         let mut st = state(
             &[1.4, 1.7, 1.0, 0.9, 0.1, 0.2],
-            &[(0, 1, 1.0, 0.0), (0, 2, 1.0, 0.0), (0, 3, 1.0, 0.0), (0, 4, 1.0, 0.0), (0, 5, 1.0, 0.0)],
+            &[
+                (0, 1, 1.0, 0.0),
+                (0, 2, 1.0, 0.0),
+                (0, 3, 1.0, 0.0),
+                (0, 4, 1.0, 0.0),
+                (0, 5, 1.0, 0.0),
+            ],
         );
         st.head = Some(1);
         super::run(&mut st).unwrap();

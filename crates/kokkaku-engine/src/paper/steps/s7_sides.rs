@@ -27,7 +27,9 @@ pub(crate) fn run(st: &mut PaperState) -> StepResult {
         let part = |side| Part::limb_part(side, limb, 2).ok_or("no such part");
         st.set(left, part(Side::Left)?);
         st.set(right, part(Side::Right)?);
-        note.push(format!("{limb:?}: left {left}, right {right} (c = {c:.3e})"));
+        note.push(format!(
+            "{limb:?}: left {left}, right {right} (c = {c:.3e})"
+        ));
     }
     Ok(note.join("; "))
 }

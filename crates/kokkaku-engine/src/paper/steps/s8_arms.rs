@@ -24,20 +24,25 @@ pub(crate) fn chains(st: &mut PaperState, hub: usize, ends: &[usize], limb: Limb
         };
         let part = |place| Part::limb_part(side, limb, place);
         let Some(path) = shortest_path(st, hub, end) else {
-            st.warnings.push(format!("paper: no path from sensor {hub} to sensor {end}"));
+            st.warnings
+                .push(format!("paper: no path from sensor {hub} to sensor {end}"));
             continue;
         };
         let inner = &path[1..path.len() - 1];
         match *inner {
             [a, b] => {
-                let (near, far) = if st.m(hub, a) <= st.m(hub, b) { (a, b) } else { (b, a) };
+                let (near, far) = if st.m(hub, a) <= st.m(hub, b) {
+                    (a, b)
+                } else {
+                    (b, a)
+                };
                 if let (Some(p0), Some(p1)) = (part(0), part(1)) {
                     st.set(near, p0);
                     st.set(far, p1);
                 }
             }
             [a] => {
-                let place = if st.m(a, hub) < st.m(a, end) { 0 } else { 1 };
+                let place = usize::from(st.m(a, hub) >= st.m(a, end));
                 if let Some(p) = part(place) {
                     st.set(a, p);
                 }
@@ -89,7 +94,15 @@ mod tests {
 
     #[test]
     fn a_two_node_arm_splits_by_distance_from_the_chest() {
-        let mut st = state(&[1.4, 1.3, 1.1, 1.0], &[(0, 1, 0.2, 0.0), (1, 2, 0.3, 0.0), (2, 3, 0.25, 0.0), (0, 2, 0.45, 9.0)]);
+        let mut st = state(
+            &[1.4, 1.3, 1.1, 1.0],
+            &[
+                (0, 1, 0.2, 0.0),
+                (1, 2, 0.3, 0.0),
+                (2, 3, 0.25, 0.0),
+                (0, 2, 0.45, 9.0),
+            ],
+        );
         st.g.clear_edges();
         for (a, b) in [(0, 1), (1, 2), (2, 3)] {
             st.add_edge(a, b);

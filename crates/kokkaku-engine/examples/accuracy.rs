@@ -1,0 +1,29 @@
+//! Prints the accuracy table, paper method against the default, per catalogue fixture:
+//! `cargo run --release -p kokkaku-engine --example accuracy`.
+#![allow(clippy::print_stdout)]
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use kokkaku_engine::Method;
+
+fn main() {
+    println!("| fixture | sensors | paper | robust |");
+    println!("|---|---|---|---|");
+    let (mut tp, mut tr, mut tn) = (0, 0, 0);
+    for c in common::cases() {
+        let t = std::time::Instant::now();
+        let (p, n) = common::score(&c.recording, &c.truth, Method::Paper);
+        let (r, _) = common::score(&c.recording, &c.truth, Method::Robust);
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        println!("| {} | {n} | {p}/{n} | {r}/{n} | {ms:.0} ms", c.name);
+        tp += p;
+        tr += r;
+        tn += n;
+    }
+    println!(
+        "| all | {tn} | {:.1} % | {:.1} % |",
+        100.0 * tp as f64 / tn as f64,
+        100.0 * tr as f64 / tn as f64
+    );
+}
