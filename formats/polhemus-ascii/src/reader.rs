@@ -1,0 +1,425 @@
+//! [`PolhemusAsciiReader`]: FASTRAK / ISOTRAK / 3SPACE ASCII records to a [`Recording`] in the
+//! canonical frame.
+
+use std::borrow::Cow;
+
+use glam::DVec3;
+use kokkaku_model::{
+    AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
+    ReadOptions, Recording, SourceFrame, WriteError, WriteOptions,
+};
+use nom::Finish;
+
+use crate::error::{ID, RecordError};
+use crate::items::{list_text, parse_list};
+use crate::parse::{Layout, detect_layout, record_header, station_number, status_record};
+use crate::track::{Sample, TrackLimit, Tracks, orientation_to_canonical};
+
+/// The Polhemus FASTRAK / ISOTRAK / 3SPACE ASCII reader and writer.
+pub struct PolhemusAsciiReader;
+
+static INFO: FormatInfo = FormatInfo {
+    id: ID,
+    name: "Polhemus FASTRAK / ISOTRAK ASCII",
+    description: "Polhemus FASTRAK, ISOTRAK and 3SPACE ASCII records: `0`, station, error byte, fixed-width numbers, CR LF",
+    extensions: &["txt", "fst"],
+    orientations: true,
+};
+
+impl FormatReader for PolhemusAsciiReader {
+    fn info(&self) -> &'static FormatInfo {
+        &INFO
+    }
+
+    fn sniff(&self, head: &[u8]) -> Option<Confidence> {
+        crate::sniff::sniff(head)
+    }
+
+    fn read(&self, input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
+        read(input, origin, opts)
+    }
+
+    fn has_writer(&self) -> bool {
+        true
+    }
+
+    fn write(&self, recording: &Recording, opts: &WriteOptions) -> Result<Vec<u8>, WriteError> {
+        crate::writer::write(recording, opts)
+    }
+}
+
+/// A reader option that could not be used.
+fn bad_option(origin: &str, message: String) -> ReadError {
+    ReadError::file(ReadErrorKind::Unsupported, ID, origin, message)
+        .with_help("see the reader options in formats/polhemus-ascii/README.md")
+}
+
+/// The `units` option.
+pub(crate) fn units_option(value: &str) -> Option<LengthUnit> {
+    match value.trim().to_ascii_lowercase().as_str() {
+        "in" | "inch" | "inches" => Some(LengthUnit::Inches),
+        "cm" | "centimetre" | "centimetres" | "centimeter" | "centimeters" => {
+            Some(LengthUnit::Centimetres)
+        }
+        _ => None,
+    }
+}
+
+/// The first damaged record, and how many there were.
+struct Damage {
+    count: usize,
+    first: Option<ReadError>,
+}
+
+#[allow(
+    clippy::too_many_lines,
+    reason = "one pass over the lines, with the damage policy inline; splitting it scatters the state"
+)]
+fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
+    if input.iter().all(u8::is_ascii_whitespace) {
+        return Err(ReadError::file(
+            ReadErrorKind::Empty,
+            ID,
+            origin,
+            "expected at least one record (`0`, station, error byte, numbers), found an empty file",
+        ));
+    }
+    let text: Cow<'_, str> = match std::str::from_utf8(input) {
+        Ok(t) => Cow::Borrowed(t),
+        Err(e) if opts.strict => {
+            let at = e.valid_up_to();
+            let prefix = std::str::from_utf8(&input[..at]).unwrap_or("");
+            return Err(ReadError::text(
+                ReadErrorKind::Syntax,
+                ID,
+                origin,
+                prefix,
+                at,
+                0,
+                format!(
+                    "byte 0x{:02x} is not text; expected an ASCII record",
+                    input[at]
+                ),
+            ));
+        }
+        // Line noise: the damaged records fail to parse below and are skipped and counted.
+        Err(_) => String::from_utf8_lossy(input),
+    };
+    let text: &str = &text;
+    let list = match opts.params.get("list") {
+        Some(l) => Some(
+            parse_list(l)
+                .and_then(|l| Layout::from_list(&l))
+                .map_err(|m| bad_option(origin, format!("reader option list={l}: {m}")))?,
+        ),
+        None => None,
+    };
+    let units = match opts.params.get("units") {
+        Some(u) => Some(units_option(u).ok_or_else(|| {
+            bad_option(
+                origin,
+                format!("reader option units={u}: expected `in` or `cm`"),
+            )
+        })?),
+        None => None,
+    };
+
+    let mut tracks = Tracks::new(opts.max_sensors, opts.max_frames);
+    let mut layouts: [Option<Layout>; 16] = Default::default();
+    let mut status_units: Option<LengthUnit> = None;
+    let mut damage = Damage {
+        count: 0,
+        first: None,
+    };
+    let mut records = 0usize;
+    let mut flagged = 0usize;
+    let mut offset = 0;
+    let bytes = text.as_bytes();
+    let hurt = |damage: &mut Damage, e: ReadError| -> Result<(), ReadError> {
+        if opts.strict {
+            return Err(e);
+        }
+        damage.count += 1;
+        damage.first.get_or_insert(e);
+        Ok(())
+    };
+    while offset < bytes.len() {
+        let end = memchr_newline(&bytes[offset..]).map_or(bytes.len(), |i| offset + i);
+        let line = &bytes[offset..end];
+        let line = line.strip_suffix(b"\r").unwrap_or(line);
+        let start = offset;
+        offset = end + 1;
+        if line.iter().all(|b| *b == b' ' || *b == b'\t') {
+            continue;
+        }
+        if line[0] == b'2' {
+            match status_record(line).finish() {
+                Ok((_, (_, code))) => {
+                    status_units = Some(if code & 2 == 0 {
+                        LengthUnit::Inches
+                    } else {
+                        LengthUnit::Centimetres
+                    });
+                }
+                Err(_) if line.get(2).is_some_and(u8::is_ascii_alphabetic) => {
+                    // Another command response: kept out of the samples.
+                }
+                Err(_) => hurt(
+                    &mut damage,
+                    located(
+                        text,
+                        origin,
+                        start,
+                        line,
+                        line,
+                        "a status record `2`, station, `S`, configuration code",
+                    ),
+                )?,
+            }
+            continue;
+        }
+        let (body, (station, error)) = match record_header(line).finish() {
+            Ok(x) => x,
+            Err(e) => {
+                hurt(&mut damage, syntax(text, origin, start, line, &e))?;
+                continue;
+            }
+        };
+        let number = station_number(station).unwrap_or(1);
+        let slot = &mut layouts[usize::from(number)];
+        let layout = match (slot.as_ref(), list.as_ref()) {
+            (Some(l), _) | (None, Some(l)) => l,
+            (None, None) => {
+                if let Some(l) = detect_layout(body) {
+                    slot.insert(l)
+                } else {
+                    let e = located(
+                        text,
+                        origin,
+                        start,
+                        line,
+                        body,
+                        "numbers of a known output list (position, then Euler angles, quaternion or direction cosines)",
+                    )
+                    .with_help("name the output list with `--reader-opt list=2,4,1`");
+                    hurt(&mut damage, e)?;
+                    continue;
+                }
+            }
+        };
+        let needed = layout.width().saturating_sub(layout_slack(layout));
+        if body.len() < needed {
+            let at = start + line.len();
+            let e = ReadError::text(
+                ReadErrorKind::Truncated,
+                ID,
+                origin,
+                text,
+                at,
+                0,
+                format!(
+                    "record ends after {} of {} bytes; expected the rest of output list {}",
+                    body.len() + 3,
+                    needed + 3,
+                    list_text(&layout.items)
+                ),
+            );
+            hurt(&mut damage, e)?;
+            continue;
+        }
+        let values = match layout.body(body).finish() {
+            Ok((_, v)) => v,
+            Err(e) => {
+                hurt(&mut damage, syntax(text, origin, start, line, &e))?;
+                continue;
+            }
+        };
+        records += 1;
+        let valid = error == b' ' && values.sane;
+        flagged += usize::from(error != b' ');
+        let sample = Sample {
+            station: number,
+            position: values.position,
+            orientation: values.orientation.map(orientation_to_canonical),
+            status: error,
+            valid,
+        };
+        if let Err(limit) = tracks.push(&sample) {
+            return Err(limit_error(origin, limit, opts));
+        }
+    }
+    if records == 0 {
+        return Err(damage.first.unwrap_or_else(|| {
+            ReadError::file(
+                ReadErrorKind::Empty,
+                ID,
+                origin,
+                "expected at least one record, found none",
+            )
+        }));
+    }
+
+    let mut notes = Vec::new();
+    let (unit, declared) = if let Some(u) = units {
+        notes.push(format!("units {} from the reader option", u.short_name()));
+        (u, false)
+    } else if let Some(u) = status_units {
+        notes.push(format!("units {} from the status record", u.short_name()));
+        (u, true)
+    } else {
+        let (u, why) = plausible_unit(tracks.valid_positions());
+        notes.push(why);
+        (u, false)
+    };
+    if damage.count > 0 {
+        let first = damage
+            .first
+            .map(|e| e.location.to_string())
+            .unwrap_or_default();
+        notes.push(format!(
+            "skipped {} damaged record(s), the first at {first}",
+            damage.count
+        ));
+    }
+    if flagged > 0 {
+        notes.push(format!(
+            "{flagged} record(s) carry an error byte: kept as invalid samples"
+        ));
+    }
+    for (n, l) in layouts.iter().enumerate() {
+        if let Some(l) = l {
+            notes.push(format!(
+                "station {n}: output list {} (detected)",
+                list_text(&l.items)
+            ));
+        }
+    }
+    let mut recording = Recording::new(SourceFrame {
+        unit,
+        axes: AxisConvention::TRACKER_Z_DOWN,
+        declared,
+        description: "x forward, y right, z down (Polhemus source frame)".into(),
+    });
+    if let Some(r) = opts.params.get("rate") {
+        recording.frame_rate = Some(
+            r.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|r| r.is_finite() && *r > 0.0)
+                .ok_or_else(|| {
+                    bad_option(origin, format!("reader option rate={r}: expected hertz"))
+                })?,
+        );
+    }
+    recording.sensors = tracks.finish(unit);
+    recording.reader_notes = notes;
+    Ok(recording)
+}
+
+/// Bytes a log may trim off a record's end: trailing space items and the last extended
+/// number's blank.
+fn layout_slack(layout: &Layout) -> usize {
+    let spaces = layout
+        .items
+        .iter()
+        .rev()
+        .take_while(|i| matches!(i.item, crate::items::Item::Space))
+        .count();
+    let blank = layout.items[..layout.items.len() - spaces]
+        .last()
+        .is_some_and(|i| i.extended && i.item.values() > 0);
+    spaces + usize::from(blank)
+}
+
+/// The next LF in `b`.
+fn memchr_newline(b: &[u8]) -> Option<usize> {
+    b.iter().position(|c| *c == b'\n')
+}
+
+/// The reader limit that was hit.
+fn limit_error(origin: &str, limit: TrackLimit, opts: &ReadOptions) -> ReadError {
+    let message = match limit {
+        TrackLimit::Sensors => format!("more than {} stations", opts.max_sensors),
+        TrackLimit::Frames => format!("more than {} frames", opts.max_frames),
+    };
+    ReadError::file(ReadErrorKind::Limit, ID, origin, message)
+}
+
+/// A syntax error at the point a rule failed.
+fn syntax(text: &str, origin: &str, start: usize, line: &[u8], e: &RecordError<'_>) -> ReadError {
+    let expected = if e.expected.is_empty() {
+        "a record"
+    } else {
+        e.expected
+    };
+    let kind = if e.rest.is_empty() {
+        ReadErrorKind::Truncated
+    } else {
+        ReadErrorKind::Syntax
+    };
+    let at = start + (line.len() - e.rest.len());
+    let found = describe(e.rest);
+    ReadError::text(
+        kind,
+        ID,
+        origin,
+        text,
+        at,
+        e.rest.len().min(7),
+        format!("expected {expected}, found {found}"),
+    )
+}
+
+/// An error at a stretch of a line.
+fn located(
+    text: &str,
+    origin: &str,
+    start: usize,
+    line: &[u8],
+    part: &[u8],
+    expected: &str,
+) -> ReadError {
+    let at = start + (line.len() - part.len());
+    ReadError::text(
+        ReadErrorKind::Syntax,
+        ID,
+        origin,
+        text,
+        at,
+        part.len(),
+        format!("expected {expected}, found {}", describe(part)),
+    )
+}
+
+/// A short quote of what was found.
+fn describe(rest: &[u8]) -> String {
+    if rest.is_empty() {
+        return "the end of the line".into();
+    }
+    let s: String = String::from_utf8_lossy(&rest[..rest.len().min(12)]).into_owned();
+    format!("`{}`", s.trim_end())
+}
+
+/// Inches unless the positions only make sense in centimetres: a tracker's sensors stay
+/// within about 3 m (118 in) of the source, so values beyond that are centimetres.
+pub(crate) fn plausible_unit(positions: impl Iterator<Item = DVec3>) -> (LengthUnit, String) {
+    let reach = positions
+        .map(|p| p.abs().max_element())
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, f64::max);
+    if reach > 118.0 && reach <= 600.0 {
+        (
+            LengthUnit::Centimetres,
+            format!(
+                "no units said: positions reach {reach:.1}, beyond 3 m in inches, so centimetres were assumed (`--reader-opt units=in` to override)"
+            ),
+        )
+    } else {
+        (
+            LengthUnit::Inches,
+            format!(
+                "no units said: inches assumed (the FASTRAK default; positions reach {reach:.1}); `--reader-opt units=cm` to override"
+            ),
+        )
+    }
+}
