@@ -13,6 +13,7 @@ use kokkaku_formats as _; // every reader, for `sniff` and `fixtures`
 mod ci;
 mod codegen;
 mod fixtures;
+mod fuzz;
 mod new_format;
 mod sniff;
 mod tidy;
@@ -61,6 +62,14 @@ enum Task {
         #[arg(long)]
         check: bool,
     },
+    /// Fuzz one reader with cargo-fuzz (libFuzzer), seeded with its fixtures.
+    Fuzz {
+        /// Reader id (`kokkaku formats`); `all` fuzzes every reader in turn.
+        id: String,
+        /// How long to run, per reader.
+        #[arg(long, default_value_t = 60)]
+        seconds: u64,
+    },
     /// Print every reader's confidence for each file (to debug dialect collisions).
     Sniff {
         /// Files to sniff.
@@ -89,6 +98,7 @@ fn main() -> anyhow::Result<()> {
         Task::NewFormat { id, ext, no_test } => new_format::run(&root, &id, &ext, !no_test),
         Task::Fixtures { full, check } => fixtures::run(full, check),
         Task::Sniff { files } => sniff::run(&files),
+        Task::Fuzz { id, seconds } => fuzz::run(&root, &id, seconds),
         Task::Snapshots {
             action: SnapshotAction::Accept,
         } => ci::accept_snapshots(&root),

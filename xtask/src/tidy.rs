@@ -1,7 +1,8 @@
 //! `cargo xtask tidy`: the repository's conventions, checked (also run as a test).
 //!
 //! - every `.rs` file opens with a `//!` module doc;
-//! - every member's `[lints]` is `workspace = true` and every dependency `workspace = true`;
+//! - every member's `[lints]` is `workspace = true` and every dependency `workspace = true`
+//!   (the cargo-fuzz project `xtask/fuzz` is its own workspace and is left out);
 //! - every `formats/<d>` has a `README.md`, a non-empty `fixtures/<d>/ok/` and a
 //!   `fixtures/<d>/README.md`;
 //! - no pending snapshot (`*.snap.new`, `*.pending-snap`) is present;
@@ -20,7 +21,7 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
         let p = e.path();
         let name = e.file_name().to_string_lossy().into_owned();
         if p.is_dir() {
-            if !matches!(name.as_str(), "target" | ".git" | "scratch" | "fuzz-target") {
+            if !matches!(name.as_str(), "target" | ".git" | "scratch" | "fuzz") {
                 walk(&p, out);
             }
         } else {

@@ -24,6 +24,11 @@ pub(crate) enum Outcome {
 }
 
 fn main() -> ExitCode {
+    // Long lines stay whole: a diagnostic's first line (`file:line:col: message`) is what logs
+    // and scripts grep for.
+    let _ = miette::set_hook(Box::new(|_| {
+        Box::new(miette::MietteHandlerOpts::new().wrap_lines(false).build())
+    }));
     let cli = args::Cli::parse();
     let result = match cli.command {
         args::Command::Formats(a) => commands::formats::run(&a),

@@ -4,7 +4,10 @@
 //! A binary that wants every reader names this crate (`use kokkaku_formats as _;`) and then
 //! asks [`registry`] (or [`kokkaku_model::Registry::global`]).
 
+mod contract;
 mod generated;
+
+pub use contract::{HEAP_BYTES_PER_INPUT_BYTE, HEAP_SLACK_BYTES, check_reader_contract};
 
 /// The global registry, with every reader of this bundle linked in.
 pub fn registry() -> &'static kokkaku_model::Registry {

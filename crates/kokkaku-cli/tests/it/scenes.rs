@@ -1,0 +1,53 @@
+//! Every committed scene, in every dialect, read through the probe and labelled by the
+//! default method: every sensor exactly right (the truth file beside it says), and the report
+//! pinned as a snapshot.
+
+use crate::support::{kokkaku, root, scenes, stderr, stdout};
+
+#[test]
+fn every_scene_is_labelled_exactly_right() {
+    let mut misses = Vec::new();
+    let all = scenes();
+    assert!(all.len() >= 10, "the scene set is missing: {all:?}");
+    for scene in &all {
+        let truth = kokkaku_synth::read_truth(kokkaku_synth::truth_path(&root().join(scene)));
+        let o = kokkaku(&["label", scene]);
+        if !o.status.success() {
+            misses.push(format!("{scene}: label failed: {}", stderr(&o)));
+            continue;
+        }
+        let y: serde_yaml::Value = serde_yaml::from_str(&stdout(&o)).unwrap();
+        let sensors = y["sensors"].as_sequence().unwrap();
+        assert_eq!(sensors.len(), truth.parts.len(), "{scene}");
+        for (s, want) in sensors.iter().zip(&truth.parts) {
+            let got = s["part"].as_str().unwrap_or("(none)");
+            if got != want.name() {
+                misses.push(format!(
+                    "{scene}: sensor {} `{}` is {want}, labelled {got}",
+                    s["index"].as_u64().unwrap(),
+                    s["name"].as_str().unwrap()
+                ));
+            }
+        }
+    }
+    assert!(
+        misses.is_empty(),
+        "{} misses:\n{}",
+        misses.len(),
+        misses.join("\n")
+    );
+}
+
+#[test]
+fn label_reports_of_every_scene() {
+    for scene in scenes() {
+        let o = kokkaku(&["label", &scene]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let name = scene
+            .trim_start_matches("fixtures/scenes/")
+            .replace('/', "__");
+        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true, snapshot_suffix => name, input_file => root().join(&scene) }, {
+            insta::assert_snapshot!("label", stdout(&o));
+        });
+    }
+}

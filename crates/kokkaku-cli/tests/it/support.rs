@@ -1,0 +1,58 @@
+//! Running the binary and finding the fixtures.
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+/// The workspace root.
+pub(crate) fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .unwrap()
+}
+
+/// Runs `kokkaku ARGS` in the workspace root.
+pub(crate) fn kokkaku(args: &[&str]) -> Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_kokkaku"))
+        .args(args)
+        .current_dir(root())
+        .env("NO_COLOR", "1")
+        .output()
+        .unwrap()
+}
+
+pub(crate) fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+pub(crate) fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Every committed scene take (not its truth file), relative to the root, sorted.
+pub(crate) fn scenes() -> Vec<String> {
+    let mut out = Vec::new();
+    let base = root().join("fixtures/scenes");
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&base)
+        .unwrap()
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.is_dir())
+        .collect();
+    dirs.sort();
+    for d in dirs {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&d)
+            .unwrap()
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .collect();
+        files.sort();
+        for f in files {
+            let name = f.file_name().unwrap().to_string_lossy().into_owned();
+            if !name.ends_with(".truth.yaml") && !name.ends_with(".md") {
+                out.push(f.strip_prefix(root()).unwrap().display().to_string());
+            }
+        }
+    }
+    out
+}
