@@ -64,7 +64,10 @@ pub(crate) fn run(root: &Path, id: &str, seconds: u64) -> anyhow::Result<()> {
             .status()
             .context("starting cargo fuzz")?;
         if !status.success() {
-            bail!("fuzzing `{id}` found a failure (see {FUZZ_DIR}/artifacts/{id}/)");
+            bail!(
+                "fuzzing `{id}` failed ({status}): a build error above, or a crash whose input is \
+                 in {FUZZ_DIR}/artifacts/{id}/"
+            );
         }
     }
     Ok(())
