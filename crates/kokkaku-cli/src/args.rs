@@ -21,6 +21,8 @@ pub(crate) enum Command {
     Inspect(InspectArgs),
     /// Label every sensor of a take with its body part; print the YAML report.
     Label(LabelCommandArgs),
+    /// Convert takes (files or whole folders) to BVH, labelled CSV or the YAML report.
+    Convert(ConvertArgs),
 }
 
 #[derive(Debug, Args)]
@@ -105,4 +107,78 @@ pub(crate) struct LabelCommandArgs {
     /// Write the report here (atomically) instead of stdout.
     #[arg(short = 'o', long = "output", value_name = "REPORT.yaml")]
     pub(crate) output: Option<PathBuf>,
+}
+
+/// What `convert` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum OutputKind {
+    /// The labelled skeleton as BVH.
+    Bvh,
+    /// Long-format labelled CSV in the canonical frame.
+    Csv,
+    /// The label report, as `kokkaku label` writes it.
+    Yaml,
+}
+
+impl OutputKind {
+    /// The file ending (and the name in summaries).
+    pub(crate) fn ext(self) -> &'static str {
+        match self {
+            OutputKind::Bvh => "bvh",
+            OutputKind::Csv => "csv",
+            OutputKind::Yaml => "yaml",
+        }
+    }
+}
+
+/// Length unit of BVH offsets and positions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum BvhUnits {
+    /// Centimetres (default).
+    Cm,
+    /// Metres.
+    M,
+    /// Inches.
+    In,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct ConvertArgs {
+    /// Files or folders (walked recursively; outputs mirror the tree below a folder).
+    #[arg(required = true)]
+    pub(crate) inputs: Vec<PathBuf>,
+    /// Output folder; the summary `kokkaku-summary.yaml` is written there.
+    #[arg(long, value_name = "DIR", conflicts_with = "output")]
+    pub(crate) out_dir: Option<PathBuf>,
+    /// Output file, for a single input file instead of `--out-dir`.
+    #[arg(short = 'o', long = "output", value_name = "FILE")]
+    pub(crate) output: Option<PathBuf>,
+    /// What to write.
+    #[arg(long, value_enum, default_value = "bvh")]
+    pub(crate) to: OutputKind,
+    /// Length unit of BVH output.
+    #[arg(long, value_enum, default_value = "cm")]
+    pub(crate) bvh_units: BvhUnits,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub(crate) jobs: Option<usize>,
+    /// Overwrite existing outputs (without it, an existing output is skipped and said so).
+    #[arg(long)]
+    pub(crate) force: bool,
+    /// Only files whose path below the folder given matches this glob (e.g. `**/*.bva`).
+    #[arg(long, value_name = "PATTERN")]
+    pub(crate) glob: Option<String>,
+    /// List the takes whose labelling is ambiguous (low confidence) at the end.
+    #[arg(long)]
+    pub(crate) review: bool,
+    /// Print nothing but failures and the closing summary.
+    #[arg(long, short = 'q', conflicts_with = "verbose")]
+    pub(crate) quiet: bool,
+    /// A line per file even on a terminal.
+    #[arg(long, short = 'v')]
+    pub(crate) verbose: bool,
+    #[command(flatten)]
+    pub(crate) read: ReadArgs,
+    #[command(flatten)]
+    pub(crate) label: LabelArgs,
 }

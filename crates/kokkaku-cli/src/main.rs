@@ -12,6 +12,7 @@ use clap::Parser;
 use kokkaku_formats as _; // links every reader crate, so the registry sees them
 
 mod args;
+mod bulk;
 mod commands;
 mod input;
 mod labelling;
@@ -21,6 +22,8 @@ mod report;
 pub(crate) enum Outcome {
     /// Everything worked.
     Success,
+    /// The work ran, but some inputs failed (each said on stderr and in the summary).
+    SomeFailed,
 }
 
 fn main() -> ExitCode {
@@ -34,9 +37,11 @@ fn main() -> ExitCode {
         args::Command::Formats(a) => commands::formats::run(&a),
         args::Command::Inspect(a) => commands::inspect::run(&a),
         args::Command::Label(a) => commands::label::run(&a),
+        args::Command::Convert(a) => commands::convert::run(&a),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,
+        Ok(Outcome::SomeFailed) => ExitCode::from(1),
         Err(report) => {
             eprintln!("{report:?}");
             ExitCode::from(2)

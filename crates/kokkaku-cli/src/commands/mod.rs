@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub(crate) mod convert;
 pub(crate) mod formats;
 pub(crate) mod inspect;
 pub(crate) mod label;

@@ -2,5 +2,6 @@
 //! command, plus the truth test over every committed scene.
 
 mod cli;
+mod convert;
 mod scenes;
 mod support;

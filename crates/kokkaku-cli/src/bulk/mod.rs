@@ -1,0 +1,267 @@
+//! `kokkaku convert INPUT... --out-dir DIR`: a whole collection in one go.
+//!
+//! Every file is read, converted, written and dropped by one worker (rayon, `--jobs`), so
+//! memory does not grow with the collection; results come back in the walk's order, so the
+//! summary and the outputs are the same whatever the thread count. Inputs are opened
+//! read-only; each output is written to a temporary file in its folder and renamed into
+//! place, so an interrupted run leaves no half file (leftover temporaries are removed by the
+//! next run); an existing output is skipped unless `--force`, so a rerun converts only what is
+//! missing. A file that fails is reported and the rest go on.
+
+mod progress;
+mod summary;
+mod walk;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+
+pub(crate) use summary::{Entry, Outcome, Summary};
+pub(crate) use walk::Job;
+
+/// The file name of the summary in the output folder.
+pub(crate) const SUMMARY_FILE: &str = "kokkaku-summary.yaml";
+
+/// Below this lowest label confidence a take is flagged for review.
+pub(crate) const REVIEW_BELOW: f64 = 0.6;
+
+/// How to run a bulk conversion.
+pub(crate) struct BulkOptions<'a> {
+    pub(crate) out_dir: &'a Path,
+    /// Output ending and kind name (`bvh`, `csv`, `yaml`).
+    pub(crate) ext: &'static str,
+    pub(crate) jobs: Option<usize>,
+    pub(crate) force: bool,
+    pub(crate) glob: Option<&'a str>,
+    pub(crate) quiet: bool,
+    pub(crate) verbose: bool,
+}
+
+/// What converting one file gives, before it is written.
+pub(crate) struct Converted {
+    pub(crate) dialect: &'static str,
+    pub(crate) sensors: usize,
+    pub(crate) frames: usize,
+    pub(crate) confidence: f64,
+    pub(crate) unlabelled: usize,
+    pub(crate) warnings: Vec<String>,
+    pub(crate) bytes: Vec<u8>,
+}
+
+/// Why one file was not converted.
+pub(crate) enum FileFailure {
+    /// No reader claims it (not a motion-capture file we know).
+    Unclaimed(String),
+    /// Claimed, but reading, labelling or writing failed: the diagnostic's first line.
+    Failed {
+        dialect: Option<&'static str>,
+        reason: String,
+    },
+}
+
+/// Converts the bytes of one input (`origin` names it in diagnostics).
+pub(crate) type ConvertFn<'a> = dyn Fn(&[u8], &str) -> Result<Converted, FileFailure> + Sync + 'a;
+
+/// Runs the whole collection; returns the summary (also written to the output folder).
+pub(crate) fn run(
+    inputs: &[PathBuf],
+    opts: &BulkOptions<'_>,
+    convert: &ConvertFn<'_>,
+) -> miette::Result<Summary> {
+    std::fs::create_dir_all(opts.out_dir).map_err(|e| {
+        miette::miette!(
+            code = "kokkaku::convert::io",
+            "{}: cannot create the output folder: {e}",
+            opts.out_dir.display()
+        )
+    })?;
+    remove_stale_temporaries(opts.out_dir);
+    let jobs = walk::jobs(inputs, opts.glob, Some(opts.out_dir))?;
+    let outputs = output_paths(opts.out_dir, &jobs, opts.ext);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.jobs.unwrap_or(0))
+        .build()
+        .map_err(|e| miette::miette!("cannot start worker threads: {e}"))?;
+    let progress = progress::Progress::new(jobs.len() as u64, opts.quiet, opts.verbose);
+    let entries: Vec<Entry> = pool.install(|| {
+        jobs.par_iter()
+            .zip(outputs.par_iter())
+            .map(|(job, out)| {
+                progress.start(&job.input);
+                let entry = convert_job(job, out, opts, convert);
+                progress.finish(&entry);
+                entry
+            })
+            .collect()
+    });
+    progress.done();
+    let summary = Summary::new(opts.ext, entries);
+    let yaml = crate::report::to_yaml(&summary)?;
+    crate::input::write_atomically(&opts.out_dir.join(SUMMARY_FILE), yaml.as_bytes()).map_err(
+        |e| {
+            miette::miette!(
+                code = "kokkaku::convert::io",
+                "cannot write the summary: {e}"
+            )
+        },
+    )?;
+    Ok(summary)
+}
+
+fn convert_job(job: &Job, out: &Path, opts: &BulkOptions<'_>, convert: &ConvertFn<'_>) -> Entry {
+    let origin = job.input.display().to_string();
+    let output = Some(out.display().to_string());
+    if out.exists() && !opts.force {
+        let mut e = Entry::new(origin, Outcome::Skipped);
+        e.output = output;
+        e.reason = Some("the output exists (use --force to convert again)".into());
+        return e;
+    }
+    let bytes = match crate::input::read_bytes(&job.input) {
+        Ok(b) => b,
+        Err(err) => {
+            let mut e = Entry::new(origin, Outcome::Failed);
+            e.reason = Some(first_line(&err.to_string()));
+            return e;
+        }
+    };
+    match convert(&bytes, &origin) {
+        Ok(c) => {
+            let mut e = Entry::new(origin, Outcome::Converted);
+            e.dialect = Some(c.dialect);
+            e.sensors = Some(c.sensors);
+            e.frames = Some(c.frames);
+            e.confidence = Some(crate::report::round(c.confidence, 3));
+            e.review = c.confidence < REVIEW_BELOW || c.unlabelled > 0;
+            e.warnings = c.warnings;
+            drop(bytes);
+            if let Err(err) = crate::input::write_atomically(out, &c.bytes) {
+                e.outcome = Outcome::Failed;
+                e.reason = Some(format!("{}: cannot write: {err}", out.display()));
+            } else {
+                e.output = output;
+            }
+            e
+        }
+        Err(FileFailure::Unclaimed(reason)) => {
+            let mut e = Entry::new(origin, Outcome::Unclaimed);
+            e.reason = Some(first_line(&reason));
+            e
+        }
+        Err(FileFailure::Failed { dialect, reason }) => {
+            let mut e = Entry::new(origin, Outcome::Failed);
+            e.dialect = dialect;
+            e.reason = Some(first_line(&reason));
+            e
+        }
+    }
+}
+
+fn first_line(s: &str) -> String {
+    s.lines().next().unwrap_or("").trim().to_owned()
+}
+
+/// Output paths; where two inputs would share one (`a.bva` and `a.trc`), both keep their
+/// ending in the name (`a.bva.bvh`, `a.trc.bvh`).
+fn output_paths(out_dir: &Path, jobs: &[Job], ext: &str) -> Vec<PathBuf> {
+    let plain: Vec<PathBuf> = jobs
+        .iter()
+        .map(|j| walk::output_path(out_dir, j, ext))
+        .collect();
+    let mut count: BTreeMap<&Path, usize> = BTreeMap::new();
+    for p in &plain {
+        *count.entry(p.as_path()).or_default() += 1;
+    }
+    jobs.iter()
+        .zip(&plain)
+        .map(|(j, p)| {
+            if count[p.as_path()] > 1 {
+                let mut name = j.relative.clone().into_os_string();
+                name.push(format!(".{ext}"));
+                out_dir.join(name)
+            } else {
+                p.clone()
+            }
+        })
+        .collect()
+}
+
+/// Removes temporaries an interrupted run left behind (`.name.kokkaku-tmp-PID`).
+fn remove_stale_temporaries(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.filter_map(Result::ok) {
+        let p = e.path();
+        let name = e.file_name().to_string_lossy().into_owned();
+        if p.is_dir() {
+            remove_stale_temporaries(&p);
+        } else if name.starts_with('.') && name.contains(".kokkaku-tmp-") {
+            let _ = std::fs::remove_file(&p);
+        }
+    }
+}
+
+/// Prints the end-of-run summary line and, with `--review`, the takes to check.
+pub(crate) fn report(summary: &Summary, out_dir: &Path, review: bool) {
+    let t = &summary.totals;
+    eprintln!(
+        "{} inputs: {} converted, {} skipped, {} failed, {} unclaimed; {} to review; summary in {}",
+        t.inputs,
+        t.converted,
+        t.skipped,
+        t.failed,
+        t.unclaimed,
+        t.to_review,
+        out_dir.join(SUMMARY_FILE).display()
+    );
+    for e in summary
+        .inputs
+        .iter()
+        .filter(|e| matches!(e.outcome, Outcome::Failed))
+    {
+        eprintln!("failed: {}", e.reason.as_deref().unwrap_or(&e.input));
+    }
+    if review {
+        for e in summary.inputs.iter().filter(|e| e.review) {
+            eprintln!(
+                "review: {} (lowest confidence {:.2}; check with `kokkaku render`)",
+                e.input,
+                e.confidence.unwrap_or(0.0)
+            );
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn colliding_outputs_keep_their_endings() {
+        let jobs = vec![
+            Job {
+                input: "d/a.bva".into(),
+                relative: "a.bva".into(),
+            },
+            Job {
+                input: "d/a.trc".into(),
+                relative: "a.trc".into(),
+            },
+            Job {
+                input: "d/b.trc".into(),
+                relative: "b.trc".into(),
+            },
+        ];
+        let out = output_paths(Path::new("o"), &jobs, "bvh");
+        assert_eq!(
+            out,
+            [
+                PathBuf::from("o/a.bva.bvh"),
+                PathBuf::from("o/a.trc.bvh"),
+                PathBuf::from("o/b.bvh")
+            ]
+        );
+    }
+}

@@ -1,0 +1,144 @@
+//! `kokkaku convert INPUT... (--out-dir DIR | -o FILE) [--to bvh|csv|yaml]`: one file, or a
+//! whole collection through [`crate::bulk`].
+
+use std::path::Path;
+
+use kokkaku_model::ProbeError;
+
+use crate::Outcome;
+use crate::args::{ConvertArgs, OutputKind};
+use crate::bulk::{BulkOptions, Converted, FileFailure};
+use crate::input::LoadError;
+
+/// Everything needed to convert one file's bytes; shared by all workers.
+pub(crate) struct Converter {
+    pub(crate) read: kokkaku_model::ReadOptions,
+    pub(crate) format: Option<String>,
+    pub(crate) label: kokkaku_engine::LabelOptions,
+    pub(crate) to: OutputKind,
+}
+
+impl Converter {
+    /// Reads, labels and renders one input. Deterministic: the same bytes give the same output.
+    pub(crate) fn convert(&self, bytes: &[u8], origin: &str) -> Result<Converted, FileFailure> {
+        let loaded =
+            match crate::input::load_bytes(bytes, origin, self.format.as_deref(), &self.read) {
+                Ok(l) => l,
+                Err(LoadError::Probe(e @ ProbeError::Unrecognized { .. })) => {
+                    return Err(FileFailure::Unclaimed(e.to_string()));
+                }
+                Err(e) => {
+                    return Err(FileFailure::Failed {
+                        dialect: None,
+                        reason: e.to_string(),
+                    });
+                }
+            };
+        let dialect = loaded.reader.info().id;
+        let outcome = kokkaku_engine::label(&loaded.recording, &self.label).map_err(|e| {
+            FileFailure::Failed {
+                dialect: Some(dialect),
+                reason: format!("{origin}: cannot label: {e}"),
+            }
+        })?;
+        let report = crate::report::LabelReport::new(origin, dialect, &loaded.recording, &outcome);
+        let bytes = match self.to {
+            OutputKind::Yaml => crate::report::to_yaml(&report)
+                .map_err(|e| FileFailure::Failed {
+                    dialect: Some(dialect),
+                    reason: format!("{origin}: {e}"),
+                })?
+                .into_bytes(),
+            OutputKind::Bvh | OutputKind::Csv => {
+                return Err(FileFailure::Failed {
+                    dialect: Some(dialect),
+                    reason: format!("{origin}: --to {} is not in this build yet", self.to.ext()),
+                });
+            }
+        };
+        Ok(Converted {
+            dialect,
+            sensors: loaded.recording.sensors.len(),
+            frames: loaded.recording.frame_count(),
+            confidence: report.min_confidence,
+            unlabelled: report.sensors.iter().filter(|s| s.part.is_none()).count(),
+            warnings: report.warnings,
+            bytes,
+        })
+    }
+}
+
+pub(crate) fn run(args: &ConvertArgs) -> miette::Result<Outcome> {
+    let converter = Converter {
+        read: crate::input::read_options(&args.read)?,
+        format: args.read.format.clone(),
+        label: crate::labelling::options(&args.label, false)?,
+        to: args.to,
+    };
+    if let Some(output) = &args.output {
+        return convert_single(args, &converter, output);
+    }
+    let Some(out_dir) = &args.out_dir else {
+        return Err(miette::miette!(
+            code = "kokkaku::usage",
+            help = "`--out-dir DIR` for a collection, `-o FILE` for one file",
+            "convert needs somewhere to write"
+        ));
+    };
+    let opts = BulkOptions {
+        out_dir,
+        ext: args.to.ext(),
+        jobs: args.jobs,
+        force: args.force,
+        glob: args.glob.as_deref(),
+        quiet: args.quiet,
+        verbose: args.verbose,
+    };
+    let summary = crate::bulk::run(&args.inputs, &opts, &|bytes, origin| {
+        converter.convert(bytes, origin)
+    })?;
+    crate::bulk::report(&summary, out_dir, args.review);
+    if summary.totals.failed > 0 {
+        Ok(Outcome::SomeFailed)
+    } else {
+        Ok(Outcome::Success)
+    }
+}
+
+fn convert_single(
+    args: &ConvertArgs,
+    converter: &Converter,
+    output: &Path,
+) -> miette::Result<Outcome> {
+    let [input] = &args.inputs[..] else {
+        return Err(miette::miette!(
+            code = "kokkaku::usage",
+            "-o FILE takes one input; use --out-dir for several"
+        ));
+    };
+    if output.exists() && !args.force {
+        return Err(miette::miette!(
+            code = "kokkaku::convert::exists",
+            help = "use --force to overwrite",
+            "{}: the output exists",
+            output.display()
+        ));
+    }
+    let bytes = crate::input::read_bytes(input).map_err(miette::Report::new)?;
+    let origin = input.display().to_string();
+    match converter.convert(&bytes, &origin) {
+        Ok(c) => {
+            crate::input::write_atomically(output, &c.bytes).map_err(|e| {
+                miette::miette!(
+                    code = "kokkaku::convert::io",
+                    "{}: cannot write: {e}",
+                    output.display()
+                )
+            })?;
+            Ok(Outcome::Success)
+        }
+        Err(FileFailure::Unclaimed(reason) | FileFailure::Failed { reason, .. }) => Err(
+            miette::miette!(code = "kokkaku::convert::failed", "{reason}"),
+        ),
+    }
+}
