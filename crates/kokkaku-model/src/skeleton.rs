@@ -44,6 +44,11 @@ pub struct SkeletonJoint {
     pub rms: f64,
     /// Frames the fit used.
     pub frames: usize,
+    /// Directions along which the take does not determine the joint: 0 for a joint that
+    /// moved about every axis, 1 for a hinge (the estimate picks the point of its axis nearest
+    /// the parent's proximal joint), 2 or 3 for a pair that barely bent (the centre is a
+    /// guess: the point nearest both sensors).
+    pub free_axes: u8,
     /// Missing parts (no sensor) the joint spans, nearest the parent first; empty for a true
     /// joint.
     pub spans_missing: Vec<Part>,
@@ -196,6 +201,7 @@ mod tests {
             child_offset: DVec3::new(0.0, -0.1, 0.0),
             rms: 0.0,
             frames: 1,
+            free_axes: 0,
             spans_missing: Vec::new(),
         }
     }
