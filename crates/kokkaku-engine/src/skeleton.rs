@@ -1,0 +1,405 @@
+//! Joint centres of a labelled take: the [`Skeleton`] the BVH and SVG writers draw.
+//!
+//! For each parent–child pair of present parts, the joint is the point fixed in both sensors'
+//! frames, found by linear least squares over every frame valid for both ([`fit_joint`],
+//! O'Brien et al. 2000), with its RMS residual. Where the segment between them has no sensor
+//! (a hand on the upper arm), the same fit gives the point that moves least in both frames;
+//! the joint is marked as spanning the missing parts and a warning says so. Positions-only
+//! takes have nothing to fit: the sensor positions stand in for the joints. The joint
+//! definitions (root at the midpoint of the legs' joints, end sites) are the model's
+//! (`kokkaku_model::Skeleton`).
+//!
+//! Input: a cleaned take (validity masks, flip repair, mirror and reflection as labelling
+//! left them) and its labelling. Pure: no I/O.
+
+use glam::{DMat3, DQuat, DVec3};
+use kokkaku_model::{Labeling, Limb, Part, Recording, Sensor, Skeleton, SkeletonJoint};
+
+use crate::clean::CleanTake;
+use crate::jointfit::{JointFit, fit_joint};
+
+/// Why no skeleton could be estimated.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum SkeletonError {
+    /// No sensor is labelled `hips`, so there is no root.
+    #[error("no sensor is labelled hips: the skeleton has no root")]
+    NoRoot,
+    /// The take has no frames.
+    #[error("the take has no frames")]
+    NoFrames,
+}
+
+/// A joint whose fit leaves more than this RMS residual (metres) is called poor in the
+/// warnings: sensors slipping on the skin, or a joint spanning a missing segment.
+const POOR_FIT_M: f64 = 0.02;
+
+/// The cleaned take as a plain recording: every sensor's cleaned positions and rotations
+/// (flip repaired, mirrored and reflected as labelling decided), its validity the cleaning
+/// mask, frames those of the take's view. What the writers export.
+pub fn cleaned_recording(take: &CleanTake<'_>) -> Recording {
+    let src = take.recording();
+    let n = take.frames();
+    let mut rec = Recording::new(src.source.clone());
+    rec.frame_rate = src.frame_rate;
+    rec.metadata.clone_from(&src.metadata);
+    rec.reader_notes.clone_from(&src.reader_notes);
+    for (i, s) in src.sensors.iter().enumerate() {
+        let orientations = take.has_orientations().then(|| {
+            (0..n)
+                .map(|t| {
+                    take.rotation(i, t)
+                        .map_or(DQuat::IDENTITY, |m| DQuat::from_mat3(&m).normalize())
+                })
+                .collect()
+        });
+        rec.sensors.push(Sensor {
+            name: s.name.clone(),
+            positions: (0..n).map(|t| take.position(i, t)).collect(),
+            orientations,
+            valid: take.valid_mask(i).to_vec(),
+            status: s
+                .status
+                .as_ref()
+                .map(|st| st[take.frame_offset()..take.frame_offset() + n].to_vec()),
+        });
+    }
+    rec
+}
+
+/// Estimates the skeleton of a labelled, cleaned take (see the module doc).
+pub fn estimate_skeleton(
+    take: &CleanTake<'_>,
+    labeling: &Labeling,
+) -> Result<Skeleton, SkeletonError> {
+    if take.frames() == 0 {
+        return Err(SkeletonError::NoFrames);
+    }
+    skeleton_of(&cleaned_recording(take), labeling)
+}
+
+/// [`estimate_skeleton`] on a recording already cleaned (e.g. by [`cleaned_recording`]):
+/// its validity flags are taken as they are.
+#[allow(clippy::too_many_lines)] // one pass over the parts, best read in one piece
+pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleton, SkeletonError> {
+    let n = recording.frame_count();
+    if n == 0 {
+        return Err(SkeletonError::NoFrames);
+    }
+    let root_sensor = labeling
+        .sensor_of(Part::Hips)
+        .ok_or(SkeletonError::NoRoot)?;
+    let oriented = recording.has_orientations();
+    let frames: Vec<usize> = (0..n).collect();
+    let present = |p: Part| labeling.sensor_of(p).is_some();
+    let mut joints = Vec::new();
+    let mut warnings = Vec::new();
+    for part in Part::ALL {
+        let Some(sensor) = labeling.sensor_of(part) else {
+            continue;
+        };
+        let Some(parent) = part.parent_among(present) else {
+            continue;
+        };
+        let Some(parent_sensor) = labeling.sensor_of(parent) else {
+            continue;
+        };
+        let spans_missing = spanned(part, parent);
+        let (ps, cs) = (
+            &recording.sensors[parent_sensor],
+            &recording.sensors[sensor],
+        );
+        let joint = if oriented {
+            let mut fit = fit_joint(ps, cs, &frames);
+            // A hinge leaves the joint free along its axis: put it where the axis passes
+            // nearest the parent's proximal joint (the bone meets its hinge axis at right
+            // angles). Parents come first, so that joint is known.
+            let prox = if hinge_anchored(part) {
+                joints
+                    .iter()
+                    .find(|j: &&SkeletonJoint| j.part == parent)
+                    .map(|j| j.child_offset)
+            } else {
+                None
+            };
+            let (refined, free) = refine(ps, cs, &frames, fit);
+            fit = refined;
+            // Only a single free axis is a hinge; with more, the pair barely bent and the
+            // fit's minimum-norm answer (the point nearest both sensors) is as good a guess.
+            if let (Some(prox), [(v_child, v_parent)]) = (prox, free.as_slice()) {
+                let s = -(fit.parent_offset - prox).dot(*v_parent);
+                fit.parent_offset += *v_parent * s;
+                fit.child_offset += *v_child * s;
+            }
+            SkeletonJoint {
+                part,
+                parent,
+                parent_sensor,
+                sensor,
+                parent_offset: fit.parent_offset,
+                child_offset: fit.child_offset,
+                rms: fit.rms,
+                frames: fit.frames,
+                free_axes: u8::try_from(free.len()).unwrap_or(3),
+                spans_missing,
+            }
+        } else {
+            let (rms, used) = distance_spread(ps, cs);
+            SkeletonJoint {
+                part,
+                parent,
+                parent_sensor,
+                sensor,
+                parent_offset: DVec3::ZERO,
+                child_offset: DVec3::ZERO,
+                rms,
+                frames: used,
+                free_axes: 0,
+                spans_missing,
+            }
+        };
+        if !joint.spans_missing.is_empty() {
+            let names: Vec<&str> = joint.spans_missing.iter().map(|p| p.name()).collect();
+            warnings.push(format!(
+                "joint {parent}–{part} spans the missing {}: one joint stands for {}",
+                names.join(", "),
+                joint.spans_missing.len() + 1
+            ));
+        }
+        if joint.free_axes >= 2 {
+            warnings.push(format!(
+                "joint {parent}–{part} barely bends in this take: its centre is a guess"
+            ));
+        }
+        if oriented && joint.rms > POOR_FIT_M {
+            warnings.push(format!(
+                "joint {parent}–{part} fits poorly: RMS residual {:.1} mm",
+                joint.rms * 1e3
+            ));
+        }
+        joints.push(joint);
+    }
+    if !oriented {
+        warnings.push("positions only: sensor positions stand in for the joints".to_owned());
+    }
+    // The root: midpoint of the legs' joints on the hips sensor (both legs always have a
+    // thigh or a shin hanging off the hips in an allowed take).
+    let legs: Vec<DVec3> = joints
+        .iter()
+        .filter(|j| j.parent == Part::Hips && matches!(j.part.limb(), Some((Limb::Leg, _))))
+        .map(|j| j.parent_offset)
+        .collect();
+    let root_offset = if oriented && !legs.is_empty() {
+        legs.iter().copied().sum::<DVec3>() / legs.len() as f64
+    } else {
+        DVec3::ZERO
+    };
+    let end_sites = Part::ALL
+        .into_iter()
+        .filter(|&p| present(p) && !joints.iter().any(|j| j.parent == p))
+        .map(|p| {
+            let prox = if p == Part::Hips {
+                root_offset
+            } else {
+                joints
+                    .iter()
+                    .find(|j| j.part == p)
+                    .map_or(DVec3::ZERO, |j| j.child_offset)
+            };
+            // The proximal joint mirrored through the sensor, which sits about mid-segment.
+            (p, -prox)
+        })
+        .collect();
+    Ok(Skeleton {
+        root_sensor,
+        root_offset,
+        joints,
+        end_sites,
+        positions_only: !oriented,
+        warnings,
+    })
+}
+
+/// Whether a hinge of this part's proximal joint is anchored by the parent's proximal joint:
+/// elbow, wrist, knee and ankle (the parent bone runs at right angles to the hinge axis), and
+/// the neck's nod. A shoulder or hip that swings in one plane only is left free along its
+/// axis (the chest's and hips' "bones" to them run across the axis).
+fn hinge_anchored(part: Part) -> bool {
+    part == Part::Head || matches!(part.limb(), Some((_, 1 | 2)))
+}
+
+/// Below this eigenvalue of `I − Q̄ᵀQ̄` (Q̄ the mean relative rotation), a direction of the
+/// child's frame is a hinge axis the take does not determine the joint along: rotations of
+/// about ±1° about the other axes give 2e-4, angle noise of 0.5° about 1e-4. (A nod of ±2°
+/// under 2 mm noise still leaves the neck 1–2 cm uncertain; the residual says so.)
+const FREE_AXIS: f64 = 2e-4;
+
+/// The directions along which a joint fit is undetermined (hinge axes), each in the child's
+/// frame and, turned by the mean relative rotation, in the parent's; and the fit re-solved
+/// exactly (no ridge) in the directions that are determined, keeping `fit`'s answer in the
+/// free ones. The ridge of [`fit_joint`] keeps a rigid pair finite but biases a joint that
+/// moved only a little (a trunk that sways by ±1.5° moves by a centimetre).
+fn refine(
+    parent: &Sensor,
+    child: &Sensor,
+    frames: &[usize],
+    mut fit: JointFit,
+) -> (JointFit, Vec<(DVec3, DVec3)>) {
+    let (Some(op), Some(oc)) = (&parent.orientations, &child.orientations) else {
+        return (fit, Vec::new());
+    };
+    let samples: Vec<(DMat3, DVec3)> = frames
+        .iter()
+        .filter(|&&t| parent.valid[t] && child.valid[t])
+        .map(|&t| {
+            let rpt = DMat3::from_quat(op[t]).transpose();
+            (
+                rpt * DMat3::from_quat(oc[t]),
+                rpt * (child.positions[t] - parent.positions[t]),
+            )
+        })
+        .collect();
+    if samples.is_empty() {
+        return (fit, Vec::new());
+    }
+    let n = samples.len() as f64;
+    let (mut sq, mut se, mut sqte) = (DMat3::ZERO, DVec3::ZERO, DVec3::ZERO);
+    for (q, e) in &samples {
+        sq += *q;
+        se += *e;
+        sqte += q.transpose() * *e;
+    }
+    let mean = sq / n;
+    // Σ|c_P − Q c_C − e|² with c_P eliminated: n·(I − Q̄ᵀQ̄)·c_C = Q̄ᵀΣe − ΣQᵀe.
+    let m = DMat3::IDENTITY - mean.transpose() * mean;
+    let rhs = (mean.transpose() * se - sqte) / n;
+    let (values, vectors) = symmetric_eigen(m);
+    let mut cc = DVec3::ZERO;
+    let mut free = Vec::new();
+    for k in 0..3 {
+        let v = vectors[k].normalize();
+        if values[k] < FREE_AXIS {
+            cc += v * v.dot(fit.child_offset);
+            free.push((v, (mean * v).normalize_or_zero()));
+        } else {
+            cc += v * (v.dot(rhs) / values[k]);
+        }
+    }
+    let cp = (se + sq * cc) / n;
+    let rss: f64 = samples
+        .iter()
+        .map(|(q, e)| (cp - *q * cc - *e).length_squared())
+        .sum();
+    fit.parent_offset = cp;
+    fit.child_offset = cc;
+    fit.rms = (rss / n).sqrt();
+    (fit, free)
+}
+
+/// Eigenvalues and eigenvectors of a symmetric 3×3 matrix (cyclic Jacobi rotations).
+#[allow(clippy::needless_range_loop)] // rows p and q of a 3×3 matrix, by index
+fn symmetric_eigen(m: DMat3) -> ([f64; 3], [DVec3; 3]) {
+    // a[r][c]: row r, column c.
+    let mut a = [[0.0; 3]; 3];
+    for (r, row) in a.iter_mut().enumerate() {
+        for (c, x) in row.iter_mut().enumerate() {
+            *x = m.col(c)[r];
+        }
+    }
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for _ in 0..50 {
+        let off = a[0][1].powi(2) + a[0][2].powi(2) + a[1][2].powi(2);
+        if off < 1e-30 {
+            break;
+        }
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            if a[p][q].abs() < 1e-300 {
+                continue;
+            }
+            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+            let c = 1.0 / (t * t + 1.0).sqrt();
+            let s = t * c;
+            // A ← A·J, then Jᵀ·A, and V ← V·J, J the rotation by (c, s) in the (p, q) plane.
+            for row in &mut a {
+                let (xp, xq) = (row[p], row[q]);
+                row[p] = c * xp - s * xq;
+                row[q] = s * xp + c * xq;
+            }
+            for k in 0..3 {
+                let (xp, xq) = (a[p][k], a[q][k]);
+                a[p][k] = c * xp - s * xq;
+                a[q][k] = s * xp + c * xq;
+            }
+            for row in &mut v {
+                let (xp, xq) = (row[p], row[q]);
+                row[p] = c * xp - s * xq;
+                row[q] = s * xp + c * xq;
+            }
+        }
+    }
+    let col = |k: usize| DVec3::new(v[0][k], v[1][k], v[2][k]);
+    ([a[0][0], a[1][1], a[2][2]], [col(0), col(1), col(2)])
+}
+
+/// The parts strictly between `part` and its present ancestor `parent` in the full plan.
+fn spanned(part: Part, parent: Part) -> Vec<Part> {
+    let mut v = Vec::new();
+    let mut cur = part.full_parent();
+    while let Some(p) = cur {
+        if p == parent {
+            break;
+        }
+        v.push(p);
+        cur = p.full_parent();
+    }
+    v.reverse();
+    v
+}
+
+/// RMS deviation of the distance between two sensors from its mean, over frames valid for
+/// both, and the number of such frames.
+fn distance_spread(a: &Sensor, b: &Sensor) -> (f64, usize) {
+    let d: Vec<f64> = (0..a.frames().min(b.frames()))
+        .filter(|&t| a.valid[t] && b.valid[t])
+        .map(|t| a.positions[t].distance(b.positions[t]))
+        .collect();
+    if d.is_empty() {
+        return (f64::INFINITY, 0);
+    }
+    let mean = d.iter().sum::<f64>() / d.len() as f64;
+    let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / d.len() as f64;
+    (var.sqrt(), d.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eigen_decomposes_a_symmetric_matrix() {
+        let r = DMat3::from_quat(DQuat::from_euler(glam::EulerRot::ZXY, 0.3, -0.7, 1.1));
+        let m = r * DMat3::from_diagonal(DVec3::new(0.0, 0.5, 2.0)) * r.transpose();
+        let (vals, vecs) = symmetric_eigen(m);
+        for k in 0..3 {
+            let v = vecs[k];
+            assert!((m * v - v * vals[k]).length() < 1e-9, "{k}: {vals:?}");
+            assert!((v.length() - 1.0).abs() < 1e-9);
+        }
+        let mut sorted = vals;
+        sorted.sort_by(f64::total_cmp);
+        assert!(sorted[0].abs() < 1e-9 && (sorted[2] - 2.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_hand_on_the_upper_arm_spans_the_forearm() {
+        assert_eq!(
+            spanned(Part::LeftHand, Part::LeftUpperArm),
+            vec![Part::LeftForearm]
+        );
+        assert_eq!(
+            spanned(Part::RightForearm, Part::Chest),
+            vec![Part::RightUpperArm]
+        );
+        assert!(spanned(Part::Head, Part::Chest).is_empty());
+    }
+}
