@@ -21,10 +21,10 @@ fn bench(c: &mut Criterion) {
         ..LabelOptions::default()
     };
     c.bench_function("label robust 15x4576", |b| {
-        b.iter(|| label(&rec, &robust).unwrap())
+        b.iter(|| label(&rec, &robust).unwrap());
     });
     c.bench_function("label paper 15x4576", |b| {
-        b.iter(|| label(&rec, &paper).unwrap())
+        b.iter(|| label(&rec, &paper).unwrap());
     });
 }
 

@@ -33,6 +33,9 @@ fn main() {
                 s.confidence
             );
         }
+        for (i, c) in o.cleaning.iter().enumerate() {
+            println!("clean {i}: {c:?}");
+        }
         for w in &o.labeling.warnings {
             println!("warn: {w}");
         }

@@ -411,7 +411,8 @@ fn align_hemispheres(take: &mut CleanTake<'_>) {
                     .map(|o| o.distance_squared(q))
                     .fold(f64::INFINITY, f64::min)
             };
-            if near(-p) < near(p) {
+            // Only a clear case counts: near the transmitter both readings are near the body.
+            if near(-p) < 0.25 * near(p) {
                 flip += 1;
             } else {
                 keep += 1;

@@ -1,6 +1,7 @@
 //! Metamorphic properties of the default method: the sensor order, a rotation about the
 //! vertical, a translation and the length unit change nothing; a left-right mirror swaps
 //! exactly the left and right labels; the first 100 frames of an upright take suffice.
+#![allow(clippy::unwrap_used)]
 
 mod common;
 
@@ -49,9 +50,9 @@ proptest! {
         let n = rec.sensors.len();
         // A permutation from the seed (Fisher-Yates with a tiny LCG).
         let mut perm: Vec<usize> = (0..n).collect();
-        let mut x = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+        let mut x = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
         for i in (1..n).rev() {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
             perm.swap(i, (x >> 33) as usize % (i + 1));
         }
         let mut shuffled = rec.clone();

@@ -1,6 +1,7 @@
 //! Label-report snapshots for a handful of fixtures: parts, rounded confidences, missing
 //! parts, skeleton, up axis, warnings and cleaning counts, in the report's YAML shape, plus
 //! the paper method's trace on one fixture.
+#![allow(clippy::unwrap_used)]
 
 mod common;
 
@@ -65,7 +66,7 @@ fn label_reports() {
         (
             "walk_n13_missing",
             spec(Motion::WalkBackForth, 42, |s| {
-                s.missing = vec![Part::LeftUpperArm, Part::RightShin]
+                s.missing = vec![Part::LeftUpperArm, Part::RightShin];
             }),
         ),
         (

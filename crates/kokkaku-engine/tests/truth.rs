@@ -3,8 +3,11 @@
 //! method's accuracy per fixture is a snapshot.
 //!
 //! Print the table: `cargo run --release -p kokkaku-engine --example accuracy`.
+#![allow(clippy::unwrap_used)]
 
 mod common;
+
+use std::fmt::Write;
 
 use kokkaku_engine::Method;
 
@@ -22,10 +25,7 @@ fn default_method_labels_every_fixture_exactly() {
     for c in common::cases() {
         let (right, n) = common::score(&c.recording, &c.truth, Method::Robust);
         let (paper, _) = common::score(&c.recording, &c.truth, Method::Paper);
-        table.push_str(&format!(
-            "{}: paper {paper}/{n}, robust {right}/{n}\n",
-            c.name
-        ));
+        let _ = writeln!(table, "{}: paper {paper}/{n}, robust {right}/{n}", c.name);
         let known = KNOWN_MISSES.iter().any(|k| c.name.starts_with(k));
         if (right != n) != known {
             failures.push(format!(

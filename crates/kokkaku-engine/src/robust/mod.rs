@@ -127,6 +127,9 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         warnings.push("robust: no body plan fits; every sensor left undecided".into());
         return undecided(n, warnings, trace);
     };
+    let mut best = best;
+    let middle_notes = resolve_middles(&mut best, &used_samples, &used_fits, &joint, &skip);
+    warnings.extend(middle_notes);
     let roles_note = format!("best plan cost {:.4} (fit quality {plain_q:.3})", best.cost);
     let mut parts = vec![None; n];
     parts[best.hips] = Some(Part::Hips);
@@ -195,6 +198,59 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         up_margin: up.margin,
         reflected: up.reflect,
     }
+}
+
+/// A one-middle chain whose two readings (the middle sensor as the proximal part with the
+/// missing segment after it, or as the middle part with the missing segment before it) fit
+/// about equally — a joint that never bends makes both fit — is decided by anatomy: the
+/// sensor nearer the hub's joint centre than the chain's end is proximal (the paper's step 8,
+/// measured from the joint rather than the hub sensor).
+fn resolve_middles(
+    plan: &mut Plan,
+    s: &Samples,
+    fits: &FitTable,
+    joint: &[f64],
+    skip: &[f64],
+) -> Vec<String> {
+    let n = s.n;
+    let mut notes = Vec::new();
+    for ci in 0..plan.chains.len() {
+        let c = plan.chains[ci].clone();
+        let [x, end] = c.sensors[..] else { continue };
+        let hub = if c.limb == kokkaku_model::Limb::Arm {
+            plan.chest
+        } else {
+            plan.hips
+        };
+        let prox = joint[hub * n + x] + skip[x * n + end];
+        let mid = skip[hub * n + x] + joint[x * n + end];
+        if (prox - mid).abs() > 0.2 * prox.min(mid) {
+            continue;
+        }
+        let centre = fits.hub_point(hub, x, false);
+        let (mut to_hub, mut to_end, mut k) = (0.0, 0.0, 0usize);
+        for f in 0..s.len() {
+            if s.ok(f, hub) && s.ok(f, x) && s.ok(f, end) {
+                let j = s.r(f, hub) * centre + s.p(f, hub);
+                to_hub += j.distance(s.p(f, x));
+                to_end += s.p(f, x).distance(s.p(f, end));
+                k += 1;
+            }
+        }
+        if k == 0 {
+            continue;
+        }
+        let place = usize::from(to_hub > to_end);
+        if place != c.places[0] {
+            plan.chains[ci].places[0] = place;
+            notes.push(format!(
+                "robust: a one-middle chain's two readings fit alike; its middle sensor placed by distance from the joint ({:.3} to the joint, {:.3} to the end)",
+                to_hub / k as f64,
+                to_end / k as f64
+            ));
+        }
+    }
+    notes
 }
 
 /// A plan's mean edge residual relative to the median residual of all pairs: small when the

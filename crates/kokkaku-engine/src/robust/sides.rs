@@ -136,6 +136,25 @@ fn hinge(s: &Samples, fits: &FitTable, plan: &Plan, chain: &Chain) -> Hinge {
     }
 }
 
+/// Where a chain leaves its hub, in the hub's frame: the joint centre (`joint`, when the
+/// chain's first edge is a joint: a fixed point, well determined), or the first sensor's mean
+/// position in the hub's frame (across a missing segment the bone fit's end can slide along
+/// the joint's axis; a shin or forearm keeps to its own side on average).
+fn side_point(s: &Samples, fits: &FitTable, hub: usize, chain: &Chain, joint: bool) -> DVec3 {
+    let first = chain.sensors[0];
+    if joint {
+        return fits.hub_point(hub, first, false);
+    }
+    let (mut sum, mut c) = (DVec3::ZERO, 0usize);
+    for k in 0..s.len() {
+        if s.ok(k, hub) && s.ok(k, first) {
+            sum += s.r(k, hub).transpose() * (s.p(k, first) - s.p(k, hub));
+            c += 1;
+        }
+    }
+    if c == 0 { DVec3::ZERO } else { sum / c as f64 }
+}
+
 /// Decides left and right for the arms and the legs of a plan.
 pub(crate) fn decide(
     s: &Samples,
@@ -190,8 +209,11 @@ pub(crate) fn decide(
         } else {
             (plan.hips, left_h)
         };
-        let ja = fits.hub_point(hub, ca.sensors[0], ca.places[0] == 1) * pos_sign;
-        let jb = fits.hub_point(hub, cb.sensors[0], cb.places[0] == 1) * pos_sign;
+        // Compare like with like: joint centres where both chains leave the hub by a joint,
+        // else the first sensors' mean positions.
+        let joints = ca.places[0] == 0 && cb.places[0] == 0;
+        let ja = side_point(s, fits, hub, ca, joints) * pos_sign;
+        let jb = side_point(s, fits, hub, cb, joints) * pos_sign;
         let diff = ja - jb;
         let d = diff.dot(axis);
         let cos = d.abs() / diff.length().max(1e-300);
