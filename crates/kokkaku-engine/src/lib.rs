@@ -18,6 +18,7 @@ pub mod jointfit;
 mod linalg;
 mod paper;
 mod robust;
+pub mod skeleton;
 pub mod stats;
 pub mod trace;
 pub mod up;
@@ -29,6 +30,7 @@ use kokkaku_model::{Labeling, Part, Recording, SensorLabel, SignedAxis};
 
 pub use clean::{CleanTake, CleaningCounts, clean};
 pub use jointfit::{BoneFit, JointFit, fit_bone, fit_joint};
+pub use skeleton::{SkeletonError, cleaned_recording, estimate_skeleton, skeleton_of};
 pub use trace::TraceStep;
 
 /// Which labelling method to run.
