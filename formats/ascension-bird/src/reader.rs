@@ -497,8 +497,13 @@ fn notes(recording: &mut Recording, det: &parse::Detection, stream: &parse::Stre
     recording.reader_notes.push(line);
     if stream.resyncs > 0 {
         recording.reader_notes.push(format!(
-            "resynchronised {} times on the phasing bit, skipping {} bytes",
-            stream.resyncs, stream.skipped
+            "resynchronised {} on the phasing bit, skipping {} bytes",
+            if stream.resyncs == 1 {
+                "once".to_owned()
+            } else {
+                format!("{} times", stream.resyncs)
+            },
+            stream.skipped
         ));
     }
     if stream.truncated_tail > 0 {
