@@ -1,0 +1,219 @@
+//! Lines, delimiters and cells of a delimited table, over a file held in memory.
+//!
+//! Everything here is allocation-free so the sniffer can share it; the reader collects cells
+//! into one reused buffer per row.
+
+use crate::dialect::Delimiter;
+
+/// A line of the file: its byte offset and its text without the line ending.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Line<'a> {
+    pub(crate) offset: usize,
+    pub(crate) text: &'a str,
+}
+
+/// Walks a text line by line (LF or CR LF).
+#[derive(Clone)]
+pub(crate) struct Lines<'a> {
+    text: &'a str,
+    pub(crate) pos: usize,
+}
+
+impl<'a> Lines<'a> {
+    pub(crate) fn new(text: &'a str) -> Self {
+        // A UTF-8 byte order mark is not part of the first line.
+        let pos = if text.starts_with('\u{feff}') { 3 } else { 0 };
+        Lines { text, pos }
+    }
+
+    /// `true` when nothing but blanks is left.
+    pub(crate) fn at_end(&self) -> bool {
+        self.text[self.pos.min(self.text.len())..].trim().is_empty()
+    }
+}
+
+impl<'a> Iterator for Lines<'a> {
+    type Item = Line<'a>;
+
+    fn next(&mut self) -> Option<Line<'a>> {
+        if self.pos >= self.text.len() {
+            return None;
+        }
+        let rest = &self.text[self.pos..];
+        let (body, advance) = match rest.find('\n') {
+            Some(i) => (&rest[..i], i + 1),
+            None => (rest, rest.len()),
+        };
+        let line = Line {
+            offset: self.pos,
+            text: body.strip_suffix('\r').unwrap_or(body),
+        };
+        self.pos += advance;
+        Some(line)
+    }
+}
+
+/// The delimiter a header line uses: comma, else TAB, else semicolon, else pipe, else runs of
+/// blanks.
+pub(crate) fn detect_delimiter(line: &str) -> Delimiter {
+    for d in [b',', b'\t', b';', b'|'] {
+        if line.as_bytes().contains(&d) {
+            return Delimiter::Byte(d);
+        }
+    }
+    Delimiter::Whitespace
+}
+
+/// The cells of a line, with their byte offsets in the line. With a delimiter byte, each one
+/// ends a cell (so two in a row make an empty cell) and a cell may be `"quoted"`; with
+/// [`Delimiter::Whitespace`], runs of blanks separate cells.
+pub(crate) struct Cells<'a> {
+    line: &'a str,
+    pos: usize,
+    delimiter: Delimiter,
+    done: bool,
+}
+
+/// The cells of `line`.
+pub(crate) fn cells(line: &str, delimiter: Delimiter) -> Cells<'_> {
+    Cells {
+        line,
+        pos: 0,
+        delimiter,
+        done: false,
+    }
+}
+
+impl<'a> Iterator for Cells<'a> {
+    type Item = (usize, &'a str);
+
+    fn next(&mut self) -> Option<(usize, &'a str)> {
+        if self.done {
+            return None;
+        }
+        let b = self.line.as_bytes();
+        match self.delimiter {
+            Delimiter::Whitespace => {
+                let mut i = self.pos;
+                while i < b.len() && (b[i] == b' ' || b[i] == b'\t') {
+                    i += 1;
+                }
+                if i >= b.len() {
+                    self.done = true;
+                    return None;
+                }
+                let start = i;
+                while i < b.len() && b[i] != b' ' && b[i] != b'\t' {
+                    i += 1;
+                }
+                self.pos = i;
+                Some((start, &self.line[start..i]))
+            }
+            Delimiter::Byte(d) => {
+                let start = self.pos;
+                let mut i = start;
+                while i < b.len() && b[i] == b' ' {
+                    i += 1;
+                }
+                if i < b.len() && b[i] == b'"' {
+                    // A quoted cell runs to its closing quote (`""` is a quote inside).
+                    i += 1;
+                    while i < b.len() {
+                        if b[i] == b'"' {
+                            if b.get(i + 1) == Some(&b'"') {
+                                i += 2;
+                                continue;
+                            }
+                            i += 1;
+                            break;
+                        }
+                        i += 1;
+                    }
+                }
+                while i < b.len() && b[i] != d {
+                    i += 1;
+                }
+                if i >= b.len() {
+                    self.done = true;
+                } else {
+                    self.pos = i + 1;
+                }
+                Some((start, &self.line[start..i.min(b.len())]))
+            }
+        }
+    }
+}
+
+/// What a data cell holds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Value {
+    Number(f64),
+    /// Empty or `NaN`: nothing measured.
+    Missing,
+    /// Not a number.
+    Damaged,
+}
+
+/// A data cell's value (blanks and quotes around it ignored).
+#[inline]
+pub(crate) fn value(cell: &str) -> Value {
+    let mut t = cell.trim_matches(' ');
+    if t.len() >= 2 && t.starts_with('"') && t.ends_with('"') {
+        t = t[1..t.len() - 1].trim();
+    }
+    if t.is_empty() {
+        return Value::Missing;
+    }
+    match t.parse::<f64>() {
+        Ok(v) if v.is_nan() => Value::Missing,
+        Ok(v) => Value::Number(v),
+        Err(_) => match t {
+            "true" | "TRUE" | "True" => Value::Number(1.0),
+            "false" | "FALSE" | "False" => Value::Number(0.0),
+            _ => Value::Damaged,
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn texts(line: &str, d: Delimiter) -> Vec<&str> {
+        cells(line, d).map(|c| c.1).collect()
+    }
+
+    #[test]
+    fn cells_by_delimiter() {
+        assert_eq!(texts("a,,b", Delimiter::Byte(b',')), ["a", "", "b"]);
+        assert_eq!(
+            texts("\"x, y\",z", Delimiter::Byte(b',')),
+            ["\"x, y\"", "z"]
+        );
+        assert_eq!(texts("  a \t b  ", Delimiter::Whitespace), ["a", "b"]);
+        assert_eq!(texts("", Delimiter::Byte(b',')), [""]);
+        assert_eq!(cells("a;b", Delimiter::Byte(b';')).nth(1), Some((2, "b")));
+    }
+
+    #[test]
+    fn delimiters() {
+        assert_eq!(detect_delimiter("a,b\tc"), Delimiter::Byte(b','));
+        assert_eq!(detect_delimiter("a\tb"), Delimiter::Byte(b'\t'));
+        assert_eq!(detect_delimiter("a b"), Delimiter::Whitespace);
+    }
+
+    #[test]
+    fn values() {
+        assert_eq!(value(" 1.5"), Value::Number(1.5));
+        assert_eq!(value("\"2\""), Value::Number(2.0));
+        assert_eq!(value(""), Value::Missing);
+        assert_eq!(value("nan"), Value::Missing);
+        assert_eq!(value("abc"), Value::Damaged);
+    }
+
+    #[test]
+    fn lines_strip_cr_and_bom() {
+        let v: Vec<&str> = Lines::new("\u{feff}a\r\nb\n").map(|l| l.text).collect();
+        assert_eq!(v, ["a", "b"]);
+    }
+}
