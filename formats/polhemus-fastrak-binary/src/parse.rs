@@ -1,0 +1,326 @@
+//! The FASTRAK IEEE binary record grammar ("format f"), one function per rule.
+//!
+//! `record := "0" station error item*`: the same 3-byte ASCII header as the ASCII records,
+//! then every number of the output list as a 4-byte little-endian IEEE single; space and
+//! CR LF items still emit their bytes.
+
+use glam::{DMat3, DQuat, DVec3};
+use kokkaku_model::{EulerOrder, quat_from_euler_deg};
+use nom::Parser;
+use nom::bytes::complete::take;
+use nom::combinator::verify;
+use nom::error::context;
+use nom::number::complete::{le_f32, u8 as byte};
+
+use crate::error::PResult;
+use crate::items::{Item, ListItem, lists_for_count};
+
+/// Longest record the detector considers (32 items of at most 16 bytes, with room).
+pub(crate) const MAX_PERIOD: usize = 3 + 120;
+
+/// A station character: `1`–`9`, then `A`–`F` for 10–15 (as the ASCII records number them).
+pub(crate) fn station_number(c: u8) -> Option<u8> {
+    match c {
+        b'1'..=b'9' => Some(c - b'0'),
+        b'A'..=b'F' => Some(c - b'A' + 10),
+        b'a'..=b'f' => Some(c - b'a' + 10),
+        _ => None,
+    }
+}
+
+/// The station character of a station number.
+pub(crate) fn station_char(n: u8) -> Option<u8> {
+    match n {
+        1..=9 => Some(b'0' + n),
+        10..=15 => Some(b'A' + n - 10),
+        _ => None,
+    }
+}
+
+/// `true` for an error byte: a space or a printable ASCII character.
+pub(crate) fn error_byte(b: u8) -> bool {
+    (0x20..0x7f).contains(&b)
+}
+
+/// `header := "0" station error`
+pub(crate) fn header(input: &[u8]) -> PResult<'_, (u8, u8)> {
+    let (rest, (_, s, e)) = (
+        context(
+            "a record starting with `0` (0x30)",
+            verify(byte, |b| *b == b'0'),
+        ),
+        context(
+            "a station number `1`-`9` or `A`-`F`",
+            verify(byte, |b| station_number(*b).is_some()),
+        ),
+        context(
+            "an error byte (a printable character)",
+            verify(byte, |b| error_byte(*b)),
+        ),
+    )
+        .parse(input)?;
+    Ok((rest, (station_number(s).unwrap_or(1), e)))
+}
+
+/// A station's record layout: its output list (a trailing CR LF included).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct Layout {
+    pub(crate) items: Vec<ListItem>,
+}
+
+/// Bytes an item takes.
+fn item_width(i: ListItem) -> usize {
+    match i.item {
+        Item::Space | Item::Stylus => 1,
+        Item::Crlf => 2,
+        item => 4 * item.values(),
+    }
+}
+
+/// What one record says, in the device's frame.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Values {
+    pub(crate) position: DVec3,
+    pub(crate) orientation: Option<DQuat>,
+    /// `false` for a non-finite number or a degenerate quaternion.
+    pub(crate) sane: bool,
+}
+
+impl Layout {
+    /// The layout of an explicit output list.
+    pub(crate) fn from_list(list: &[ListItem]) -> Result<Layout, String> {
+        if !list.iter().any(|i| i.item == Item::Position) {
+            return Err("the output list has no position item (2 or 52)".into());
+        }
+        Ok(Layout {
+            items: list.to_vec(),
+        })
+    }
+
+    /// Bytes of a record after its header.
+    pub(crate) fn width(&self) -> usize {
+        self.items.iter().map(|i| item_width(*i)).sum()
+    }
+
+    /// Which item gives the orientation: quaternion, Euler angles, or the attitude matrix.
+    fn orientation_source(&self) -> Option<Item> {
+        let has = |x: Item| self.items.iter().any(|i| i.item == x);
+        if has(Item::Quaternion) {
+            Some(Item::Quaternion)
+        } else if has(Item::Euler) {
+            Some(Item::Euler)
+        } else if (0..3).all(|r| has(Item::Cosines(r))) {
+            Some(Item::Cosines(0))
+        } else {
+            None
+        }
+    }
+
+    /// `body := item*` for this layout.
+    pub(crate) fn body<'a>(&self, input: &'a [u8]) -> PResult<'a, Values> {
+        let mut rest = input;
+        let mut pos = [0.0; 3];
+        let mut euler = [0.0; 3];
+        let mut quat = [1.0, 0.0, 0.0, 0.0];
+        let mut rows = [[0.0; 3]; 3];
+        for li in &self.items {
+            match li.item {
+                Item::Space | Item::Stylus => {
+                    rest = context("one byte", take(1usize)).parse(rest)?.0;
+                }
+                Item::Crlf => {
+                    rest = context("CR LF", verify(take(2usize), |b: &[u8]| b == b"\r\n"))
+                        .parse(rest)?
+                        .0;
+                }
+                item => {
+                    let mut vals = [0.0; 4];
+                    for v in vals.iter_mut().take(item.values()) {
+                        let (r, x) = context("a float", le_f32).parse(rest)?;
+                        *v = f64::from(x);
+                        rest = r;
+                    }
+                    match item {
+                        Item::Position => pos = [vals[0], vals[1], vals[2]],
+                        Item::Euler => euler = [vals[0], vals[1], vals[2]],
+                        Item::Quaternion => quat = vals,
+                        Item::Cosines(r) => rows[usize::from(r)] = [vals[0], vals[1], vals[2]],
+                        _ => {}
+                    }
+                }
+            }
+        }
+        let position = DVec3::from_array(pos);
+        let orientation = match self.orientation_source() {
+            Some(Item::Quaternion) => Some(DQuat::from_xyzw(quat[1], quat[2], quat[3], quat[0])),
+            Some(Item::Euler) => Some(quat_from_euler_deg(
+                EulerOrder::Zyx,
+                euler[0],
+                euler[1],
+                euler[2],
+            )),
+            Some(_) => Some(DQuat::from_mat3(
+                &DMat3::from_cols_array_2d(&rows).transpose(),
+            )),
+            None => None,
+        };
+        let mut sane = position.is_finite();
+        let orientation = orientation.map(|q| {
+            let len = q.length();
+            if q.is_finite() && (0.5..2.0).contains(&len) {
+                q / len
+            } else {
+                sane = false;
+                DQuat::IDENTITY
+            }
+        });
+        Ok((
+            rest,
+            Values {
+                position,
+                orientation,
+                sane,
+            },
+        ))
+    }
+}
+
+/// `true` when a record of `period` bytes starts at `at`.
+pub(crate) fn starts_record(input: &[u8], at: usize, period: usize) -> bool {
+    at + period <= input.len() && header(&input[at..]).is_ok()
+}
+
+/// The record period of a stream: the shortest period at which the first three records
+/// (or all, if fewer) start with a header, the only record filling the input if there is
+/// one. Damage further on does not disturb it.
+pub(crate) fn detect_period(input: &[u8]) -> Option<usize> {
+    (3 + 12..=MAX_PERIOD.min(input.len())).find(|&p| {
+        let n = (input.len() / p).min(3);
+        n >= 1 && (0..n).all(|k| starts_record(input, k * p, p)) && (n >= 2 || input.len() == p)
+    })
+}
+
+/// The bodies of the records that follow each other from the start at `period`, at most 16.
+pub(crate) fn leading_bodies(input: &[u8], period: usize) -> Vec<&[u8]> {
+    (0..16)
+        .take_while(|k| starts_record(input, k * period, period))
+        .map(|k| &input[k * period + 3..(k + 1) * period])
+        .collect()
+}
+
+/// A float read from 4 bytes.
+fn f32_at(b: &[u8], at: usize) -> Option<f32> {
+    let w = b.get(at..at + 4)?;
+    Some(f32::from_le_bytes([w[0], w[1], w[2], w[3]]))
+}
+
+/// Guesses the output list from sample record bodies (all of `period - 3` bytes): a trailing
+/// CR LF, at most one space byte, and a number count that fits a known list; quaternions
+/// must have unit norm.
+pub(crate) fn detect_layout(bodies: &[&[u8]]) -> Option<Layout> {
+    let first = bodies.first()?;
+    let crlf = bodies.iter().all(|b| b.ends_with(b"\r\n"));
+    let len = first.len() - if crlf { 2 } else { 0 };
+    let (n, space_at) = match len % 4 {
+        0 => (len / 4, None),
+        1 => {
+            let n = len / 4;
+            // The space sits between two numbers; try after each item boundary.
+            let at = (0..=n).find(|k| bodies.iter().all(|b| b[4 * k] == b' '))?;
+            (n, Some(at))
+        }
+        _ => return None,
+    };
+    let body_float = |b: &[u8], i: usize| -> Option<f32> {
+        let off = 4 * i + usize::from(space_at.is_some_and(|k| i >= k));
+        f32_at(b, off)
+    };
+    'candidates: for plan in lists_for_count(n) {
+        let mut items = Vec::new();
+        let mut index = 0;
+        for item in *plan {
+            if space_at == Some(index) {
+                items.push(ListItem {
+                    item: Item::Space,
+                    extended: false,
+                });
+            }
+            if *item == Item::Quaternion {
+                for b in bodies {
+                    let norm: f32 = (index..index + 4)
+                        .filter_map(|i| body_float(b, i))
+                        .map(|v| v * v)
+                        .sum();
+                    if !(0.9..1.1).contains(&norm) {
+                        continue 'candidates;
+                    }
+                }
+            }
+            items.push(ListItem {
+                item: *item,
+                extended: false,
+            });
+            index += item.values();
+        }
+        if space_at == Some(index) {
+            items.push(ListItem {
+                item: Item::Space,
+                extended: false,
+            });
+        }
+        if crlf {
+            items.push(ListItem {
+                item: Item::Crlf,
+                extended: false,
+            });
+        }
+        let layout = Layout { items };
+        if layout.width() == first.len() {
+            return Some(layout);
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The constructed example of formats.md §1.2.b.
+    const SPEC: [u8; 29] = [
+        0x30, 0x31, 0x20, 0x00, 0x00, 0x20, 0x41, 0x00, 0x00, 0xA0, 0xC0, 0x00, 0x00, 0x20, 0x40,
+        0x00, 0x00, 0x34, 0x42, 0x00, 0x00, 0x20, 0xC1, 0x00, 0x00, 0xB4, 0x42, 0x0D, 0x0A,
+    ];
+
+    #[test]
+    fn the_spec_record_parses() {
+        assert_eq!(detect_period(&SPEC), Some(29));
+        let (body, (station, error)) = header(&SPEC).unwrap();
+        assert_eq!((station, error), (1, b' '));
+        let layout = detect_layout(&[body]).unwrap();
+        assert_eq!(crate::items::list_text(&layout.items), "2,4,1");
+        let (rest, v) = layout.body(body).unwrap();
+        assert!(rest.is_empty());
+        assert_eq!(v.position, DVec3::new(10.0, -5.0, 2.5));
+        let q = quat_from_euler_deg(EulerOrder::Zyx, 45.0, -10.0, 90.0);
+        assert!(v.orientation.unwrap().dot(q) > 1.0 - 1e-12);
+    }
+
+    #[test]
+    fn headers_refuse_other_bytes() {
+        assert!(header(b"11 ").is_err());
+        assert!(header(b"00 ").is_err());
+        assert!(header(b"01\x01").is_err());
+        assert_eq!(header(b"0AD").map(|r| r.1), Ok((10, b'D')));
+    }
+
+    #[test]
+    fn a_space_item_is_found() {
+        let mut rec = SPEC[..15].to_vec();
+        rec.push(b' ');
+        rec.extend_from_slice(&SPEC[15..]);
+        assert_eq!(detect_period(&rec), Some(30));
+        let layout = detect_layout(&[&rec[3..]]).unwrap();
+        assert_eq!(crate::items::list_text(&layout.items), "2,0,4,1");
+    }
+}
