@@ -215,7 +215,11 @@ artefact bursts. `info.written_axes` and `info.written_unit` say how the file wa
 Read a truth file with `kokkaku_synth::read_truth`.
 
 Every fixture is in `bva`; the three paper-shaped takes (15, 13 and 11 sensors, shuffled,
-missing limb segments) are in every dialect that has a writer.
+missing limb segments) are in every dialect that has a writer, in the fixture's frame and
+unit where the writer can express them and in the dialect's own otherwise (the name then
+drops the frame and unit). Sensor names in a truth file are the names that dialect's reader
+gives. A reader crate that gains a writer joins automatically: run `cargo xtask fixtures`
+and accept the new `scene@…` snapshots of `kokkaku-formats`.
 
 ## What a name says
 
@@ -358,5 +362,47 @@ mod tests {
         }
         let takes = files.keys().filter(|k| !k.ends_with(".truth.yaml")).count();
         assert_eq!(takes * 2, files.len(), "every take has its truth file");
+    }
+    #[test]
+    fn takes_in_the_dialect_convention_read_back_as_generated() {
+        // The truth is in the generator's frame; a take written in its dialect's own
+        // convention must read back into that same frame, or the truth would not apply.
+        let root = crate::project_root();
+        for spec in kokkaku_synth::catalogue() {
+            let take = generate_fixture(&spec, &root.join(SOURCES)).unwrap();
+            let own = spec.in_dialect_convention();
+            for reader in writers() {
+                if !(spec.everywhere || reader.info().id == PRIMARY_DIALECT) {
+                    continue;
+                }
+                let bytes = write_one(reader, &own, &take).unwrap();
+                let back = reader
+                    .read(&bytes, &own.stem, &ReadOptions::default())
+                    .unwrap();
+                let id = reader.info().id;
+                for (a, b) in take.recording.sensors.iter().zip(&back.sensors) {
+                    for (f, (pa, pb)) in a.positions.iter().zip(&b.positions).enumerate() {
+                        let d = (*pa - *pb).length();
+                        assert!(
+                            d < 5e-3,
+                            "{id} {} {} frame {f}: {d} m {pa} {pb} {} {:?}",
+                            own.stem,
+                            a.name,
+                            b.name,
+                            back.sensors
+                                .iter()
+                                .map(|s| s.name.clone())
+                                .collect::<Vec<_>>()
+                        );
+                    }
+                    if let (Some(oa), Some(ob)) = (&a.orientations, &b.orientations) {
+                        for (f, (qa, qb)) in oa.iter().zip(ob).enumerate() {
+                            let dot = qa.dot(*qb).abs();
+                            assert!(dot > 0.9999, "{id} {} {} frame {f}", own.stem, a.name);
+                        }
+                    }
+                }
+            }
+        }
     }
 }

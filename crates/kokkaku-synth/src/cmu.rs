@@ -394,8 +394,8 @@ impl CmuSpec {
 }
 
 /// Straps virtual sensors to the clip's bones and samples them; truth from the same forward
-/// kinematics. The transmitter stands 0.9 m above the floor, 0.8 m behind the nearest point
-/// of the root's path (at its −z), so the performer is always in front of it.
+/// kinematics. The transmitter stands 0.9 m above the floor, 1 m beside the middle of the
+/// root's path.
 pub fn generate(text: &str, spec: &CmuSpec) -> Result<Take, BvhError> {
     let bvh = parse(text)?;
     let map = map_joints(&bvh)?;
@@ -432,14 +432,14 @@ pub fn generate(text: &str, spec: &CmuSpec) -> Result<Take, BvhError> {
         .iter()
         .flat_map(|p| p.iter().map(|x| x.1.y))
         .fold(f64::INFINITY, f64::min);
+    // Beside the middle of the root's path, 1 m off it to the performer's side, so the
+    // performer stays within a tracker's range (about 2 m) for a few metres of walking.
     let root = map[Part::Hips.index()];
-    let (mut sx, mut min_z) = (0.0, f64::INFINITY);
-    for p in &poses {
-        sx += p[root].1.x;
-        min_z = min_z.min(p[root].1.z);
-    }
-    let tx = DVec3::new(sx / poses.len() as f64, floor + 0.9, min_z - 0.8);
-
+    let flat = |p: DVec3| DVec3::new(p.x, 0.0, p.z);
+    let centre = poses.iter().map(|p| flat(p[root].1)).sum::<DVec3>() / poses.len() as f64;
+    let travel = flat(poses[poses.len() - 1][root].1 - poses[0][root].1);
+    let across = travel.cross(DVec3::Y).normalize_or(DVec3::X);
+    let tx = centre + across * 1.0 + DVec3::new(0.0, floor + 0.9, 0.0);
     let root_rng = Rng::new(spec.seed);
     let parts: Vec<Part> = Part::ALL
         .into_iter()

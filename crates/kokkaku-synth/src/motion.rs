@@ -19,9 +19,9 @@ pub enum Motion {
     /// A karate kata: front stances, punches with the other hand pulled back to the hip,
     /// down, rising and outside blocks, a front kick, turns of 90°, 180° and 270°.
     Kata,
-    /// Walking back and forth along a 2 m line, with 180° turns at the ends.
+    /// Walking back and forth along a 1.6 m line, with 180° turns at the ends.
     WalkBackForth,
-    /// Walking round a circle of radius 1.5 m.
+    /// Walking round a circle of radius 1.1 m.
     WalkCircle,
     /// Stepping in place while turning through every heading (at least 1¼ turns).
     TurnInPlace,
@@ -60,21 +60,24 @@ impl Motion {
         }
     }
 
-    /// How far from the stage centre the root may go, metres (for placing the transmitter).
-    pub fn reach(self) -> f64 {
+    /// Where the stage centre (the origin of the motion's paths) stands relative to the
+    /// transmitter by default: canonical (x, z), metres. Chosen so that the performer stays
+    /// 0.2–2.2 m from the transmitter, within a magnetic tracker's range: circles go round it,
+    /// the walking line passes beside it, everything else stands in front of it (+z).
+    pub fn placement(self) -> (f64, f64) {
         match self {
-            Motion::BonOdori | Motion::WalkCircle => CIRCLE_RADIUS,
-            Motion::Kata => KATA_BOX,
-            Motion::WalkBackForth | Motion::ArmsBehind => WALK_LENGTH / 2.0,
-            Motion::TurnInPlace | Motion::Idle => 0.1,
-            Motion::LieDown => 0.9,
+            Motion::BonOdori | Motion::WalkCircle => (0.0, 0.0),
+            Motion::WalkBackForth | Motion::ArmsBehind => (0.8, 0.0),
+            Motion::Kata => (0.0, 0.9),
+            Motion::TurnInPlace | Motion::Idle => (0.0, 1.0),
+            Motion::LieDown => (0.0, 0.8),
         }
     }
 }
 
-const CIRCLE_RADIUS: f64 = 1.5;
-const WALK_LENGTH: f64 = 2.0;
-const KATA_BOX: f64 = 1.2;
+const CIRCLE_RADIUS: f64 = 1.1;
+const WALK_LENGTH: f64 = 1.6;
+const KATA_BOX: f64 = 0.5;
 
 /// Per-take variation of a motion: the same motion by a slightly different performer.
 #[derive(Clone, Debug)]
@@ -462,8 +465,13 @@ fn kata_keys(duration: f64, st: &Style, rng: &mut Rng) -> Vec<(f64, Pose)> {
         let step = m.step * rng.range(0.9, 1.1);
         let (mut nx, mut nz) = (x + step * dir.0, z + step * dir.1);
         if nx.hypot(nz) > KATA_BOX {
-            // Keep the embusen on the stage: step back instead of forward.
+            // Keep the embusen on the stage: step back instead of forward, and never beyond
+            // the box.
             (nx, nz) = (x - step * dir.0, z - step * dir.1);
+            let r = nx.hypot(nz);
+            if r > KATA_BOX {
+                (nx, nz) = (nx * KATA_BOX / r, nz * KATA_BOX / r);
+            }
         }
         (x, z) = (nx, nz);
         let mut p = ready.clone();

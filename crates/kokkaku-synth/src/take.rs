@@ -37,11 +37,13 @@ pub struct TakeSpec {
     /// Tracker artefacts applied to the recording (never to the truth).
     pub artefacts: Artefacts,
     /// The performer's heading at the start, degrees about up: 0 faces +z (away from the
-    /// transmitter, which stands at −z of the performer), 180 faces the transmitter.
+    /// transmitter where the performer stands in front of it, at +z), 180 faces −z (towards
+    /// it).
     pub heading_deg: f64,
-    /// Horizontal distance from the transmitter to the stage centre, metres; `None` puts the
-    /// nearest point of the motion's path 0.8 m in front of the transmitter.
-    pub distance_m: Option<f64>,
+    /// Where the stage centre (the origin of the motion's paths) stands relative to the
+    /// transmitter, canonical (x, z), metres; `None` for the motion's
+    /// [`placement`](Motion::placement).
+    pub stage_m: Option<(f64, f64)>,
     /// Height of the transmitter above the floor, metres.
     pub transmitter_height_m: f64,
 }
@@ -60,7 +62,7 @@ impl TakeSpec {
             anonymous: false,
             artefacts: Artefacts::none(),
             heading_deg: 180.0,
-            distance_m: None,
+            stage_m: None,
             transmitter_height_m: 0.9,
         }
     }
@@ -181,10 +183,9 @@ pub fn generate(spec: &TakeSpec) -> Take {
     let parts = spec.present();
     let mounts = mountings(&body, &parts, &mut root_rng.fork("mountings"));
 
-    // The stage centre in the canonical frame: in front of the transmitter (its +z, the
-    // trackers' forward), on the floor.
-    let distance = spec.distance_m.unwrap_or(spec.motion.reach() + 0.8);
-    let stage = DVec3::new(0.0, -spec.transmitter_height_m, distance);
+    // The stage centre in the canonical frame (the transmitter is the origin), on the floor.
+    let (sx, sz) = spec.stage_m.unwrap_or(spec.motion.placement());
+    let stage = DVec3::new(sx, -spec.transmitter_height_m, sz);
     let turn = DQuat::from_rotation_y(spec.heading_deg.to_radians());
 
     let mut positions = vec![Vec::with_capacity(n); parts.len()];

@@ -159,8 +159,10 @@ impl Truth {
         let mut out = String::from(
             "# Truth for a generated take (cargo xtask fixtures); see kokkaku-synth's truth module.\n",
         );
-        // Serialising plain maps, vectors and strings cannot fail.
-        out.push_str(&serde_yaml::to_string(&file).unwrap_or_default());
+        out.push_str(
+            &serde_yaml::to_string(&file)
+                .expect("plain maps, vectors, strings and numbers always serialise"),
+        );
         out
     }
 

@@ -66,8 +66,13 @@ fn virtual_sensors_have_rigid_truth_and_a_human_size() {
         assert!((1.2..1.8).contains(&stature), "{name}: neck at {stature} m");
         let thigh = (j["left_hip"][0] - j["left_knee"][0]).length();
         assert!((0.3..0.5).contains(&thigh), "{name}: thigh {thigh} m");
-        // In front of the transmitter (its +z), far enough for a flip to be a real jump.
-        assert!(j["hips"].iter().all(|p| p.z > 0.5));
+        // Within a tracker's range of the transmitter, far enough for a flip to be a real
+        // jump.
+        for s in &rec.sensors {
+            for p in &s.positions {
+                assert!((0.3..2.5).contains(&p.length()), "{name}: {} m", p.length());
+            }
+        }
     }
 }
 

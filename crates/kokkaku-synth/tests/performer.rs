@@ -267,7 +267,7 @@ fn walks_turn_round_and_circles_are_circles() {
     );
     let h = &t.truth.joints["hips"];
     let travel = h.iter().map(|p| (*p - h[0]).length()).fold(0.0, f64::max);
-    assert!(travel > 1.5, "{travel}");
+    assert!(travel > 1.2, "{travel}");
 
     let t = generate(&TakeSpec {
         frames: 900,
@@ -280,7 +280,7 @@ fn walks_turn_round_and_circles_are_circles() {
         let (a, b, c) = (flat(h[i]), flat(h[i + 150]), flat(h[i + 300]));
         let area2 = (b - a).perp_dot(c - a).abs();
         let r = (b - a).length() * (c - b).length() * (a - c).length() / (2.0 * area2);
-        assert!((r - 1.5).abs() < 0.1, "{r}");
+        assert!((r - 1.1).abs() < 0.1, "{r}");
     }
 }
 
@@ -445,5 +445,24 @@ proptest! {
         assert_rigid(&t.truth, &t.recording, 1e-9);
         let back = Truth::from_yaml(&t.truth.to_yaml()).unwrap();
         prop_assert_eq!(back.parts, t.truth.parts);
+    }
+}
+
+#[test]
+fn the_performer_stays_within_tracker_range_of_the_transmitter() {
+    for m in Motion::ALL {
+        for heading in [0.0, 180.0] {
+            let t = generate(&TakeSpec {
+                frames: 900,
+                heading_deg: heading,
+                ..spec(m, 14)
+            });
+            for s in &t.recording.sensors {
+                for p in &s.positions {
+                    let r = p.length();
+                    assert!((0.2..2.2).contains(&r), "{m:?} {heading}: {r} m");
+                }
+            }
+        }
     }
 }
