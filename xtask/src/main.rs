@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 
 use kokkaku_formats as _; // every reader, for `sniff` and `fixtures`
 
+mod bench;
 mod ci;
 mod codegen;
 mod fixtures;
@@ -75,6 +76,14 @@ enum Task {
         /// Files to sniff.
         files: Vec<PathBuf>,
     },
+    /// Benchmarks beyond criterion: `bulk` converts a 600-take collection end to end.
+    Bench {
+        /// Which benchmark (`bulk`).
+        what: String,
+        /// Number of takes in the collection.
+        #[arg(long, default_value_t = 600)]
+        takes: usize,
+    },
     /// Accept changed snapshots without cargo-insta, then show what changed.
     Snapshots {
         #[command(subcommand)]
@@ -99,6 +108,10 @@ fn main() -> anyhow::Result<()> {
         Task::Fixtures { full, check } => fixtures::run(full, check),
         Task::Sniff { files } => sniff::run(&files),
         Task::Fuzz { id, seconds } => fuzz::run(&root, &id, seconds),
+        Task::Bench { what, takes } => match what.as_str() {
+            "bulk" => bench::run(&root, takes),
+            other => anyhow::bail!("unknown benchmark `{other}` (known: bulk)"),
+        },
         Task::Snapshots {
             action: SnapshotAction::Accept,
         } => ci::accept_snapshots(&root),
