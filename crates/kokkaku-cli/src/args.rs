@@ -44,6 +44,19 @@ pub(crate) struct ReadArgs {
     /// A dialect-specific reader setting, `KEY=VALUE` (each reader's README lists its keys).
     #[arg(long = "reader-opt", value_name = "KEY=VALUE")]
     pub(crate) reader_opts: Vec<String>,
+    /// A YAML description of a delimited table's layout (columns, units, axes, delimiter);
+    /// implies `--format table` (see `formats/table/README.md`).
+    #[arg(long, value_name = "FILE.yaml")]
+    pub(crate) dialect: Option<PathBuf>,
+}
+
+impl ReadArgs {
+    /// The reader to use without sniffing: `--format`, or `table` when `--dialect` is given.
+    pub(crate) fn format_id(&self) -> Option<String> {
+        self.format
+            .clone()
+            .or_else(|| self.dialect.as_ref().map(|_| "table".to_owned()))
+    }
 }
 
 #[derive(Debug, Args)]

@@ -51,6 +51,19 @@ pub(crate) fn read_options(args: &ReadArgs) -> miette::Result<ReadOptions> {
         };
         opts.params.insert(k.trim().to_owned(), v.trim().to_owned());
     }
+    if let Some(path) = &args.dialect {
+        // Format crates may not depend on a YAML library: the table reader parses the text.
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            miette::miette!(
+                code = "kokkaku::io",
+                "{}: cannot read the dialect: {e}",
+                path.display()
+            )
+        })?;
+        opts.params.insert("dialect".to_owned(), text);
+        opts.params
+            .insert("dialect_origin".to_owned(), path.display().to_string());
+    }
     Ok(opts)
 }
 
@@ -96,7 +109,7 @@ pub(crate) fn load(path: &Path, args: &ReadArgs) -> miette::Result<Loaded> {
     load_bytes(
         &bytes,
         &path.display().to_string(),
-        args.format.as_deref(),
+        args.format_id().as_deref(),
         &opts,
     )
     .map_err(Report::new)

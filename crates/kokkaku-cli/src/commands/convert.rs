@@ -71,7 +71,7 @@ impl Converter {
 pub(crate) fn run(args: &ConvertArgs) -> miette::Result<Outcome> {
     let converter = Converter {
         read: crate::input::read_options(&args.read)?,
-        format: args.read.format.clone(),
+        format: args.read.format_id(),
         label: crate::labelling::options(&args.label, false)?,
         to: args.to,
     };
