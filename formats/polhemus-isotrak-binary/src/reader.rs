@@ -1,0 +1,285 @@
+//! [`PolhemusIsotrakBinaryReader`]: ISOTRAK / 3SPACE 16-bit binary records to a
+//! [`Recording`] in the canonical frame, resynchronising on the sync bit after damage.
+
+use glam::{DQuat, DVec3};
+use kokkaku_model::{
+    AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
+    ReadOptions, Recording, SourceFrame, WriteError, WriteOptions,
+};
+use nom::Finish;
+
+use crate::error::ID;
+use crate::parse::{WIRE, logical_record, unpack, wire_record};
+use crate::track::{Sample, TrackLimit, Tracks, orientation_to_canonical};
+
+/// The Polhemus ISOTRAK / 3SPACE 16-bit binary reader and writer.
+pub struct PolhemusIsotrakBinaryReader;
+
+static INFO: FormatInfo = FormatInfo {
+    id: ID,
+    name: "Polhemus ISOTRAK / 3SPACE 16-bit binary",
+    description: "Polhemus ISOTRAK, ISOTRAK II and 3SPACE 16-bit binary records: 20 bytes, 7+1 high-bit packing, sync bit",
+    extensions: &["bin", "isb"],
+    orientations: true,
+};
+
+impl FormatReader for PolhemusIsotrakBinaryReader {
+    fn info(&self) -> &'static FormatInfo {
+        &INFO
+    }
+
+    fn sniff(&self, head: &[u8]) -> Option<Confidence> {
+        crate::sniff::sniff(head)
+    }
+
+    fn read(&self, input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
+        read(input, origin, opts)
+    }
+
+    fn has_writer(&self) -> bool {
+        true
+    }
+
+    fn write(&self, recording: &Recording, opts: &WriteOptions) -> Result<Vec<u8>, WriteError> {
+        crate::writer::write(recording, opts)
+    }
+}
+
+/// Which device scale the counts follow.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Device {
+    /// ISOTRAK II in metric mode: ±32767 counts = ±166.32 cm.
+    Isotrak2,
+    /// 3SPACE Tracker: ±32768 counts = ±65.48 in.
+    Space3,
+}
+
+impl Device {
+    /// The unit positions are given in, and its size of one count.
+    pub(crate) fn scale(self) -> (LengthUnit, f64) {
+        match self {
+            Device::Isotrak2 => (LengthUnit::Centimetres, 166.32 / 32767.0),
+            Device::Space3 => (LengthUnit::Inches, 65.48 / 32768.0),
+        }
+    }
+}
+
+fn bad_option(origin: &str, message: String) -> ReadError {
+    ReadError::file(ReadErrorKind::Unsupported, ID, origin, message)
+        .with_help("see the reader options in formats/polhemus-isotrak-binary/README.md")
+}
+
+/// The next byte with bit 7 set at or after `from`: the next candidate record start.
+fn next_sync(input: &[u8], from: usize) -> Option<usize> {
+    input
+        .get(from..)?
+        .iter()
+        .position(|b| b & 0x80 != 0)
+        .map(|i| from + i)
+}
+
+/// `true` for a status byte that flags a fault: a letter (as FASTRAK's BIT error codes);
+/// space, `@` and `*` (the stylus states vrpn knows) and digits are not.
+pub(crate) fn fault(status: u8) -> bool {
+    status.is_ascii_alphabetic()
+}
+
+#[allow(
+    clippy::too_many_lines,
+    reason = "one pass over the records with the damage policy inline"
+)]
+fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
+    if input.is_empty() {
+        return Err(ReadError::file(
+            ReadErrorKind::Empty,
+            ID,
+            origin,
+            "expected 20-byte records starting with a sync byte, found an empty file",
+        ));
+    }
+    let device = match opts
+        .params
+        .get("device")
+        .map(|d| d.trim().to_ascii_lowercase())
+    {
+        None => Device::Isotrak2,
+        Some(d) if d == "isotrak2" || d == "isotrak" => Device::Isotrak2,
+        Some(d) if d == "3space" => Device::Space3,
+        Some(d) => {
+            return Err(bad_option(
+                origin,
+                format!("reader option device={d}: expected `isotrak2` or `3space`"),
+            ));
+        }
+    };
+    let (unit, per_count) = device.scale();
+    let mut tracks = Tracks::new(opts.max_sensors, opts.max_frames);
+    let mut notes = Vec::new();
+    let mut first_damage: Option<ReadError> = None;
+    let mut resyncs = 0usize;
+    let mut skipped = 0usize;
+    let mut flagged = 0usize;
+    let mut records = 0usize;
+    let mut at = 0;
+    if !opts.strict && input[0] & 0x80 == 0 {
+        // A serial capture may start in the middle of a record.
+        if let Some(first) = next_sync(input, 0) {
+            notes.push(format!(
+                "skipped {first} bytes before the first sync byte (the capture starts mid-record)"
+            ));
+            at = first;
+        }
+    }
+    while at < input.len() {
+        let parsed = wire_record(&input[at..]).finish().and_then(|(_, wire)| {
+            let logical = unpack(wire);
+            logical_record(&logical)
+                .finish()
+                .map(|(_, r)| r)
+                .map_err(|e| crate::error::RecordError {
+                    // Point at the wire record's start: the logical bytes have no offset.
+                    rest: &input[at..],
+                    expected: e.expected,
+                })
+        });
+        let record = match parsed {
+            Ok(r) => r,
+            Err(e) => {
+                let err_at = input.len() - e.rest.len();
+                let remaining = input.len() - at;
+                let truncated = remaining < WIRE
+                    && input[at] & 0x80 != 0
+                    && input[at + 1..].iter().all(|b| b & 0x80 == 0);
+                let err = if truncated {
+                    ReadError::binary(
+                        ReadErrorKind::Truncated,
+                        ID,
+                        origin,
+                        at,
+                        format!("record needs {WIRE} bytes, the file ends after {remaining}"),
+                    )
+                } else {
+                    let found = input
+                        .get(err_at)
+                        .map_or("the end of the file".to_owned(), |b| format!("0x{b:02x}"));
+                    let expected = if e.expected.is_empty() {
+                        "a record"
+                    } else {
+                        e.expected
+                    };
+                    ReadError::binary(
+                        ReadErrorKind::Syntax,
+                        ID,
+                        origin,
+                        err_at,
+                        format!("expected {expected}, found {found}"),
+                    )
+                };
+                if opts.strict {
+                    return Err(err);
+                }
+                if records == 0 && next_sync(input, at + 1).is_none() {
+                    return Err(first_damage.unwrap_or(err));
+                }
+                if truncated {
+                    notes.push(format!(
+                        "last record truncated at byte {at}: {remaining} bytes dropped"
+                    ));
+                    break;
+                }
+                first_damage.get_or_insert(err);
+                resyncs += 1;
+                if let Some(next) = next_sync(input, at + 1) {
+                    skipped += next - at;
+                    at = next;
+                    continue;
+                }
+                skipped += remaining;
+                break;
+            }
+        };
+        records += 1;
+        let bad = fault(record.status);
+        flagged += usize::from(bad);
+        let p = record.position.map(|c| f64::from(c) * per_count);
+        let [w, x, y, z] = record.quaternion.map(|c| f64::from(c) / 32767.0);
+        let q = DQuat::from_xyzw(x, y, z, w);
+        let len = q.length();
+        // The tracker does not normalise (vrpn's 3SPACE driver says so); a zero quaternion is
+        // no orientation at all.
+        let (q, sane) = if len > 0.5 {
+            (q / len, true)
+        } else {
+            (DQuat::IDENTITY, false)
+        };
+        let sample = Sample {
+            station: record.station,
+            position: DVec3::from_array(p),
+            orientation: Some(orientation_to_canonical(q)),
+            status: record.status,
+            valid: !bad && sane,
+        };
+        if let Err(limit) = tracks.push(&sample) {
+            let message = match limit {
+                TrackLimit::Sensors => format!("more than {} stations", opts.max_sensors),
+                TrackLimit::Frames => format!("more than {} frames", opts.max_frames),
+            };
+            return Err(ReadError::binary(
+                ReadErrorKind::Limit,
+                ID,
+                origin,
+                at,
+                message,
+            ));
+        }
+        at += WIRE;
+    }
+    if records == 0 {
+        return Err(first_damage.unwrap_or_else(|| {
+            ReadError::file(
+                ReadErrorKind::Empty,
+                ID,
+                origin,
+                "expected at least one record, found none",
+            )
+        }));
+    }
+    let mut front = vec![match device {
+        Device::Isotrak2 => "counts scaled as ISOTRAK II metric: 166.32 cm / 32767 (`--reader-opt device=3space` for 65.48 in / 32768)".to_owned(),
+        Device::Space3 => "counts scaled as 3SPACE: 65.48 in / 32768".to_owned(),
+    }];
+    if resyncs > 0 {
+        let first = first_damage
+            .map(|e| e.location.to_string())
+            .unwrap_or_default();
+        front.push(format!(
+            "resynchronised {resyncs} time(s) on the sync bit, skipping {skipped} bytes; the first fault at {first}"
+        ));
+    }
+    if flagged > 0 {
+        front.push(format!(
+            "{flagged} record(s) carry a fault status: kept as invalid samples"
+        ));
+    }
+    front.extend(notes);
+    let mut recording = Recording::new(SourceFrame {
+        unit,
+        axes: AxisConvention::TRACKER_Z_DOWN,
+        declared: false,
+        description: "x forward, y right, z down (Polhemus source frame)".into(),
+    });
+    if let Some(r) = opts.params.get("rate") {
+        recording.frame_rate = Some(
+            r.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|r| r.is_finite() && *r > 0.0)
+                .ok_or_else(|| {
+                    bad_option(origin, format!("reader option rate={r}: expected hertz"))
+                })?,
+        );
+    }
+    recording.sensors = tracks.finish(unit);
+    recording.reader_notes = front;
+    Ok(recording)
+}

@@ -1,0 +1,218 @@
+//! Frame assembly for interleaved multi-station streams: records arrive station after station,
+//! and a frame is complete when a station repeats. Stations missing from a frame get invalid
+//! samples, so no record is dropped and every sensor has the same number of frames.
+
+use glam::{DQuat, DVec3};
+use kokkaku_model::{AxisConvention, LengthUnit, Sensor};
+
+/// One record of one station, in the device's native frame and units.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Sample {
+    /// Station number as the device numbers it.
+    pub(crate) station: u8,
+    /// Position in native axes and units.
+    pub(crate) position: DVec3,
+    /// Orientation sensor → native frame, if the record carries one.
+    pub(crate) orientation: Option<DQuat>,
+    /// The raw status or error byte.
+    pub(crate) status: u8,
+    /// `false` when the device flagged the sample or it is not a number.
+    pub(crate) valid: bool,
+}
+
+/// A station's samples as they accumulate.
+struct Track {
+    station: u8,
+    sensor: Sensor,
+    /// The frame of this station's last sample.
+    last_frame: usize,
+}
+
+/// Collects samples into frames.
+pub(crate) struct Tracks {
+    list: Vec<Track>,
+    /// Index into `tracks` per station number; `u8::MAX` for none yet.
+    index: [u8; 256],
+    /// The frame now being filled.
+    frame: usize,
+    /// `true` once any sample arrived.
+    started: bool,
+    /// How many sensors may appear.
+    max_sensors: usize,
+    /// How many frames may appear.
+    max_frames: usize,
+}
+
+/// Why a sample could not be added.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum TrackLimit {
+    /// More stations than the reader limit allows.
+    Sensors,
+    /// More frames than the reader limit allows.
+    Frames,
+}
+
+impl Tracks {
+    /// No samples yet.
+    pub(crate) fn new(max_sensors: usize, max_frames: usize) -> Self {
+        Tracks {
+            list: Vec::new(),
+            index: [u8::MAX; 256],
+            frame: 0,
+            started: false,
+            max_sensors: max_sensors.min(255),
+            max_frames,
+        }
+    }
+
+    /// Adds one record; a station already present in the current frame starts a new frame.
+    pub(crate) fn push(&mut self, s: &Sample) -> Result<(), TrackLimit> {
+        let slot = self.index[usize::from(s.station)];
+        let t = if slot == u8::MAX {
+            if self.list.len() >= self.max_sensors {
+                return Err(TrackLimit::Sensors);
+            }
+            let mut sensor = Sensor {
+                name: s.station.to_string(),
+                positions: Vec::new(),
+                orientations: s.orientation.map(|_| Vec::new()),
+                valid: Vec::new(),
+                status: Some(Vec::new()),
+            };
+            pad(&mut sensor, self.frame);
+            self.index[usize::from(s.station)] = self.list.len() as u8;
+            self.list.push(Track {
+                station: s.station,
+                sensor,
+                last_frame: usize::MAX,
+            });
+            self.list.len() - 1
+        } else {
+            usize::from(slot)
+        };
+        if self.list[t].last_frame == self.frame {
+            self.frame += 1;
+        }
+        if self.frame >= self.max_frames {
+            return Err(TrackLimit::Frames);
+        }
+        self.started = true;
+        let frame = self.frame;
+        let track = &mut self.list[t];
+        pad(&mut track.sensor, frame);
+        track.last_frame = frame;
+        let sensor = &mut track.sensor;
+        sensor.positions.push(s.position);
+        if let Some(o) = sensor.orientations.as_mut() {
+            o.push(s.orientation.unwrap_or(DQuat::IDENTITY));
+        }
+        sensor.valid.push(s.valid);
+        if let Some(st) = sensor.status.as_mut() {
+            st.push(s.status);
+        }
+        Ok(())
+    }
+
+    /// Number of frames so far.
+    pub(crate) fn frames(&self) -> usize {
+        if self.started { self.frame + 1 } else { 0 }
+    }
+
+    /// The sensors sorted by station, padded to the same length, converted from the native
+    /// frame (`TRACKER_Z_DOWN`) in `unit` to the canonical frame.
+    pub(crate) fn finish(self, unit: LengthUnit) -> Vec<Sensor> {
+        let frames = self.frames();
+        let mut tracks = self.list;
+        tracks.sort_by_key(|t| t.station);
+        tracks
+            .into_iter()
+            .map(|t| {
+                let mut s = t.sensor;
+                pad(&mut s, frames);
+                let axes = AxisConvention::TRACKER_Z_DOWN;
+                for p in &mut s.positions {
+                    *p = axes.position_to_canonical(*p, unit);
+                }
+                s
+            })
+            .collect()
+    }
+}
+
+/// Extends a sensor with invalid samples up to `frames`.
+fn pad(sensor: &mut Sensor, frames: usize) {
+    let n = sensor.positions.len();
+    if n >= frames {
+        return;
+    }
+    sensor.positions.resize(frames, DVec3::ZERO);
+    if let Some(o) = sensor.orientations.as_mut() {
+        o.resize(frames, DQuat::IDENTITY);
+    }
+    sensor.valid.resize(frames, false);
+    if let Some(st) = sensor.status.as_mut() {
+        st.resize(frames, 0);
+    }
+}
+
+/// A native (x forward, y right, z down) orientation as a canonical one.
+///
+/// `TRACKER_Z_DOWN` is a proper rotation, so conjugating by it rotates the quaternion's vector
+/// part and keeps its scalar: the same as `rotation_to_canonical`, without a matrix round trip
+/// (this runs once per record).
+pub(crate) fn orientation_to_canonical(q: DQuat) -> DQuat {
+    // images: x → +z, y → −x, z → −y
+    DQuat::from_xyzw(-q.y, -q.z, q.x, q.w)
+}
+
+/// The inverse of [`orientation_to_canonical`].
+pub(crate) fn orientation_from_canonical(q: DQuat) -> DQuat {
+    DQuat::from_xyzw(q.z, -q.x, -q.y, q.w)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kokkaku_model::{EulerOrder, quat_from_euler_deg};
+
+    fn sample(station: u8, x: f64) -> Sample {
+        Sample {
+            station,
+            position: DVec3::new(x, 0.0, 0.0),
+            orientation: Some(DQuat::IDENTITY),
+            status: b' ',
+            valid: true,
+        }
+    }
+
+    #[test]
+    fn a_repeated_station_starts_a_frame_and_gaps_are_invalid() {
+        let mut t = Tracks::new(16, 100);
+        for (st, x) in [(1, 1.0), (2, 2.0), (1, 3.0), (1, 5.0), (2, 6.0)] {
+            t.push(&sample(st, x)).unwrap();
+        }
+        assert_eq!(t.frames(), 3);
+        let s = t.finish(LengthUnit::Metres);
+        assert_eq!(s.len(), 2);
+        assert_eq!(s[1].valid, vec![true, false, true]);
+        assert_eq!(s[0].positions[2], DVec3::new(0.0, 0.0, 5.0));
+    }
+
+    #[test]
+    fn limits_hold() {
+        let mut t = Tracks::new(1, 2);
+        t.push(&sample(1, 0.0)).unwrap();
+        assert_eq!(t.push(&sample(2, 0.0)), Err(TrackLimit::Sensors));
+        t.push(&sample(1, 0.0)).unwrap();
+        assert_eq!(t.push(&sample(1, 0.0)), Err(TrackLimit::Frames));
+    }
+
+    #[test]
+    fn fast_orientation_conversion_matches_the_model() {
+        let q = quat_from_euler_deg(EulerOrder::Zyx, 30.0, -20.0, 75.0);
+        let a = orientation_to_canonical(q);
+        let b = AxisConvention::TRACKER_Z_DOWN.rotation_to_canonical(q);
+        assert!(a.dot(b).abs() > 1.0 - 1e-12, "{a} vs {b}");
+        assert!(orientation_from_canonical(a).dot(q).abs() > 1.0 - 1e-12);
+    }
+}
