@@ -16,8 +16,8 @@ fn unsupported(what: impl Into<String>) -> WriteError {
     }
 }
 
-/// The station number of each sensor: its name when every name is a distinct station 1–15,
-/// otherwise 1, 2, … in order.
+/// The station number of each sensor: its name when the names are stations 1–15 in
+/// ascending order, otherwise 1, 2, … in order.
 pub(crate) fn stations(recording: &Recording) -> Result<Vec<u8>, WriteError> {
     if recording.sensors.len() > 15 {
         return Err(unsupported(format!(
@@ -36,10 +36,13 @@ pub(crate) fn stations(recording: &Recording) -> Result<Vec<u8>, WriteError> {
                 .filter(|n| (1..=15).contains(n))
         })
         .collect();
-    let mut distinct: Vec<u8> = named.iter().flatten().copied().collect();
-    distinct.sort_unstable();
-    distinct.dedup();
-    if distinct.len() == named.len() {
+    // Kept only in ascending order: the reader sorts by station, and the sensors must come
+    // back in the order they were written.
+    let ascending = named
+        .windows(2)
+        .all(|w| matches!(w, [Some(a), Some(b)] if a < b));
+    let all = named.iter().all(Option::is_some);
+    if all && ascending {
         Ok(named.into_iter().flatten().collect())
     } else {
         Ok((1..=recording.sensors.len() as u8).collect())

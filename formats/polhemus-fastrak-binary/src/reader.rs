@@ -199,8 +199,11 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
                     if truncated { at } else { err_at },
                     message,
                 );
-                if opts.strict || records == 0 && resync(input, at + 1, period).is_none() {
+                if opts.strict {
                     return Err(err);
+                }
+                if records == 0 && resync(input, at + 1, period).is_none() {
+                    return Err(first_damage.unwrap_or(err));
                 }
                 if truncated {
                     notes.push(format!(

@@ -15,8 +15,8 @@ fn unsupported(what: impl Into<String>) -> WriteError {
     }
 }
 
-/// The station number of each sensor: its name when every name is a distinct station 1–16,
-/// otherwise 1, 2, … in order.
+/// The station number of each sensor: its name when the names are stations 1–16 in
+/// ascending order, otherwise 1, 2, … in order.
 fn stations(recording: &Recording) -> Result<Vec<u8>, WriteError> {
     let n = recording.sensors.len();
     if n > usize::from(MAX_STATION) {
@@ -35,10 +35,13 @@ fn stations(recording: &Recording) -> Result<Vec<u8>, WriteError> {
                 .filter(|s| (1..=MAX_STATION).contains(s))
         })
         .collect();
-    let mut distinct: Vec<u8> = named.iter().flatten().copied().collect();
-    distinct.sort_unstable();
-    distinct.dedup();
-    Ok(if distinct.len() == n {
+    // Kept only in ascending order: the reader sorts by station, and the sensors must come
+    // back in the order they were written.
+    let ascending = named
+        .windows(2)
+        .all(|w| matches!(w, [Some(a), Some(b)] if a < b));
+    let all = named.iter().all(Option::is_some);
+    Ok(if all && ascending {
         named.into_iter().flatten().collect()
     } else {
         (1..=n as u8).collect()
