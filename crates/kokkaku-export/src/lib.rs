@@ -1,2 +1,18 @@
 //! Writers of kokkaku's outputs (BVH, labelled CSV, SVG): from a labelled recording to the
-//! files today's tools open. Depends on the model only, never on a reader.
+//! files today's tools open. Depends on the model only, never on a reader or the engine: the
+//! caller hands over the cleaned recording, the labelling and the estimated
+//! [`Skeleton`](kokkaku_model::Skeleton).
+//!
+//! - [`write_bvh`]: the labelled skeleton as BVH (layout in `shared/spec/cli.md`);
+//! - [`write_csv`]: long-format labelled CSV in the canonical frame;
+//! - [`render_skeleton`], [`render_step`]: SVG pictures, front and top views.
+
+mod bvh;
+mod csv;
+mod motion;
+mod svg;
+
+pub use bvh::{BvhOptions, BvhUnit, DEFAULT_FRAME_TIME, joint_order, write_bvh};
+pub use csv::{CSV_HEADER, write_csv};
+pub use motion::{Poses, fmt_num, up_rotation};
+pub use svg::{GraphStep, render_skeleton, render_step, upright_frame};

@@ -1,0 +1,324 @@
+//! The BVH writer (`shared/spec/cli.md`, output layout `bvh`).
+//!
+//! - Joints are named by part; `hips` is the root with 6 channels (`Xposition Yposition
+//!   Zposition Zrotation Xrotation Yrotation`), every other joint has 3 (`Zrotation Xrotation
+//!   Yrotation`: R = Rz·Rx·Ry). Missing parts are absent; a part hangs off its nearest
+//!   present ancestor. Head, hands and feet end in an `End Site`.
+//! - The root's OFFSET is `0 0 0`; its position channels carry the absolute hips joint
+//!   position (tools disagree on whether a root offset adds to them).
+//! - y up (the labelled up turned to `+y`), right-handed, centimetres by default.
+//! - Rest pose: the pose at the reference frame (the first frame where every skeleton sensor
+//!   is valid). A segment's world rotation is its sensor's orientation times a constant rest
+//!   alignment (the inverse of that orientation at the reference frame), so every rotation is
+//!   the identity there and the OFFSETs are the bones as they lay in that frame. A joint's
+//!   local rotation is its parent segment's world rotation⁻¹ · its own.
+//! - OFFSETs come from the estimated joint centres, constant bones by construction, so the
+//!   written file's forward kinematics reproduces [`Skeleton::world_joints`] exactly (up to
+//!   the printed digits).
+//! - Positions-only takes: rotations are derived from the bone directions — swing only
+//!   (shortest arc) for a segment with one child, a two-vector frame (first child, and the
+//!   left-minus-right pair of the others) for hips and chest; offsets are the bones at the
+//!   reference frame, so joints follow the sensors' directions at constant bone lengths.
+//! - One BVH frame per input frame; `Frame Time` from the input's rate (1/30 s when the file
+//!   has none, with a warning from the caller); dropouts hold the last valid sample.
+
+use std::fmt::Write as _;
+
+use glam::{DQuat, DVec3};
+use kokkaku_model::{EulerOrder, Part, Recording, SignedAxis, Skeleton};
+
+use crate::motion::{Poses, fmt_num};
+
+/// Length unit of a BVH file.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BvhUnit {
+    /// Centimetres (the default: what most tools assume).
+    #[default]
+    Centimetres,
+    /// Metres.
+    Metres,
+    /// Inches.
+    Inches,
+}
+
+impl BvhUnit {
+    /// File units per metre.
+    pub fn per_metre(self) -> f64 {
+        match self {
+            BvhUnit::Centimetres => 100.0,
+            BvhUnit::Metres => 1.0,
+            BvhUnit::Inches => 1.0 / 0.0254,
+        }
+    }
+}
+
+/// How to write a BVH file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BvhOptions {
+    /// Length unit.
+    pub unit: BvhUnit,
+    /// The recording's axis that labelling took as up; turned to `+y`.
+    pub up: SignedAxis,
+}
+
+/// The frame time written when the recording has no rate.
+pub const DEFAULT_FRAME_TIME: f64 = 1.0 / 30.0;
+
+/// Decimals of OFFSETs and positions (file units) and of angles (degrees): 1e-6 cm and
+/// 1e-6° keep the written skeleton within a micrometre of the estimate.
+const DECIMALS: usize = 6;
+
+/// The joints of a skeleton in BVH order (depth first, children in [`Part::ALL`] order).
+pub fn joint_order(skeleton: &Skeleton) -> Vec<Part> {
+    fn visit(s: &Skeleton, p: Part, out: &mut Vec<Part>) {
+        out.push(p);
+        for c in s.children_of(p) {
+            visit(s, c, out);
+        }
+    }
+    let mut out = Vec::new();
+    visit(skeleton, Part::Hips, &mut out);
+    out
+}
+
+/// The segments' world rotations at one frame (indexed by [`Part::index`]).
+struct SegmentRotations {
+    rest: [DQuat; 15],
+}
+
+impl SegmentRotations {
+    fn at(&self, skeleton: &Skeleton, poses: &Poses, t: usize) -> [DQuat; 15] {
+        let mut w = [DQuat::IDENTITY; 15];
+        for part in skeleton.parts() {
+            if let Some(s) = skeleton.sensor_of(part) {
+                w[part.index()] = (poses.at(s, t).0 * self.rest[part.index()]).normalize();
+            }
+        }
+        w
+    }
+}
+
+/// The first frame where every skeleton sensor is valid (0 if none is).
+fn reference_frame(recording: &Recording, skeleton: &Skeleton) -> usize {
+    let sensors: Vec<usize> = skeleton
+        .parts()
+        .into_iter()
+        .filter_map(|p| skeleton.sensor_of(p))
+        .collect();
+    (0..recording.frame_count())
+        .find(|&t| sensors.iter().all(|&s| recording.sensors[s].valid[t]))
+        .unwrap_or(0)
+}
+
+/// Writes the BVH text of a labelled take: `recording` as cleaned for the labelling (see
+/// `kokkaku_engine::cleaned_recording`), its estimated `skeleton`.
+pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) -> String {
+    let poses = Poses::new(recording, opts.up);
+    let t_ref = reference_frame(recording, skeleton);
+    let scale = opts.unit.per_metre();
+    let order = joint_order(skeleton);
+    let (offsets, ends, rots) = if skeleton.positions_only {
+        positions_only_rig(skeleton, &poses, t_ref)
+    } else {
+        oriented_rig(skeleton, &poses, t_ref)
+    };
+
+    let mut out = String::new();
+    out.push_str("HIERARCHY\n");
+    write_joint(&mut out, skeleton, Part::Hips, 0, &offsets, &ends, scale);
+    let frame_time = recording
+        .frame_rate
+        .filter(|r| r.is_finite() && *r > 0.0)
+        .map_or(DEFAULT_FRAME_TIME, |r| 1.0 / r);
+    let _ = writeln!(out, "MOTION\nFrames: {}", poses.frames);
+    let _ = writeln!(out, "Frame Time: {}", fmt_num(frame_time, 8));
+
+    let mut previous: Vec<[f64; 3]> = vec![[0.0; 3]; order.len()];
+    for t in 0..poses.frames {
+        let w = rots(t);
+        let pose = |i: usize| poses.at(i, t);
+        let joints = skeleton.world_joints(pose);
+        let root = joints.first().map_or(DVec3::ZERO, |j| j.1) * scale;
+        let mut fields: Vec<String> = vec![
+            fmt_num(root.x, DECIMALS),
+            fmt_num(root.y, DECIMALS),
+            fmt_num(root.z, DECIMALS),
+        ];
+        for (k, &part) in order.iter().enumerate() {
+            let local = match skeleton.parent_of(part) {
+                None => w[part.index()],
+                Some(parent) => w[parent.index()].inverse() * w[part.index()],
+            };
+            let (z, x, y) = EulerOrder::Zxy.angles_deg(local.normalize());
+            // Keep each channel continuous from frame to frame (the same rotation, ±360°).
+            let angles = [z, x, y];
+            let mut cont = [0.0; 3];
+            for c in 0..3 {
+                cont[c] = unwrap_deg(angles[c], previous[k][c], t > 0);
+            }
+            previous[k] = cont;
+            fields.extend(cont.iter().map(|a| fmt_num(*a, DECIMALS)));
+        }
+        out.push_str(&fields.join(" "));
+        out.push('\n');
+    }
+    out
+}
+
+/// `a` shifted by whole turns to lie within 180° of `prev`.
+fn unwrap_deg(a: f64, prev: f64, has_prev: bool) -> f64 {
+    if !has_prev {
+        return a;
+    }
+    a + 360.0 * ((prev - a) / 360.0).round()
+}
+
+type Rig = (
+    [DVec3; 15],
+    [Option<DVec3>; 15],
+    Box<dyn Fn(usize) -> [DQuat; 15]>,
+);
+
+/// Offsets (in the parent segment's rest frame, metres), end sites, and world rotations of a
+/// 6-DOF take.
+fn oriented_rig(skeleton: &Skeleton, poses: &Poses, t_ref: usize) -> Rig {
+    let mut rest = [DQuat::IDENTITY; 15];
+    for part in skeleton.parts() {
+        if let Some(s) = skeleton.sensor_of(part) {
+            rest[part.index()] = poses.at(s, t_ref).0.inverse();
+        }
+    }
+    let mut offsets = [DVec3::ZERO; 15];
+    for j in &skeleton.joints {
+        // W_p⁻¹·(joint − parent joint) = R_p(t_ref)·bone: constant over the take.
+        offsets[j.part.index()] = poses.at(j.parent_sensor, t_ref).0 * skeleton.bone_in_parent(j);
+    }
+    let mut ends = [None; 15];
+    for &(part, end) in &skeleton.end_sites {
+        if let Some(s) = skeleton.sensor_of(part) {
+            ends[part.index()] =
+                Some(poses.at(s, t_ref).0 * (end - skeleton.proximal_offset(part)));
+        }
+    }
+    let seg = SegmentRotations { rest };
+    let sk = skeleton.clone();
+    let ps = poses.clone();
+    (offsets, ends, Box::new(move |t| seg.at(&sk, &ps, t)))
+}
+
+/// The same for a positions-only take (see the module doc).
+fn positions_only_rig(skeleton: &Skeleton, poses: &Poses, t_ref: usize) -> Rig {
+    let joints_at = |t: usize| -> [DVec3; 15] {
+        let mut p = [DVec3::ZERO; 15];
+        for (part, x) in skeleton.world_joints(|i| poses.at(i, t)) {
+            p[part.index()] = x;
+        }
+        p
+    };
+    let rest_pos = joints_at(t_ref);
+    let mut offsets = [DVec3::ZERO; 15];
+    for j in &skeleton.joints {
+        offsets[j.part.index()] = rest_pos[j.part.index()] - rest_pos[j.parent.index()];
+    }
+    let mut ends = [None; 15];
+    for &(part, _) in &skeleton.end_sites {
+        let bone = skeleton.parent_of(part).map_or(DVec3::Y * 0.1, |p| {
+            rest_pos[part.index()] - rest_pos[p.index()]
+        });
+        ends[part.index()] = Some(bone * 0.5);
+    }
+    let sk = skeleton.clone();
+    let ps = poses.clone();
+    let rots = move |t: usize| -> [DQuat; 15] {
+        let mut cur = [DVec3::ZERO; 15];
+        for (part, x) in sk.world_joints(|i| ps.at(i, t)) {
+            cur[part.index()] = x;
+        }
+        let mut w = [DQuat::IDENTITY; 15];
+        for part in sk.parts() {
+            let children = sk.children_of(part);
+            let rest_v = |c: Part| rest_pos[c.index()] - rest_pos[part.index()];
+            let cur_v = |c: Part| cur[c.index()] - cur[part.index()];
+            w[part.index()] = match children.as_slice() {
+                [] => sk.parent_of(part).map_or(DQuat::IDENTITY, |p| w[p.index()]),
+                [c] => DQuat::from_rotation_arc(
+                    rest_v(*c).normalize_or(DVec3::Y),
+                    cur_v(*c).normalize_or(DVec3::Y),
+                ),
+                [first, rest @ ..] => {
+                    let lateral = |v: &dyn Fn(Part) -> DVec3| {
+                        let l: DVec3 = rest
+                            .iter()
+                            .filter(|c| c.side() == Some(kokkaku_model::Side::Left))
+                            .map(|c| v(*c))
+                            .sum();
+                        let r: DVec3 = rest
+                            .iter()
+                            .filter(|c| c.side() == Some(kokkaku_model::Side::Right))
+                            .map(|c| v(*c))
+                            .sum();
+                        l - r
+                    };
+                    let f0 = triad(rest_v(*first), lateral(&rest_v));
+                    let f1 = triad(cur_v(*first), lateral(&cur_v));
+                    (f1 * f0.inverse()).normalize()
+                }
+            };
+        }
+        w
+    };
+    (offsets, ends, Box::new(rots))
+}
+
+/// The rotation of the orthonormal frame whose y is `a` and whose x lies in the plane of `a`
+/// and `b`.
+fn triad(a: DVec3, b: DVec3) -> DQuat {
+    let y = a.normalize_or(DVec3::Y);
+    let z = b.cross(y).normalize_or(y.any_orthonormal_vector());
+    let x = y.cross(z);
+    DQuat::from_mat3(&glam::DMat3::from_cols(x, y, z)).normalize()
+}
+
+fn write_joint(
+    out: &mut String,
+    skeleton: &Skeleton,
+    part: Part,
+    depth: usize,
+    offsets: &[DVec3; 15],
+    ends: &[Option<DVec3>; 15],
+    scale: f64,
+) {
+    let ind = "\t".repeat(depth);
+    let v = |x: DVec3| {
+        let x = x * scale;
+        format!(
+            "{} {} {}",
+            fmt_num(x.x, DECIMALS),
+            fmt_num(x.y, DECIMALS),
+            fmt_num(x.z, DECIMALS)
+        )
+    };
+    if part == Part::Hips {
+        let _ = writeln!(out, "{ind}ROOT hips\n{ind}{{");
+        let _ = writeln!(out, "{ind}\tOFFSET 0.000000 0.000000 0.000000");
+        let _ = writeln!(
+            out,
+            "{ind}\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"
+        );
+    } else {
+        let _ = writeln!(out, "{ind}JOINT {}\n{ind}{{", part.name());
+        let _ = writeln!(out, "{ind}\tOFFSET {}", v(offsets[part.index()]));
+        let _ = writeln!(out, "{ind}\tCHANNELS 3 Zrotation Xrotation Yrotation");
+    }
+    for c in skeleton.children_of(part) {
+        write_joint(out, skeleton, c, depth + 1, offsets, ends, scale);
+    }
+    if let Some(end) = ends[part.index()] {
+        let _ = writeln!(
+            out,
+            "{ind}\tEnd Site\n{ind}\t{{\n{ind}\t\tOFFSET {}\n{ind}\t}}",
+            v(end)
+        );
+    }
+    let _ = writeln!(out, "{ind}}}");
+}
