@@ -385,14 +385,9 @@ mod tests {
                         let d = (*pa - *pb).length();
                         assert!(
                             d < 5e-3,
-                            "{id} {} {} frame {f}: {d} m {pa} {pb} {} {:?}",
+                            "{id} {} sensor {} frame {f}: {pa} read back as {pb}",
                             own.stem,
-                            a.name,
-                            b.name,
-                            back.sensors
-                                .iter()
-                                .map(|s| s.name.clone())
-                                .collect::<Vec<_>>()
+                            a.name
                         );
                     }
                     if let (Some(oa), Some(ob)) = (&a.orientations, &b.orientations) {

@@ -120,6 +120,11 @@ impl Truth {
     }
 
     /// The truth file: YAML, joint centres subsampled and rounded (see the module doc).
+    ///
+    /// # Panics
+    ///
+    /// Never in practice: the file is plain maps, lists, strings and numbers, which always
+    /// serialise.
     pub fn to_yaml(&self) -> String {
         let n = self.joint_frames.len();
         let keep: Vec<usize> = if n > TRUTH_FRAMES {

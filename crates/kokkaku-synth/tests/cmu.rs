@@ -112,3 +112,35 @@ fn a_clip_without_the_needed_joints_is_an_error() {
     spec.start = 5000;
     assert!(cmu::generate(&clip("131_01"), &spec).is_err());
 }
+
+mod fuzz {
+    use kokkaku_synth::cmu;
+    use proptest::prelude::*;
+
+    const TINY: &str = "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition \
+        Yposition Zposition Zrotation Yrotation Xrotation\n JOINT Chest\n {\n  OFFSET 0 2 0\n  \
+        CHANNELS 3 Zrotation Yrotation Xrotation\n  End Site\n  {\n   OFFSET 0 1 0\n  }\n }\n}\n\
+        MOTION\nFrames: 2\nFrame Time: 0.5\n1 2 3 0 0 0 0 0 0\n1 2 3 90 0 0 0 0 0\n";
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// Damaged files are errors (or, by luck, still files), never panics.
+        #[test]
+        fn damaged_bvh_never_panics(at in 0usize..TINY.len(), len in 0usize..8, junk in "[ -~\n]{0,6}") {
+            let end = (at + len).min(TINY.len());
+            let damaged = format!("{}{junk}{}", &TINY[..at], &TINY[end..]);
+            if let Ok(b) = cmu::parse(&damaged) {
+                for f in 0..b.frames.len() {
+                    prop_assert_eq!(b.pose(f).len(), b.joints.len());
+                }
+            }
+        }
+
+        #[test]
+        fn arbitrary_text_never_panics(text in "[ -~\n{}]{0,200}") {
+            let _ = cmu::parse(&text);
+            let _ = cmu::generate(&text, &cmu::CmuSpec::new("x", 1));
+        }
+    }
+}
