@@ -23,6 +23,9 @@ pub(crate) enum Command {
     Label(LabelCommandArgs),
     /// Convert takes (files or whole folders) to BVH, labelled CSV or the YAML report.
     Convert(ConvertArgs),
+    /// Draw the labelled skeleton (front and top views) as SVG; `--steps` for the labelling
+    /// graph after each step.
+    Render(RenderArgs),
 }
 
 #[derive(Debug, Args)]
@@ -190,6 +193,25 @@ pub(crate) struct ConvertArgs {
     /// A line per file even on a terminal.
     #[arg(long, short = 'v')]
     pub(crate) verbose: bool,
+    #[command(flatten)]
+    pub(crate) read: ReadArgs,
+    #[command(flatten)]
+    pub(crate) label: LabelArgs,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct RenderArgs {
+    /// The take to draw.
+    pub(crate) file: PathBuf,
+    /// The picture to write (SVG).
+    #[arg(short = 'o', long = "output", value_name = "PICTURE.svg")]
+    pub(crate) output: PathBuf,
+    /// The frame to draw (default: the first upright frame).
+    #[arg(long, value_name = "N")]
+    pub(crate) frame: Option<usize>,
+    /// Also write one picture per labelling step into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub(crate) steps: Option<PathBuf>,
     #[command(flatten)]
     pub(crate) read: ReadArgs,
     #[command(flatten)]

@@ -14,6 +14,7 @@ use kokkaku_formats as _; // links every reader crate, so the registry sees them
 mod args;
 mod bulk;
 mod commands;
+mod export;
 mod input;
 mod labelling;
 mod report;
@@ -38,6 +39,7 @@ fn main() -> ExitCode {
         args::Command::Inspect(a) => commands::inspect::run(&a),
         args::Command::Label(a) => commands::label::run(&a),
         args::Command::Convert(a) => commands::convert::run(&a),
+        args::Command::Render(a) => commands::render::run(&a),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,

@@ -72,6 +72,9 @@ pub(crate) struct LabelReport {
     pub(crate) cleaning: Vec<CleaningLine>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(crate) trace: Option<Vec<TraceLine>>,
+    /// The estimated joint centres (`convert --to yaml`): per joint its residual and bone.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) joints: Option<Vec<crate::export::JointLine>>,
 }
 
 impl LabelReport {
@@ -126,6 +129,7 @@ impl LabelReport {
                     valid: c.valid,
                 })
                 .collect(),
+            joints: None,
             trace: outcome.trace.as_ref().map(|steps| {
                 steps
                     .iter()

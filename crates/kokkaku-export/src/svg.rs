@@ -346,9 +346,11 @@ pub fn render_skeleton(
 }
 
 /// The labelling graph after one step (see the module doc): `index` is the step's number,
-/// `previous` the step before (its decisions are not highlighted).
+/// `previous` the step before (its decisions are not highlighted); `labeling`, the final
+/// labels, sets the view's facing so that every step is drawn from the same side.
 pub fn render_step(
     recording: &Recording,
+    labeling: &Labeling,
     up: SignedAxis,
     frame: usize,
     step: &GraphStep,
@@ -361,7 +363,12 @@ pub fn render_step(
         .map(|i| poses.at(i, frame).1)
         .collect();
     let part_of = |i: usize| step.decided.iter().find(|d| d.0 == i).map(|d| d.1);
-    let decided_pts: Vec<(Part, DVec3)> = step.decided.iter().map(|&(i, p)| (p, pos[i])).collect();
+    let decided_pts: Vec<(Part, DVec3)> = labeling
+        .sensors
+        .iter()
+        .filter(|s| s.index < pos.len())
+        .filter_map(|s| s.part.map(|p| (p, pos[s.index])))
+        .collect();
     let (left, forward) = facing(&decided_pts);
     let vs = views(&pos, left, forward, 1);
     let Some(v) = vs.first() else {

@@ -16,6 +16,8 @@ pub(crate) struct Converter {
     pub(crate) format: Option<String>,
     pub(crate) label: kokkaku_engine::LabelOptions,
     pub(crate) to: OutputKind,
+    /// Length unit of BVH output.
+    pub(crate) bvh_unit: kokkaku_export::BvhUnit,
 }
 
 impl Converter {
@@ -35,26 +37,37 @@ impl Converter {
                 }
             };
         let dialect = loaded.reader.info().id;
-        let outcome = kokkaku_engine::label(&loaded.recording, &self.label).map_err(|e| {
-            FileFailure::Failed {
-                dialect: Some(dialect),
-                reason: format!("{origin}: cannot label: {e}"),
-            }
-        })?;
-        let report = crate::report::LabelReport::new(origin, dialect, &loaded.recording, &outcome);
+        let fail = |reason: String| FileFailure::Failed {
+            dialect: Some(dialect),
+            reason: format!("{origin}: {reason}"),
+        };
+        let fitted = crate::export::fit(&loaded.recording, &self.label).map_err(fail)?;
+        let mut report =
+            crate::report::LabelReport::new(origin, dialect, &loaded.recording, &fitted.outcome);
         let bytes = match self.to {
-            OutputKind::Yaml => crate::report::to_yaml(&report)
-                .map_err(|e| FileFailure::Failed {
-                    dialect: Some(dialect),
-                    reason: format!("{origin}: {e}"),
-                })?
-                .into_bytes(),
-            OutputKind::Bvh | OutputKind::Csv => {
-                return Err(FileFailure::Failed {
-                    dialect: Some(dialect),
-                    reason: format!("{origin}: --to {} is not in this build yet", self.to.ext()),
-                });
+            OutputKind::Yaml => {
+                report.joints = fitted
+                    .skeleton
+                    .as_ref()
+                    .ok()
+                    .map(crate::export::joint_lines);
+                if let Ok(s) = &fitted.skeleton {
+                    report
+                        .warnings
+                        .extend(s.warnings.iter().map(|w| format!("skeleton: {w}")));
+                }
+                crate::report::to_yaml(&report)
+                    .map_err(|e| fail(e.to_string()))?
+                    .into_bytes()
             }
+            OutputKind::Bvh => {
+                let (text, warnings) = crate::export::bvh(&fitted, self.bvh_unit).map_err(fail)?;
+                report
+                    .warnings
+                    .extend(warnings.into_iter().map(|w| format!("skeleton: {w}")));
+                text.into_bytes()
+            }
+            OutputKind::Csv => crate::export::csv(&fitted).into_bytes(),
         };
         Ok(Converted {
             dialect,
@@ -74,6 +87,7 @@ pub(crate) fn run(args: &ConvertArgs) -> miette::Result<Outcome> {
         format: args.read.format_id(),
         label: crate::labelling::options(&args.label, false)?,
         to: args.to,
+        bvh_unit: crate::export::bvh_unit(args.bvh_units),
     };
     if let Some(output) = &args.output {
         return convert_single(args, &converter, output);

@@ -4,3 +4,4 @@ pub(crate) mod convert;
 pub(crate) mod formats;
 pub(crate) mod inspect;
 pub(crate) mod label;
+pub(crate) mod render;

@@ -1,0 +1,170 @@
+//! From a read recording to the exported bytes (BVH, CSV) and pictures (SVG): clean, label,
+//! estimate the skeleton, write. One pure function per output, shared by `convert` (one
+//! file or a parallel collection) and `render`; outputs are deterministic byte for byte.
+
+use kokkaku_engine::{LabelOptions, LabelOutcome, clean, cleaned_recording, estimate_skeleton};
+use kokkaku_export::{BvhOptions, BvhUnit, GraphStep};
+use kokkaku_model::{Recording, Skeleton};
+use serde::Serialize;
+
+use crate::args::BvhUnits;
+use crate::report::round;
+
+/// A take labelled and fitted, as the writers need it.
+pub(crate) struct Fitted {
+    /// The cleaned recording (what labelling saw).
+    pub(crate) recording: Recording,
+    /// The labelling.
+    pub(crate) outcome: LabelOutcome,
+    /// The estimated skeleton, or why there is none.
+    pub(crate) skeleton: Result<Skeleton, String>,
+}
+
+/// Cleans, labels and fits a recording with the same checks as `kokkaku_engine::label`.
+pub(crate) fn fit(recording: &Recording, opts: &LabelOptions) -> Result<Fitted, String> {
+    // The same preconditions and result as `label` (it runs `clean` and `label_clean`), but
+    // keeping the cleaned take, which the writers need.
+    kokkaku_engine::label(
+        recording,
+        &LabelOptions {
+            trace: false,
+            ..opts.clone()
+        },
+    )
+    .map_err(|e| format!("cannot label: {e}"))?;
+    let mut take = clean(recording, opts.frames.clone(), opts.handedness);
+    let outcome = kokkaku_engine::label_clean(&mut take, opts);
+    let skeleton = estimate_skeleton(&take, &outcome.labeling).map_err(|e| e.to_string());
+    Ok(Fitted {
+        recording: cleaned_recording(&take),
+        outcome,
+        skeleton,
+    })
+}
+
+/// The BVH unit for the command-line choice.
+pub(crate) fn bvh_unit(u: BvhUnits) -> BvhUnit {
+    match u {
+        BvhUnits::Cm => BvhUnit::Centimetres,
+        BvhUnits::M => BvhUnit::Metres,
+        BvhUnits::In => BvhUnit::Inches,
+    }
+}
+
+/// The BVH text and the skeleton's warnings.
+pub(crate) fn bvh(fitted: &Fitted, unit: BvhUnit) -> Result<(String, Vec<String>), String> {
+    let skeleton = fitted.skeleton.as_ref().map_err(Clone::clone)?;
+    let mut warnings = skeleton.warnings.clone();
+    if fitted.recording.frame_rate.is_none() {
+        warnings.push(format!(
+            "the file gives no frame rate: Frame Time {} s written",
+            kokkaku_export::fmt_num(kokkaku_export::DEFAULT_FRAME_TIME, 8)
+        ));
+    }
+    let text = kokkaku_export::write_bvh(
+        &fitted.recording,
+        skeleton,
+        &BvhOptions {
+            unit,
+            up: fitted.outcome.labeling.up,
+        },
+    );
+    Ok((text, warnings))
+}
+
+/// The labelled CSV text.
+pub(crate) fn csv(fitted: &Fitted) -> String {
+    kokkaku_export::write_csv(
+        &fitted.recording,
+        &fitted.outcome.labeling,
+        fitted.outcome.labeling.up,
+    )
+}
+
+/// One joint's line of the report: where the fit put it and how well it fits.
+#[derive(Serialize)]
+pub(crate) struct JointLine {
+    part: kokkaku_model::Part,
+    parent: kokkaku_model::Part,
+    /// RMS residual, millimetres.
+    rms_mm: f64,
+    /// Bone length from the parent's joint, millimetres.
+    bone_mm: f64,
+    /// Directions the take leaves the joint free along (1: a hinge; 2–3: barely bent).
+    free_axes: u8,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    spans_missing: Vec<kokkaku_model::Part>,
+}
+
+/// The skeleton section of the report.
+pub(crate) fn joint_lines(skeleton: &Skeleton) -> Vec<JointLine> {
+    skeleton
+        .joints
+        .iter()
+        .map(|j| JointLine {
+            part: j.part,
+            parent: j.parent,
+            rms_mm: round(j.rms * 1e3, 2),
+            bone_mm: round(skeleton.bone_in_parent(j).length() * 1e3, 1),
+            free_axes: j.free_axes,
+            spans_missing: j.spans_missing.clone(),
+        })
+        .collect()
+}
+
+/// The skeleton picture at `frame` (`None`: the first upright frame).
+pub(crate) fn picture(fitted: &Fitted, frame: Option<usize>, title: &str) -> String {
+    let l = &fitted.outcome.labeling;
+    let frame = frame.unwrap_or_else(|| kokkaku_export::upright_frame(&fitted.recording, l, l.up));
+    kokkaku_export::render_skeleton(
+        &fitted.recording,
+        l,
+        fitted.skeleton.as_ref().ok(),
+        l.up,
+        frame,
+        title,
+    )
+}
+
+/// One picture per labelling step: (file stem, SVG), in step order.
+pub(crate) fn step_pictures(fitted: &Fitted, frame: Option<usize>) -> Vec<(String, String)> {
+    let l = &fitted.outcome.labeling;
+    let frame = frame.unwrap_or_else(|| kokkaku_export::upright_frame(&fitted.recording, l, l.up));
+    let steps: Vec<GraphStep> = fitted
+        .outcome
+        .trace
+        .iter()
+        .flatten()
+        .map(|s| GraphStep {
+            name: s.name.clone(),
+            decided: s.decided.clone(),
+            edges: s.edges.clone(),
+            note: s.note.clone(),
+        })
+        .collect();
+    steps
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let prev = k.checked_sub(1).map(|p| &steps[p]);
+            let stem = format!("{:02}-{}", k + 1, sanitize(&s.name));
+            (
+                stem,
+                kokkaku_export::render_step(&fitted.recording, l, l.up, frame, s, prev, k + 1),
+            )
+        })
+        .collect()
+}
+
+/// A step name as a file name: letters, digits, `-` and `_` kept, the rest `_`.
+fn sanitize(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
