@@ -389,17 +389,20 @@ fn repair_flips(pos: &[DVec3], valid: &[bool], negate: &mut [bool], jump: f64) {
 /// other hemisphere (and so was repaired to the wrong one) is nearer the others negated.
 fn align_hemispheres(take: &mut CleanTake<'_>) {
     let n = take.sensors();
-    let frames = spread(&(0..take.len).collect::<Vec<_>>(), 200);
+    let frames = spread(&(0..take.len).collect::<Vec<_>>(), 60);
+    let mut others: Vec<DVec3> = Vec::with_capacity(n);
     for i in 0..n {
         let (mut keep, mut flip) = (0usize, 0usize);
         for &t in &frames {
             if !take.valid(i, t) {
                 continue;
             }
-            let others: Vec<DVec3> = (0..n)
-                .filter(|&j| j != i && take.valid(j, t))
-                .map(|j| take.position(j, t))
-                .collect();
+            others.clear();
+            others.extend(
+                (0..n)
+                    .filter(|&j| j != i && take.valid(j, t))
+                    .map(|j| take.position(j, t)),
+            );
             if others.is_empty() {
                 continue;
             }
@@ -435,23 +438,23 @@ fn mask_spikes(take: &mut CleanTake<'_>, i: usize) -> usize {
     if idx.len() < 5 {
         return 0;
     }
-    let mut steps: Vec<f64> = idx
+    let pts: Vec<DVec3> = idx.iter().map(|&t| take.position(i, t)).collect();
+    // The typical step from a strided sample of steps (squared distances, no roots).
+    let mut steps: Vec<f64> = pts
         .windows(2)
-        .map(|w| take.position(i, w[1]).distance(take.position(i, w[0])))
+        .step_by(4)
+        .map(|w| w[1].distance_squared(w[0]))
         .collect();
-    let med = median(&mut steps);
+    let med = median(&mut steps).sqrt();
     let tau = (0.1 * take.scale).max(8.0 * med);
+    let tau2 = tau * tau;
     let mut masked = Vec::new();
-    for w in idx.windows(3) {
-        let (a, b, c) = (
-            take.position(i, w[0]),
-            take.position(i, w[1]),
-            take.position(i, w[2]),
-        );
-        let (d1, d2, d0) = (a.distance(b), b.distance(c), a.distance(c));
-        let m = d1.min(d2);
-        if m > tau && d0 < 0.5 * m {
-            masked.push(w[1]);
+    for (k, w) in pts.windows(3).enumerate() {
+        let (d1, d2) = (w[0].distance_squared(w[1]), w[1].distance_squared(w[2]));
+        let m2 = d1.min(d2);
+        // Far from both neighbours (m > τ) that agree with each other (d₀ < m / 2).
+        if m2 > tau2 && w[0].distance_squared(w[2]) < 0.25 * m2 {
+            masked.push(idx[k + 1]);
         }
     }
     if let Some(ori) = take.rec.sensors[i].orientations.as_ref() {

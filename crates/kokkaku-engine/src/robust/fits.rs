@@ -13,6 +13,8 @@ use crate::jointfit::{BoneFit, JointAccum, JointFit, RelSample, bone_from_sample
 /// Samples of the subsampled frames, frame-major (`k * n + i`).
 pub(crate) struct Samples {
     pub(crate) n: usize,
+    /// The take's body scale.
+    pub(crate) scale: f64,
     /// View frame of each sample row.
     pub(crate) frames: Vec<usize>,
     pub(crate) rot: Vec<DMat3>,
@@ -35,6 +37,7 @@ impl Samples {
         }
         Samples {
             n,
+            scale: take.scale(),
             frames,
             rot,
             pos,
@@ -85,6 +88,7 @@ impl Samples {
         }
         Samples {
             n,
+            scale: self.scale,
             frames: self.frames.clone(),
             rot: self.rot.clone(),
             pos,
@@ -103,6 +107,8 @@ pub(crate) struct FitTable {
     pub(crate) joint: Vec<JointFit>,
     /// `bone[i * n + j]`, where computed.
     pub(crate) bone: Option<Vec<BoneFit>>,
+    /// Weight of the geometry share in the edge costs (see [`GEOMETRY`]).
+    pub(crate) geometry: f64,
 }
 
 impl FitTable {
@@ -159,7 +165,30 @@ impl FitTable {
             }
             out
         });
-        FitTable { n, joint, bone }
+        // The geometry share only breaks ties: scale it with the noise floor of the fits (the
+        // typical best residual of a sensor), so that in noise-free data where a body hardly
+        // bends the tiny residual differences still decide.
+        let mut best: Vec<f64> = (0..n)
+            .map(|v| {
+                (0..n)
+                    .filter(|&u| u != v)
+                    .map(|u| joint[u * n + v].rms)
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        let floor = crate::clean::median(&mut best);
+        let size = s.scale.max(1e-300);
+        let geometry = GEOMETRY * (floor / (0.01 * size)).clamp(0.2, 1.0);
+        FitTable {
+            n,
+            joint,
+            bone,
+            geometry: if geometry.is_finite() {
+                geometry
+            } else {
+                GEOMETRY
+            },
+        }
     }
 
     /// Joint edge costs: the fit residual plus a small share of the joint's distance from
@@ -169,7 +198,7 @@ impl FitTable {
     pub(crate) fn joint_costs(&self) -> Vec<f64> {
         self.joint
             .iter()
-            .map(|f| f.rms + GEOMETRY * (f.parent_offset.length() + f.child_offset.length()))
+            .map(|f| f.rms + self.geometry * (f.parent_offset.length() + f.child_offset.length()))
             .collect()
     }
 
@@ -182,7 +211,7 @@ impl FitTable {
                 .zip(self.joint_costs())
                 .map(|(b, j)| {
                     (b.rms
-                        + GEOMETRY
+                        + self.geometry
                             * (b.parent_offset.length() + b.child_offset.length() + b.length))
                         .min(j)
                 })

@@ -99,7 +99,17 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         .plans
         .first()
         .map_or(f64::INFINITY, |b| quality(b, &joint, n));
-    if let Some(best) = result.plans.first().filter(|_| plain_q > DRIFT_CHECK) {
+    // Drift shows as residuals well above a tracker's noise; a body that hardly moves has
+    // nothing left after high-passing, so it is never a candidate.
+    let raw_edge = result
+        .plans
+        .first()
+        .map_or(0.0, |b| raw_residual(b, &used_fits));
+    if let Some(best) = result
+        .plans
+        .first()
+        .filter(|_| plain_q > DRIFT_CHECK && raw_edge > 0.01 * take.scale())
+    {
         let hp = used_samples.high_passed(window);
         let hp_fits = FitTable::new(&hp, bones);
         let hp_result = plan::search(n, &hp_fits.joint_costs(), &hp_fits.skip_costs(), KEEP_PLANS);
@@ -123,12 +133,45 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
             "robust: plan search budget ran out; the best plan found may not be the best".into(),
         );
     }
-    let Some(best) = result.plans.first().cloned() else {
+    let forced = match opts.up {
+        UpChoice::Auto => None,
+        UpChoice::Axis(a) => Some(a),
+    };
+    let all_frames: Vec<usize> = crate::clean::spread(&(0..take.frames()).collect::<Vec<_>>(), 600);
+    let feet_of = |p: &Plan| {
+        [
+            *p.chains[2].sensors.last().unwrap_or(&0),
+            *p.chains[3].sensors.last().unwrap_or(&0),
+        ]
+    };
+    let Some(mut best) = result.plans.first().cloned() else {
         warnings.push("robust: no body plan fits; every sensor left undecided".into());
         return undecided(n, warnings, trace);
     };
-    let mut best = best;
-    let middle_notes = resolve_middles(&mut best, &used_samples, &used_fits, &joint, &skip);
+    // A plan that needs the whole take point-reflected (its head below its feet along the
+    // declared up) is as good a fit as the true plan of a reflected take: fits cannot tell
+    // them apart. Where the fits barely separate plans (a body that hardly bends), an
+    // upright plan of almost the same cost is the likelier reading; prefer it.
+    if decide_up(take, best.head, feet_of(&best), &all_frames, forced).reflect
+        && let Some(alt) = result.plans.iter().skip(1).find(|p| {
+            p.cost <= best.cost * 1.1
+                && !decide_up(take, p.head, feet_of(p), &all_frames, forced).reflect
+        })
+    {
+        warnings.push(format!(
+            "robust: the cheapest plan would be upside down; an upright plan costing {:.1} % more was taken",
+            100.0 * (alt.cost / best.cost - 1.0)
+        ));
+        best = alt.clone();
+    }
+    let (used_joint, used_skip) = (used_fits.joint_costs(), used_fits.skip_costs());
+    let middle_notes = resolve_middles(
+        &mut best,
+        &used_samples,
+        &used_fits,
+        &used_joint,
+        &used_skip,
+    );
     warnings.extend(middle_notes);
     let roles_note = format!("best plan cost {:.4} (fit quality {plain_q:.3})", best.cost);
     let mut parts = vec![None; n];
@@ -138,16 +181,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     trace.push(step("plan_search", &parts, best.edges(), roles_note));
 
     // Up axis and hemisphere, from the plan's head and feet.
-    let feet = [
-        *best.chains[2].sensors.last().unwrap_or(&0),
-        *best.chains[3].sensors.last().unwrap_or(&0),
-    ];
-    let forced = match opts.up {
-        UpChoice::Auto => None,
-        UpChoice::Axis(a) => Some(a),
-    };
-    let all_frames: Vec<usize> = crate::clean::spread(&(0..take.frames()).collect::<Vec<_>>(), 600);
-    let up = decide_up(take, best.head, feet, &all_frames, forced);
+    let up = decide_up(take, best.head, feet_of(&best), &all_frames, forced);
     if up.reflect {
         warnings.push(
             "hemisphere: the body is upside down along the declared up; positions point-reflected through the transmitter"
@@ -251,6 +285,40 @@ fn resolve_middles(
         }
     }
     notes
+}
+
+/// A plan's mean fit residual per edge, without the geometry share: joint fits on joint
+/// edges, bone fits on edges across a missing segment.
+fn raw_residual(plan: &Plan, fits: &FitTable) -> f64 {
+    let n = fits.n;
+    let bone = |p: usize, c: usize| {
+        fits.bone.as_ref().map_or(fits.joint[p * n + c].rms, |b| {
+            b[p * n + c].rms.min(fits.joint[p * n + c].rms)
+        })
+    };
+    let mut sum =
+        fits.joint[plan.hips * n + plan.chest].rms + fits.joint[plan.chest * n + plan.head].rms;
+    let mut count = 2;
+    for c in &plan.chains {
+        let hub = if c.limb == kokkaku_model::Limb::Arm {
+            plan.chest
+        } else {
+            plan.hips
+        };
+        let mut prev = hub;
+        for (k, &s) in c.sensors.iter().enumerate() {
+            let skip = c.sensors.len() == 2
+                && ((k == 0 && c.places[0] == 1) || (k == 1 && c.places[0] == 0));
+            sum += if skip {
+                bone(prev, s)
+            } else {
+                fits.joint[prev * n + s].rms
+            };
+            count += 1;
+            prev = s;
+        }
+    }
+    sum / f64::from(count)
 }
 
 /// A plan's mean edge residual relative to the median residual of all pairs: small when the
