@@ -1,5 +1,5 @@
 //! Prints the accuracy table, paper method against the default, per catalogue fixture:
-//! `cargo run --release -p kokkaku-engine --example accuracy`.
+//! `cargo run --release -p kokkaku-engine --example accuracy [-- --positions-only]`.
 #![allow(clippy::print_stdout)]
 
 #[path = "../tests/common/mod.rs"]
@@ -8,10 +8,14 @@ mod common;
 use kokkaku_engine::Method;
 
 fn main() {
+    let positions = std::env::args().any(|a| a == "--positions-only");
     println!("| fixture | sensors | paper | robust |");
     println!("|---|---|---|---|");
     let (mut tp, mut tr, mut tn) = (0, 0, 0);
-    for c in common::cases() {
+    for mut c in common::cases() {
+        if positions {
+            c.recording = common::positions_only(&c.recording);
+        }
         let t = std::time::Instant::now();
         let (p, n) = common::score(&c.recording, &c.truth, Method::Paper);
         let (r, _) = common::score(&c.recording, &c.truth, Method::Robust);

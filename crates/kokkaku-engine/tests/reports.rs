@@ -112,3 +112,52 @@ fn paper_trace() {
     }
     insta::assert_snapshot!("paper_trace_kata_n15", s);
 }
+
+#[test]
+fn positions_only_takes_fall_back_and_say_so() {
+    let t = generate(&spec(Motion::WalkCircle, 45, |_| {}));
+    let rec = common::positions_only(&t.recording);
+    let o = label(&rec, &LabelOptions::default()).unwrap();
+    assert!(
+        o.labeling
+            .warnings
+            .iter()
+            .any(|w| w.starts_with("positions only"))
+    );
+    assert!(o.labeling.is_complete());
+    let right = o
+        .labeling
+        .sensors
+        .iter()
+        .zip(&t.truth.parts)
+        .filter(|(s, p)| s.part == Some(**p))
+        .count();
+    // The positional cues are weaker than the joint fits; this pins where they stand.
+    insta::assert_snapshot!(
+        "positions_only_walk_circle",
+        format!("{right} of 15 right\n{}", report(&o))
+    );
+}
+
+#[test]
+fn too_few_sensors_is_an_error_and_too_many_a_partial_result() {
+    let t = generate(&spec(Motion::Kata, 46, |_| {}));
+    let mut few = t.recording.clone();
+    few.sensors.truncate(5);
+    assert!(label(&few, &LabelOptions::default()).is_err());
+    let mut many = t.recording.clone();
+    many.sensors.push(t.recording.sensors[0].clone());
+    let o = label(&many, &LabelOptions::default()).unwrap();
+    assert!(
+        o.labeling
+            .warnings
+            .iter()
+            .any(|w| w.contains("more than 15"))
+    );
+    assert!(
+        o.labeling
+            .warnings
+            .iter()
+            .any(|w| w.starts_with("undecided sensors"))
+    );
+}

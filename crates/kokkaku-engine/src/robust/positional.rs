@@ -19,6 +19,9 @@ use crate::trace::step;
 use crate::up::decide_up;
 use crate::{LabelOptions, MethodResult, UpChoice};
 
+/// Weight of the mean distance in an edge's cost.
+const NEARNESS: f64 = 0.1;
+
 pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     let n = take.sensors();
     let mut warnings = Vec::new();
@@ -30,8 +33,10 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
                 let s = stats.get(i, j);
                 // MAD is robust to what cleaning missed; 1.4826 makes it a standard deviation.
                 let sd = (1.4826 * s.mad).max(s.var.sqrt() * 0.25);
+                // Rigidity first, nearness second: neighbouring segments' sensors keep their
+                // distance best and are near (the paper's two cues in one cost).
                 if s.count > 0 && sd.is_finite() {
-                    cost[i * n + j] = sd;
+                    cost[i * n + j] = sd + NEARNESS * s.median;
                 }
             }
         }

@@ -112,3 +112,12 @@ pub fn rigid(rec: &Recording, angle: f64, shift: DVec3) -> Recording {
     }
     r
 }
+
+/// The same take without orientations (a positions-only dialect).
+pub fn positions_only(rec: &Recording) -> Recording {
+    let mut r = rec.clone();
+    for s in &mut r.sensors {
+        s.orientations = None;
+    }
+    r
+}
