@@ -1,2 +1,65 @@
-//! Placeholder.
-fn main() {}
+//! Read speed of the FASTRAK / ISOTRAK ASCII reader on a full-length take (5,000 frames × 15 sensors)
+//! written by its own writer: `cargo bench -p kokkaku-format-polhemus-ascii`.
+
+#![allow(
+    missing_docs,
+    reason = "criterion_group! generates an undocumented function"
+)]
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use glam::{DQuat, DVec3};
+use kokkaku_format_polhemus_ascii::PolhemusAsciiReader;
+use kokkaku_model::{FormatReader, ReadOptions, Recording, Sensor, SourceFrame, WriteOptions};
+
+/// A smooth synthetic take: 15 sensors on a body-sized figure, turning slowly.
+fn take() -> Recording {
+    let mut rec = Recording::new(SourceFrame::canonical());
+    rec.frame_rate = Some(120.0);
+    for s in 0..15usize {
+        let mut sensor = Sensor::new(format!("S{s}"), 5000, true);
+        for f in 0..5000usize {
+            let t = f as f64 / 120.0;
+            let a = t + s as f64;
+            sensor.positions[f] = DVec3::new(0.3 * a.sin(), 0.1 + 0.06 * s as f64, 0.3 * a.cos());
+            sensor.orientations.as_mut().expect("oriented")[f] =
+                DQuat::from_axis_angle(DVec3::new(0.3, 0.9, 0.1).normalize(), a);
+        }
+        rec.sensors.push(sensor);
+    }
+    rec
+}
+
+fn write_opts() -> WriteOptions {
+    WriteOptions {
+        params: [("list".to_owned(), "2,11,1".to_owned())].into(),
+        ..WriteOptions::default()
+    }
+}
+
+fn read_opts() -> ReadOptions {
+    ReadOptions {
+        params: [("units".to_owned(), "in".to_owned())].into(),
+        ..ReadOptions::default()
+    }
+}
+
+fn read(c: &mut Criterion) {
+    let bytes = PolhemusAsciiReader
+        .write(&take(), &write_opts())
+        .expect("the writer writes the take");
+    let opts = read_opts();
+    let mut group = c.benchmark_group("read");
+    group.throughput(Throughput::Bytes(bytes.len() as u64));
+    group.sample_size(20);
+    group.bench_function("polhemus-ascii_5000x15", |b| {
+        b.iter(|| {
+            PolhemusAsciiReader
+                .read(std::hint::black_box(&bytes), "bench", &opts)
+                .expect("the take reads")
+        });
+    });
+    group.finish();
+}
+
+criterion_group!(benches, read);
+criterion_main!(benches);

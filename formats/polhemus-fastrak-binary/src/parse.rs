@@ -190,14 +190,22 @@ pub(crate) fn starts_record(input: &[u8], at: usize, period: usize) -> bool {
     at + period <= input.len() && header(&input[at..]).is_ok()
 }
 
-/// The record period of a stream: the shortest period at which the first three records
-/// (or all, if fewer) start with a header, the only record filling the input if there is
-/// one. Damage further on does not disturb it.
-pub(crate) fn detect_period(input: &[u8]) -> Option<usize> {
-    (3 + 12..=MAX_PERIOD.min(input.len())).find(|&p| {
-        let n = (input.len() / p).min(3);
-        n >= 1 && (0..n).all(|k| starts_record(input, k * p, p)) && (n >= 2 || input.len() == p)
-    })
+/// Every plausible record period, the best first: the periods at which records chain from
+/// the start, ordered by how many bytes (up to 16 records) the chain covers, then shortest.
+/// A float that happens to look like a header makes a short false period; its chain breaks
+/// soon, the true one's does not.
+pub(crate) fn period_candidates(input: &[u8]) -> Vec<usize> {
+    let mut out: Vec<(usize, usize)> = (3 + 12..=MAX_PERIOD.min(input.len()))
+        .filter_map(|p| {
+            let k = (0..16)
+                .take_while(|k| starts_record(input, k * p, p))
+                .count();
+            let whole = k >= 2 || input.len() == p;
+            (k >= 1 && whole).then_some((k * p, p))
+        })
+        .collect();
+    out.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    out.into_iter().map(|(_, p)| p).collect()
 }
 
 /// The bodies of the records that follow each other from the start at `period`, at most 16.
@@ -294,7 +302,7 @@ mod tests {
 
     #[test]
     fn the_spec_record_parses() {
-        assert_eq!(detect_period(&SPEC), Some(29));
+        assert_eq!(period_candidates(&SPEC), vec![29]);
         let (body, (station, error)) = header(&SPEC).unwrap();
         assert_eq!((station, error), (1, b' '));
         let layout = detect_layout(&[body]).unwrap();
@@ -319,7 +327,7 @@ mod tests {
         let mut rec = SPEC[..15].to_vec();
         rec.push(b' ');
         rec.extend_from_slice(&SPEC[15..]);
-        assert_eq!(detect_period(&rec), Some(30));
+        assert_eq!(period_candidates(&rec), vec![30]);
         let layout = detect_layout(&[&rec[3..]]).unwrap();
         assert_eq!(crate::items::list_text(&layout.items), "2,0,4,1");
     }

@@ -10,7 +10,9 @@ use nom::Finish;
 
 use crate::error::ID;
 use crate::items::{list_text, parse_list};
-use crate::parse::{Layout, detect_layout, detect_period, header, leading_bodies, starts_record};
+use crate::parse::{
+    Layout, detect_layout, header, leading_bodies, period_candidates, starts_record,
+};
 use crate::track::{Sample, TrackLimit, Tracks, orientation_to_canonical};
 
 /// The Polhemus FASTRAK IEEE binary reader and writer.
@@ -69,11 +71,18 @@ fn layout(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<(Layout, boo
         return Ok((layout, false));
     }
     let help = "name the output list with `--reader-opt list=2,4,1`";
-    let Some(period) = detect_period(input) else {
-        let (kind, message) = match header(input).finish() {
+    let candidates = period_candidates(input);
+    for &period in &candidates {
+        if let Some(l) = detect_layout(&leading_bodies(input, period)) {
+            return Ok((l, true));
+        }
+    }
+    let Some(&period) = candidates.first() else {
+        let (kind, message, at) = match header(input).finish() {
             Err(e) => (
                 ReadErrorKind::Syntax,
                 format!("expected {}, found {}", e.expected, found(e.rest)),
+                input.len() - e.rest.len(),
             ),
             Ok(_) => (
                 ReadErrorKind::Truncated,
@@ -81,11 +90,8 @@ fn layout(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<(Layout, boo
                     "expected records of `0`, station, error byte and floats repeating at a fixed length, found {} bytes without a second header",
                     input.len()
                 ),
+                0,
             ),
-        };
-        let at = match header(input).finish() {
-            Err(e) => input.len() - e.rest.len(),
-            Ok(_) => 0,
         };
         let err = ReadError::binary(kind, ID, origin, at, message);
         return Err(if kind == ReadErrorKind::Truncated {
@@ -94,26 +100,20 @@ fn layout(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<(Layout, boo
             err
         });
     };
-    let bodies = leading_bodies(input, period);
-    detect_layout(&bodies).map(|l| (l, true)).ok_or_else(|| {
-        let single = period == input.len();
-        let (kind, message) = if single {
-            (
-                ReadErrorKind::Truncated,
-                format!(
-                    "the only record is {period} bytes, which fits no known output list; expected a whole record"
-                ),
-            )
-        } else {
-            (
-                ReadErrorKind::Syntax,
-                format!(
-                    "expected the floats of a known output list, found records of {period} bytes"
-                ),
-            )
-        };
-        ReadError::binary(kind, ID, origin, 3, message).with_help(help)
-    })
+    let (kind, message) = if period == input.len() {
+        (
+            ReadErrorKind::Truncated,
+            format!(
+                "the only record is {period} bytes, which fits no known output list; expected a whole record"
+            ),
+        )
+    } else {
+        (
+            ReadErrorKind::Syntax,
+            format!("expected the floats of a known output list, found records of {period} bytes"),
+        )
+    };
+    Err(ReadError::binary(kind, ID, origin, 3, message).with_help(help))
 }
 
 /// A few bytes in hex.
