@@ -145,10 +145,15 @@ fn side_point(s: &Samples, fits: &FitTable, hub: usize, chain: &Chain, joint: bo
     if joint {
         return fits.hub_point(hub, first, false);
     }
+    mean_in_hub(s, hub, first)
+}
+
+/// The mean position of sensor `i` in the hub's frame.
+fn mean_in_hub(s: &Samples, hub: usize, i: usize) -> DVec3 {
     let (mut sum, mut c) = (DVec3::ZERO, 0usize);
     for k in 0..s.len() {
-        if s.ok(k, hub) && s.ok(k, first) {
-            sum += s.r(k, hub).transpose() * (s.p(k, first) - s.p(k, hub));
+        if s.ok(k, hub) && s.ok(k, i) {
+            sum += s.r(k, hub).transpose() * (s.p(k, i) - s.p(k, hub));
             c += 1;
         }
     }
@@ -183,7 +188,8 @@ pub(crate) fn decide(
     for (k, h) in hinges.iter().enumerate() {
         if h.weight > 0.0 && h.left_in_hips.dot(left_h) < 0.0 {
             notes.push(format!(
-                "hinge of chain {k} disagrees with the other limbs on the left axis"
+                "hinge of chain {k} disagrees with the other limbs on the left axis (weight {:.2} of {wsum:.2})",
+                h.weight
             ));
         }
     }
@@ -212,12 +218,29 @@ pub(crate) fn decide(
         // Compare like with like: joint centres where both chains leave the hub by a joint,
         // else the first sensors' mean positions.
         let joints = ca.places[0] == 0 && cb.places[0] == 0;
-        let ja = side_point(s, fits, hub, ca, joints) * pos_sign;
-        let jb = side_point(s, fits, hub, cb, joints) * pos_sign;
+        // Legs leaving the hips by different kinds (a thigh against a shin) differ along the
+        // leg by far more than across it; the feet are alike and keep to their sides.
+        let by_end = !joints && ca.limb == Limb::Leg && ca.places[0] != cb.places[0];
+        let (ja, jb) = if by_end {
+            (
+                mean_in_hub(s, hub, *ca.sensors.last().unwrap_or(&hub)) * pos_sign,
+                mean_in_hub(s, hub, *cb.sensors.last().unwrap_or(&hub)) * pos_sign,
+            )
+        } else {
+            (
+                side_point(s, fits, hub, ca, joints) * pos_sign,
+                side_point(s, fits, hub, cb, joints) * pos_sign,
+            )
+        };
         let diff = ja - jb;
         let d = diff.dot(axis);
         let cos = d.abs() / diff.length().max(1e-300);
         let (left, right) = if d > 0.0 { (a, b) } else { (b, a) };
+        if std::env::var_os("KOKKAKU_DEBUG_SIDES").is_some() {
+            notes.push(format!(
+                "pair {a}-{b}: ja {ja:.3} jb {jb:.3} axis {axis:.3} joints {joints}"
+            ));
+        }
         out.push(SideDecision {
             left,
             right,
