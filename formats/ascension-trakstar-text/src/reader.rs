@@ -1,0 +1,447 @@
+//! [`AscensionTrakstarTextReader`]: `PyTrak` log rows to a [`Recording`] in the canonical frame,
+//! one frame per round of sensors.
+
+use glam::{DMat3, DQuat, DVec3};
+use kokkaku_model::{
+    AxisConvention, Confidence, EulerOrder, FormatInfo, FormatReader, LengthUnit, ReadError,
+    ReadErrorKind, ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
+    quat_from_euler_deg,
+};
+
+use crate::error::{ID, at, file};
+use crate::parse::{self, Layout, Row};
+
+/// The trakSTAR text log (`PyTrak` / Expyriment) reader and writer.
+pub struct AscensionTrakstarTextReader;
+
+static INFO: FormatInfo = FormatInfo {
+    id: ID,
+    name: "Ascension trakSTAR text log (PyTrak / Expyriment)",
+    description: "Ascension trakSTAR / driveBAY text logs as PyTrak and Expyriment write them: \
+                  # comments, then time,sensor,x,y,z[,a,e,r][,quality] rows",
+    extensions: &["xpd", "csv"],
+    orientations: true,
+};
+
+impl FormatReader for AscensionTrakstarTextReader {
+    fn info(&self) -> &'static FormatInfo {
+        &INFO
+    }
+
+    fn sniff(&self, head: &[u8]) -> Option<Confidence> {
+        crate::sniff::sniff(head)
+    }
+
+    fn read(&self, input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
+        read(input, origin, opts)
+    }
+
+    fn has_writer(&self) -> bool {
+        true
+    }
+
+    fn write(&self, recording: &Recording, opts: &WriteOptions) -> Result<Vec<u8>, WriteError> {
+        crate::writer::write(recording, opts)
+    }
+}
+
+struct Params {
+    unit: Option<LengthUnit>,
+    millis: Option<bool>,
+    rate: Option<f64>,
+}
+
+fn params(opts: &ReadOptions, origin: &str) -> Result<Params, ReadError> {
+    let bad = |key: &str, v: &str, expected: &str| {
+        file(
+            ReadErrorKind::Unsupported,
+            origin,
+            format!("reader option {key}={v}: expected {expected}"),
+        )
+    };
+    let get = |k: &str| opts.params.get(k).map(|v| v.trim());
+    let unit = match get("units") {
+        None => None,
+        Some(v) => Some(unit_word(v).ok_or_else(|| bad("units", v, "in or mm"))?),
+    };
+    let millis = match get("time") {
+        None => None,
+        Some("ms") => Some(true),
+        Some("s") => Some(false),
+        Some(v) => return Err(bad("time", v, "ms or s")),
+    };
+    let rate = match get("rate") {
+        None => None,
+        Some(v) => match v.parse::<f64>() {
+            Ok(r) if r.is_finite() && r > 0.0 => Some(r),
+            _ => return Err(bad("rate", v, "a frame rate in hertz")),
+        },
+    };
+    Ok(Params { unit, millis, rate })
+}
+
+/// The unit a word names (`in`, `inches`, `mm`, `millimetres`, `metric`).
+fn unit_word(v: &str) -> Option<LengthUnit> {
+    match v.trim().to_ascii_lowercase().as_str() {
+        "in" | "inch" | "inches" => Some(LengthUnit::Inches),
+        "mm" | "millimetres" | "millimeters" | "metric" => Some(LengthUnit::Millimetres),
+        _ => None,
+    }
+}
+
+/// The input as text, or an error at the first byte that is not UTF-8.
+fn as_text<'a>(input: &'a [u8], origin: &str) -> Result<&'a str, ReadError> {
+    std::str::from_utf8(input).map_err(|e| {
+        let good = e.valid_up_to();
+        let prefix = std::str::from_utf8(&input[..good]).unwrap_or("");
+        at(
+            ReadErrorKind::Syntax,
+            origin,
+            prefix,
+            good,
+            0,
+            format!("expected text, found the byte 0x{:02x}", input[good]),
+        )
+    })
+}
+
+/// What the comment lines said.
+#[derive(Default)]
+struct Comments {
+    first: Option<String>,
+    expyriment: bool,
+    unit: Option<LengthUnit>,
+}
+
+fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
+    if input.is_empty() {
+        return Err(file(
+            ReadErrorKind::Empty,
+            origin,
+            "empty file: expected a PyTrak log",
+        ));
+    }
+    let p = params(opts, origin)?;
+    let text = as_text(input, origin)?;
+    let mut comments = Comments::default();
+    let mut lines = parse::lines(text);
+    let mut header = None;
+    for (off, line) in lines.by_ref() {
+        let t = line.trim_start_matches('\u{feff}').trim();
+        if t.is_empty() {
+            continue;
+        }
+        if let Some(c) = t.strip_prefix('#') {
+            comment(&mut comments, c);
+            continue;
+        }
+        header = Some((off, line));
+        break;
+    }
+    let Some((hoff, hline)) = header else {
+        return Err(file(
+            ReadErrorKind::Truncated,
+            origin,
+            "expected a header row (time,sensor,x,y,z…), found only comments",
+        ));
+    };
+    let layout = parse::layout(hline).map_err(|expected| {
+        at(
+            ReadErrorKind::Syntax,
+            origin,
+            text,
+            hoff,
+            hline.len(),
+            format!("header row: expected {expected} (time,sensor,x,y,z[,a,e,r][,quality])"),
+        )
+    })?;
+    let mut rows: Vec<Row> = Vec::with_capacity(text.len() / 24);
+    let mut skipped = 0;
+    let mut last_bad = None;
+    for (off, line) in lines {
+        if line.trim().is_empty() || line.trim_start().starts_with('#') {
+            continue;
+        }
+        match parse::row(line, &layout) {
+            Ok(r) => rows.push(r),
+            Err(e) => {
+                if opts.strict {
+                    return Err(at(
+                        ReadErrorKind::Syntax,
+                        origin,
+                        text,
+                        off + e.at,
+                        e.len,
+                        format!("expected {}", e.expected),
+                    )
+                    .with_help("without --strict the reader skips the row and counts it"));
+                }
+                skipped += 1;
+                last_bad = Some(off);
+            }
+        }
+    }
+    if rows.is_empty() {
+        let offset = last_bad.unwrap_or(text.len());
+        return Err(at(
+            ReadErrorKind::Truncated,
+            origin,
+            text,
+            offset,
+            0,
+            "expected data rows after the header",
+        ));
+    }
+    let mut recording = assemble(&rows, &layout, &p, &comments, origin, opts)?;
+    if skipped > 0 {
+        recording.reader_notes.push(format!(
+            "{skipped} malformed rows skipped (wrong cell count or text where a number belongs)"
+        ));
+    }
+    Ok(recording)
+}
+
+fn comment(c: &mut Comments, line: &str) {
+    let t = line.trim();
+    if c.first.is_none() {
+        c.first = Some(t.to_owned());
+    }
+    if t.to_ascii_lowercase().starts_with("expyriment") {
+        c.expyriment = true;
+    }
+    if let Some(v) = t
+        .strip_prefix("units:")
+        .or_else(|| t.strip_prefix("Units:"))
+    {
+        c.unit = unit_word(v);
+    }
+}
+
+/// Frame and sensor of every row: a frame is complete when a sensor repeats.
+fn place<'a>(rows: &[Row<'a>]) -> (Vec<(usize, usize)>, Vec<&'a str>) {
+    let mut names: Vec<&str> = Vec::new();
+    let mut seen: Vec<bool> = Vec::new();
+    let mut out = Vec::with_capacity(rows.len());
+    let mut frame = 0;
+    let mut guess = 0;
+    for r in rows {
+        // Rows cycle through the sensors, so the next name is usually the guess.
+        let i = if names.get(guess) == Some(&r.sensor) {
+            guess
+        } else if let Some(i) = names.iter().position(|n| *n == r.sensor) {
+            i
+        } else {
+            names.push(r.sensor);
+            seen.push(false);
+            names.len() - 1
+        };
+        if seen[i] {
+            seen.fill(false);
+            frame += 1;
+        }
+        seen[i] = true;
+        out.push((frame, i));
+        guess = (i + 1) % names.len();
+    }
+    (out, names)
+}
+
+fn assemble(
+    rows: &[Row],
+    layout: &Layout,
+    p: &Params,
+    comments: &Comments,
+    origin: &str,
+    opts: &ReadOptions,
+) -> Result<Recording, ReadError> {
+    let (placed, names) = place(rows);
+    let frames = placed.last().map_or(0, |(f, _)| f + 1);
+    if frames > opts.max_frames || names.len() > opts.max_sensors {
+        return Err(file(
+            ReadErrorKind::Limit,
+            origin,
+            format!(
+                "{frames} frames of {} sensors exceed the reader limits",
+                names.len()
+            ),
+        ));
+    }
+    if names.len() * frames > 2 * rows.len() + 256 {
+        return Err(file(
+            ReadErrorKind::Inconsistent,
+            origin,
+            format!(
+                "{} rows of {} sensors do not make regular frames: expected every sensor once \
+                 per frame",
+                rows.len(),
+                names.len()
+            ),
+        ));
+    }
+    let mut notes = Vec::new();
+    let (unit, declared) = choose_unit(rows, p.unit.or(comments.unit), &mut notes);
+    let axes = AxisConvention::TRACKER_Z_DOWN;
+    let mut recording = Recording::new(SourceFrame {
+        unit,
+        axes,
+        declared,
+        description: format!(
+            "x forward, y right, z down, {} (Ascension transmitter frame)",
+            unit.short_name()
+        ),
+    });
+    // Sensors sorted by number when every name is one, else in order of appearance.
+    let mut order: Vec<usize> = (0..names.len()).collect();
+    let numbers: Vec<Option<i64>> = names.iter().map(|n| n.parse().ok()).collect();
+    if numbers.iter().all(Option::is_some) {
+        order.sort_by_key(|i| numbers[*i]);
+    }
+    let mut slot = vec![0; names.len()];
+    for (k, i) in order.iter().enumerate() {
+        slot[*i] = k;
+        let mut s = Sensor::new(names[*i], frames, layout.angles);
+        s.valid.fill(false);
+        if layout.quality {
+            s.status = Some(vec![0; frames]);
+        }
+        recording.sensors.push(s);
+    }
+    let m = axes.matrix();
+    let scale = unit.metres();
+    let mut times = vec![f64::NAN; frames];
+    for (r, (f, i)) in rows.iter().zip(&placed) {
+        let s = &mut recording.sensors[slot[*i]];
+        let [x, y, z, a, e, roll] = r.values;
+        let pos = DVec3::new(x, y, z);
+        s.positions[*f] = m * pos * scale;
+        let mut valid = pos.is_finite();
+        if let Some(o) = s.orientations.as_mut() {
+            let q = quat_from_euler_deg(EulerOrder::Zyx, a, e, roll);
+            if q.is_finite() {
+                o[*f] = rotate_quat(m, q);
+            } else {
+                valid = false;
+            }
+        }
+        // All zeros: the tracker's "no data".
+        valid &= r.values.iter().any(|v| *v != 0.0);
+        s.valid[*f] = valid;
+        if let Some(st) = s.status.as_mut() {
+            st[*f] = r.quality.min(255) as u8;
+        }
+        if times[*f].is_nan() {
+            times[*f] = r.time;
+        }
+    }
+    let (rate, millis) = rate(&times, p.millis.or(comments.expyriment.then_some(true)));
+    recording.frame_rate = p.rate.or(rate);
+    if layout.time {
+        recording
+            .metadata
+            .insert("time_unit".into(), if millis { "ms" } else { "s" }.into());
+        if p.millis.is_none() && !comments.expyriment && rate.is_some() {
+            notes.push(format!(
+                "time column read as {} (from the size of the steps); --reader-opt time=ms|s \
+                 overrides",
+                if millis { "milliseconds" } else { "seconds" }
+            ));
+        }
+    }
+    if let Some(c) = &comments.first {
+        recording.metadata.insert("comment".into(), c.clone());
+    }
+    recording.reader_notes = notes;
+    Ok(recording)
+}
+
+/// The length unit: given (option or `# units:` comment), else millimetres when positions
+/// exceed 200 (over 5 m in inches), else inches; a note says which was chosen.
+fn choose_unit(
+    rows: &[Row],
+    given: Option<LengthUnit>,
+    notes: &mut Vec<String>,
+) -> (LengthUnit, bool) {
+    if let Some(u) = given {
+        (u, true)
+    } else {
+        let max = rows
+            .iter()
+            .flat_map(|r| r.values[..3].iter().map(|v| v.abs()))
+            .filter(|v| v.is_finite())
+            .fold(0.0f64, f64::max);
+        if max > 200.0 {
+            notes.push(format!(
+                "millimetres chosen from plausibility (positions reach {max:.0}, over 5 m in \
+                 inches); --reader-opt units=in|mm overrides"
+            ));
+            (LengthUnit::Millimetres, false)
+        } else {
+            notes.push(
+                "inches assumed (the ATC3DG default, METRIC off); --reader-opt units=in|mm \
+                 overrides"
+                    .to_owned(),
+            );
+            (LengthUnit::Inches, false)
+        }
+    }
+}
+
+/// `M·R·Mᵀ` as a quaternion for a proper signed permutation `M`: the vector part turns.
+fn rotate_quat(m: DMat3, q: DQuat) -> DQuat {
+    let v = m * DVec3::new(q.x, q.y, q.z);
+    DQuat::from_xyzw(v.x, v.y, v.z, q.w)
+}
+
+/// Frames per second from the frame times, and whether they are milliseconds (given, else
+/// steps over 1 — a tracker runs faster than 1 Hz). The mean of the steps up to 1.5 times the
+/// median (dropped rows do not slow it), snapped to whole hertz within 1 %.
+fn rate(times: &[f64], millis: Option<bool>) -> (Option<f64>, bool) {
+    let mut dts: Vec<f64> = times
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| d.is_finite() && *d > 0.0)
+        .collect();
+    if dts.is_empty() {
+        return (None, millis.unwrap_or(false));
+    }
+    dts.sort_by(f64::total_cmp);
+    let median = dts[dts.len() / 2];
+    let millis = millis.unwrap_or(median > 1.0);
+    let normal: Vec<f64> = dts.into_iter().filter(|d| *d <= 1.5 * median).collect();
+    let mean = normal.iter().sum::<f64>() / normal.len() as f64;
+    let r = if millis { 1000.0 } else { 1.0 } / mean;
+    let whole = r.round();
+    let r = if whole >= 1.0 && (r - whole).abs() <= 0.01 * whole {
+        whole
+    } else {
+        r
+    };
+    (Some(r), millis)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn expyriment_steps_give_240_hz() {
+        let t = [2533.0, 2537.0, 2541.0, 2545.0, 2549.0, 2553.0, 2558.0];
+        assert_eq!(rate(&t, None), (Some(240.0), true));
+        let s: Vec<f64> = (0..10).map(|i| f64::from(i) / 80.0).collect();
+        assert_eq!(rate(&s, None), (Some(80.0), false));
+    }
+
+    #[test]
+    fn a_frame_ends_when_a_sensor_repeats() {
+        let r = |s| Row {
+            time: 0.0,
+            sensor: s,
+            values: [1.0; 6],
+            quality: 0,
+        };
+        let rows = [r("0"), r("1"), r("0"), r("1"), r("1")];
+        let (p, names) = place(&rows);
+        assert_eq!(names, vec!["0", "1"]);
+        assert_eq!(p, vec![(0, 0), (0, 1), (1, 0), (1, 1), (2, 1)]);
+    }
+}
