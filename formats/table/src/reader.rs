@@ -1006,7 +1006,7 @@ fn rows(
                 }
                 frames += 1;
                 // A sparse long table could make frames × sensors far larger than its rows.
-                if frames.saturating_mul(sensors.len()) > 16 * stats.rows + 4096 {
+                if frames.saturating_mul(sensors.len()) > 4 * stats.rows + 1024 {
                     return Err(at(
                         ReadErrorKind::Limit,
                         origin,
@@ -1235,15 +1235,21 @@ fn finish(
     if stats.rows == 0 {
         notes.push("the table has no data rows".into());
     }
+    // Both conversions are linear in a signed permutation M: positions by M·unit, and a
+    // rotation M·R·Mᵀ, whose quaternion is (w, det(M)·M·v) — no matrix round trip per sample.
+    let m = axes.matrix();
+    let to_canonical = m * unit.metres();
+    let det = m.determinant().signum();
     for b in built {
-        let positions = b
-            .positions
-            .iter()
-            .map(|p| axes.position_to_canonical(*p, unit))
-            .collect();
-        let orientations = b
-            .orientations
-            .map(|o| o.iter().map(|q| axes.rotation_to_canonical(*q)).collect());
+        let positions = b.positions.iter().map(|p| to_canonical * *p).collect();
+        let orientations = b.orientations.map(|o| {
+            o.iter()
+                .map(|q| {
+                    let v = det * (m * glam::DVec3::new(q.x, q.y, q.z));
+                    DQuat::from_xyzw(v.x, v.y, v.z, q.w).normalize()
+                })
+                .collect()
+        });
         recording.sensors.push(Sensor {
             name: b.name,
             positions,
@@ -1254,4 +1260,30 @@ fn finish(
     }
     recording.reader_notes = notes;
     recording
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DQuat;
+    use kokkaku_model::{AxisConvention, EulerOrder, quat_from_euler_deg};
+
+    #[test]
+    fn the_quaternion_shortcut_matches_the_matrix_conjugation() {
+        let q = quat_from_euler_deg(EulerOrder::Zyx, 30.0, -20.0, 75.0);
+        let mirrored = super::dialect::axes("-x +y +z").unwrap();
+        for axes in [
+            AxisConvention::TRACKER_Z_DOWN,
+            AxisConvention::Z_UP,
+            mirrored,
+        ] {
+            let m = axes.matrix();
+            let v = m.determinant().signum() * (m * glam::DVec3::new(q.x, q.y, q.z));
+            let fast = DQuat::from_xyzw(v.x, v.y, v.z, q.w).normalize();
+            let slow = axes.rotation_to_canonical(q);
+            assert!(
+                fast.dot(slow).abs() > 1.0 - 1e-12,
+                "{axes}: {fast} vs {slow}"
+            );
+        }
+    }
 }

@@ -8,6 +8,7 @@
 //! a marker the cameras did not see. A line without any TAB is split on runs of spaces
 //! instead (hand-edited and re-exported files); there an unseen marker can only be `NaN`.
 
+use glam::{DMat3, DVec3};
 use kokkaku_model::{ReadError, ReadErrorKind, ReadOptions};
 use nom::Parser;
 use nom::bytes::complete::{tag, tag_no_case};
@@ -181,8 +182,9 @@ impl<'a> Header<'a> {
 /// The data of a TRC file: one position column per marker, in file units.
 #[derive(Debug, Default)]
 pub(crate) struct Body {
-    /// Per marker: `[x, y, z]` per frame (missing cells as NaN).
-    pub(crate) markers: Vec<Vec<[f64; 3]>>,
+    /// Per marker: the position per frame, already converted by the body's matrix (missing
+    /// coordinates as 0), and whether the sample was seen.
+    pub(crate) markers: Vec<(Vec<DVec3>, Vec<bool>)>,
     /// Time of the first and last row, seconds, where they parse.
     pub(crate) first_time: Option<f64>,
     pub(crate) last_time: Option<f64>,
@@ -418,9 +420,16 @@ enum Value {
 
 #[inline]
 fn value(cell: &str) -> Value {
+    // Nearly every cell is a plain number without blanks: try that first.
+    if let Some(v) = fast_decimal(cell) {
+        return Value::Number(v);
+    }
     let t = cell.trim_matches(' ');
     if t.is_empty() {
         return Value::Missing;
+    }
+    if let Some(v) = fast_decimal(t) {
+        return Value::Number(v);
     }
     match t.parse::<f64>() {
         Ok(v) if v.is_nan() => Value::Missing,
@@ -444,6 +453,7 @@ fn value(cell: &str) -> Value {
 pub(crate) fn body(
     lines: &mut Lines<'_>,
     markers: usize,
+    to_canonical: DMat3,
     text: &str,
     origin: &str,
     opts: &ReadOptions,
@@ -455,7 +465,7 @@ pub(crate) fn body(
     let rows_hint = (remaining / width.max(1)).min(1 << 16);
     let mut body = Body {
         markers: (0..markers)
-            .map(|_| Vec::with_capacity(rows_hint))
+            .map(|_| (Vec::with_capacity(rows_hint), Vec::with_capacity(rows_hint)))
             .collect(),
         data_offset: lines.pos,
         ..Body::default()
@@ -514,7 +524,15 @@ pub(crate) fn body(
             }
             body.padded_last = true;
         }
-        row(&row_cells, line, &mut body, text, origin, opts)?;
+        row(
+            &row_cells,
+            line,
+            &mut body,
+            to_canonical,
+            text,
+            origin,
+            opts,
+        )?;
         body.frames += 1;
     }
     Ok(body)
@@ -556,6 +574,7 @@ fn row(
     cells: &[(usize, &str)],
     line: Line<'_>,
     body: &mut Body,
+    to_canonical: DMat3,
     text: &str,
     origin: &str,
     opts: &ReadOptions,
@@ -591,25 +610,110 @@ fn row(
         }
     }
     for m in 0..body.markers.len() {
-        let mut p = [f64::NAN; 3];
+        let mut p = [0.0; 3];
+        let mut seen = true;
         for (k, slot) in p.iter_mut().enumerate() {
             let Some(&(col, cell)) = cells.get(2 + 3 * m + k) else {
+                seen = false;
                 continue;
             };
             match value(cell) {
-                Value::Number(v) => *slot = v,
-                Value::Missing => {}
-                Value::Damaged => damage(col, cell, "a coordinate (a number, or empty)")?,
+                // An infinity is not a position either.
+                Value::Number(v) if v.is_finite() => *slot = v,
+                Value::Number(_) | Value::Missing => seen = false,
+                Value::Damaged => {
+                    seen = false;
+                    damage(col, cell, "a coordinate (a number, or empty)")?;
+                }
             }
         }
-        body.markers[m].push(p);
+        let (positions, valid) = &mut body.markers[m];
+        positions.push(to_canonical * DVec3::from_array(p));
+        valid.push(seen);
     }
     Ok(())
+}
+
+/// Powers of ten that are exact in an `f64`.
+const POW10: [f64; 16] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+];
+
+/// A plain decimal (`-12.345`) the fast way, or `None` for anything else (exponents, long
+/// mantissas, `NaN`), which the standard parser then takes.
+///
+/// With at most 15 digits the mantissa and the power of ten are exact, so one division is
+/// correctly rounded: the result is bit-identical to `str::parse::<f64>`.
+#[inline]
+pub(crate) fn fast_decimal(s: &str) -> Option<f64> {
+    let b = s.as_bytes();
+    let (negative, digits) = match b.first()? {
+        b'-' => (true, &b[1..]),
+        b'+' => (false, &b[1..]),
+        _ => (false, b),
+    };
+    let n = digits.len();
+    let mut mantissa: u64 = 0;
+    let mut i = 0;
+    while i < n && digits[i].is_ascii_digit() {
+        mantissa = mantissa
+            .wrapping_mul(10)
+            .wrapping_add(u64::from(digits[i] - b'0'));
+        i += 1;
+    }
+    let mut decimals = 0;
+    let point = i < n && digits[i] == b'.';
+    if point {
+        i += 1;
+        let start = i;
+        while i < n && digits[i].is_ascii_digit() {
+            mantissa = mantissa
+                .wrapping_mul(10)
+                .wrapping_add(u64::from(digits[i] - b'0'));
+            i += 1;
+        }
+        decimals = i - start;
+    }
+    // Only digits and one point; at most 15 digits, so the mantissa is exact (no wrap).
+    let count = n - usize::from(point);
+    if i != n || count == 0 || count > 15 {
+        return None;
+    }
+    let v = mantissa as f64 / POW10[decimals];
+    Some(if negative { -v } else { v })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fast_decimals_match_the_standard_parser() {
+        for s in [
+            "0",
+            "-0.5",
+            "30.1714",
+            "+12.",
+            ".25",
+            "123456789012345",
+            "-0.000001",
+            "999999.999999999",
+        ] {
+            assert_eq!(fast_decimal(s), Some(s.parse::<f64>().unwrap()), "{s}");
+        }
+        for s in [
+            "1e3",
+            "1.2.3",
+            "",
+            "-",
+            ".",
+            "1234567890123456",
+            "nan",
+            "1,5",
+        ] {
+            assert!(fast_decimal(s).is_none(), "{s}");
+        }
+    }
 
     #[test]
     fn cells_split_on_tabs_or_space_runs() {

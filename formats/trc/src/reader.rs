@@ -1,6 +1,5 @@
 //! [`TrcReader`]: a TRC header and its rows to a [`Recording`] in the canonical frame.
 
-use glam::DVec3;
 use kokkaku_model::{
     Axis, AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError,
     ReadErrorKind, ReadOptions, Recording, Sensor, SignedAxis, SourceFrame, WriteError,
@@ -34,8 +33,27 @@ impl FormatReader for TrcReader {
         let text = as_text(input, origin)?;
         let mut lines = Lines::new(text);
         let header = parse::header(&mut lines, text, origin, opts)?;
-        let body = parse::body(&mut lines, header.markers.len(), text, origin, opts)?;
-        to_recording(&header, body, text, origin, opts)
+        let mut notes = Vec::new();
+        let unit = unit(&header, opts, text, origin, &mut notes)?;
+        let (axes, axes_given, description) = axes(opts, origin)?;
+        // The conversion is linear: one matrix for axes and unit, applied as rows are read.
+        let to_canonical = axes.matrix() * unit.metres();
+        let body = parse::body(
+            &mut lines,
+            header.markers.len(),
+            to_canonical,
+            text,
+            origin,
+            opts,
+        )?;
+        let frame = SourceFrame {
+            unit,
+            axes,
+            // The axes are what TRC files never say; only an explicit `up=` declares them.
+            declared: axes_given,
+            description,
+        };
+        to_recording(&header, body, frame, notes, text, origin, opts)
     }
 
     fn has_writer(&self) -> bool {
@@ -237,13 +255,12 @@ fn check_count(
 fn to_recording(
     header: &Header<'_>,
     body: Body,
+    frame: SourceFrame,
+    mut notes: Vec<String>,
     text: &str,
     origin: &str,
     opts: &ReadOptions,
 ) -> Result<Recording, ReadError> {
-    let mut notes = Vec::new();
-    let unit = unit(header, opts, text, origin, &mut notes)?;
-    let (axes, axes_given, description) = axes(opts, origin)?;
     check_count(
         count(header.get("NumMarkers"), text, origin)?,
         header.markers.len(),
@@ -262,13 +279,7 @@ fn to_recording(
         opts,
         &mut notes,
     )?;
-    let mut recording = Recording::new(SourceFrame {
-        unit,
-        axes,
-        // The axes are what TRC files never say; only an explicit `up=` declares them.
-        declared: axes_given,
-        description,
-    });
+    let mut recording = Recording::new(frame);
     recording.frame_rate = frame_rate(header, &body, text, origin, &mut notes)?;
     if body.damaged > 0 {
         let (offset, _) = body.first_damage.unwrap_or((body.data_offset, 0));
@@ -294,20 +305,7 @@ fn to_recording(
         metadata.insert(f.key.to_owned(), f.value.to_owned());
     }
     recording.metadata = metadata;
-    for (marker, samples) in header.markers.iter().zip(body.markers) {
-        let mut positions = Vec::with_capacity(samples.len());
-        let mut valid = Vec::with_capacity(samples.len());
-        for [x, y, z] in samples {
-            let p = DVec3::new(x, y, z);
-            let ok = p.is_finite();
-            let p = if ok {
-                p
-            } else {
-                DVec3::new(finite(x), finite(y), finite(z))
-            };
-            positions.push(axes.position_to_canonical(p, unit));
-            valid.push(ok);
-        }
+    for (marker, (positions, valid)) in header.markers.iter().zip(body.markers) {
         recording.sensors.push(Sensor {
             name: marker.key.to_owned(),
             positions,
@@ -318,10 +316,6 @@ fn to_recording(
     }
     recording.reader_notes = notes;
     Ok(recording)
-}
-
-fn finite(v: f64) -> f64 {
-    if v.is_finite() { v } else { 0.0 }
 }
 
 /// `DataRate`, else the rate the time column implies.
