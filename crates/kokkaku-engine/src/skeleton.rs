@@ -31,7 +31,7 @@ pub enum SkeletonError {
 
 /// A joint whose fit leaves more than this RMS residual (metres) is called poor in the
 /// warnings: sensors slipping on the skin, or a joint spanning a missing segment.
-const POOR_FIT_M: f64 = 0.02;
+const POOR_FIT_M: f64 = 0.01;
 
 /// The cleaned take as a plain recording: every sensor's cleaned positions and rotations
 /// (flip repaired, mirrored and reflected as labelling decided), its validity the cleaning
@@ -219,6 +219,10 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
     })
 }
 
+/// How many times the angle-noise floor the motion about an axis must exceed to determine
+/// a joint along the others (25: rotations of about ±5° under 0.5° noise).
+const NOISE_FACTOR: f64 = 25.0;
+
 /// Whether a hinge of this part's proximal joint is anchored by the parent's proximal joint:
 /// elbow, wrist, knee and ankle (the parent bone runs at right angles to the hinge axis), and
 /// the neck's nod. A shoulder or hip that swings in one plane only is left free along its
@@ -273,11 +277,33 @@ fn refine(
     let m = DMat3::IDENTITY - mean.transpose() * mean;
     let rhs = (mean.transpose() * se - sqte) / n;
     let (values, vectors) = symmetric_eigen(m);
+    // Angle noise spreads the relative rotation in every direction: a direction counts as
+    // free unless the motion about the other axes clearly exceeds the noise, estimated from
+    // second differences of the relative rotation (the change between consecutive
+    // frame-to-frame steps: smooth motion leaves almost none at tracker rates, noise of σ
+    // per axis leaves a squared angle of about 18σ², and λ of noise alone is about 2σ²).
+    let step = |a: &DMat3, b: &DMat3| a.transpose() * *b;
+    let mut jerks: Vec<f64> = samples
+        .windows(3)
+        .map(|w| {
+            let d = step(&step(&w[0].0, &w[1].0), &step(&w[1].0, &w[2].0));
+            let q = DQuat::from_mat3(&d).normalize();
+            let angle = 2.0 * q.w.abs().min(1.0).acos();
+            angle * angle
+        })
+        .collect();
+    let noise = if jerks.is_empty() {
+        0.0
+    } else {
+        jerks.sort_by(f64::total_cmp);
+        jerks[jerks.len() / 2] / 9.0
+    };
+    let floor = FREE_AXIS.max(NOISE_FACTOR * noise);
     let mut cc = DVec3::ZERO;
     let mut free = Vec::new();
     for k in 0..3 {
         let v = vectors[k].normalize();
-        if values[k] < FREE_AXIS {
+        if values[k] < floor {
             cc += v * v.dot(fit.child_offset);
             free.push((v, (mean * v).normalize_or_zero()));
         } else {
