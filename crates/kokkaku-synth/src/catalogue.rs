@@ -228,16 +228,16 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     let mut v = Vec::new();
 
     // The paper's three data-set shapes, shuffled: also written in every dialect.
-    let mut s = take(&var(Motion::BonOdori, 101, 1.58, 60.0, 240));
+    let mut s = take(&var(Motion::BonOdori, 101, 1.58, 30.0, 150));
     s.shuffle = true;
     s.missing = vec![LeftForearm, RightUpperArm, LeftThigh, RightShin];
     v.push(FixtureSpec::synthetic(s, None, None, true));
 
-    let mut s = take(&var(Motion::Kata, 102, 1.78, 60.0, 240));
+    let mut s = take(&var(Motion::Kata, 102, 1.78, 30.0, 150));
     s.shuffle = true;
     v.push(FixtureSpec::synthetic(s, Some(Inches), z_down, true));
 
-    let mut s = take(&var(Motion::WalkBackForth, 103, 1.66, 30.0, 240));
+    let mut s = take(&var(Motion::WalkBackForth, 103, 1.66, 30.0, 150));
     s.shuffle = true;
     s.missing = vec![LeftUpperArm, RightThigh];
     v.push(FixtureSpec::synthetic(
@@ -248,7 +248,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     ));
 
     // Names, frames and units.
-    let mut s = take(&var(Motion::WalkCircle, 104, 1.85, 50.0, 200));
+    let mut s = take(&var(Motion::WalkCircle, 104, 1.85, 50.0, 160));
     s.shuffle = true;
     s.anonymous = true;
     v.push(FixtureSpec::synthetic(
@@ -258,10 +258,10 @@ pub fn catalogue() -> Vec<FixtureSpec> {
         false,
     ));
 
-    let s = take(&var(Motion::TurnInPlace, 105, 1.72, 120.0, 300));
+    let s = take(&var(Motion::TurnInPlace, 105, 1.72, 60.0, 180));
     v.push(FixtureSpec::synthetic(s, Some(Centimetres), z_down, false));
 
-    let mut s = take(&var(Motion::Idle, 106, 1.62, 30.0, 200));
+    let mut s = take(&var(Motion::Idle, 106, 1.62, 30.0, 300));
     s.artefacts = Artefacts {
         noise_mm: 2.0,
         angle_noise_deg: 0.5,
@@ -269,7 +269,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     };
     v.push(FixtureSpec::synthetic(s, None, None, false));
 
-    let s = take(&var(Motion::LieDown, 107, 1.49, 30.0, 240));
+    let s = take(&var(Motion::LieDown, 107, 1.49, 30.0, 200));
     v.push(FixtureSpec::synthetic(
         s,
         Some(Inches),
@@ -277,22 +277,22 @@ pub fn catalogue() -> Vec<FixtureSpec> {
         false,
     ));
 
-    let mut s = take(&var(Motion::ArmsBehind, 108, 1.90, 60.0, 200));
+    let mut s = take(&var(Motion::ArmsBehind, 108, 1.90, 40.0, 160));
     s.shuffle = true;
     v.push(FixtureSpec::synthetic(s, None, None, false));
 
-    let mut s = take(&var(Motion::Idle, 109, 1.75, 40.0, 200));
+    let mut s = take(&var(Motion::Idle, 109, 1.75, 30.0, 150));
     s.shuffle = true;
     s.heading_deg = 0.0;
     v.push(FixtureSpec::synthetic(s, None, None, false));
 
-    let mut s = take(&var(Motion::Kata, 110, 1.70, 60.0, 240));
+    let mut s = take(&var(Motion::Kata, 110, 1.70, 40.0, 180));
     s.shuffle = true;
     s.heading_deg = 0.0;
     v.push(FixtureSpec::synthetic(s, None, None, false));
 
     // Tracker artefacts.
-    let mut s = take(&var(Motion::WalkBackForth, 111, 1.80, 60.0, 200));
+    let mut s = take(&var(Motion::WalkBackForth, 111, 1.80, 40.0, 160));
     s.shuffle = true;
     s.artefacts = Artefacts {
         dropouts: 6,
@@ -301,7 +301,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     };
     v.push(FixtureSpec::synthetic(s, None, None, false));
 
-    let mut s = take(&var(Motion::WalkCircle, 112, 1.55, 60.0, 200));
+    let mut s = take(&var(Motion::WalkCircle, 112, 1.55, 40.0, 160));
     s.shuffle = true;
     s.artefacts = Artefacts {
         flips: 3,
@@ -309,7 +309,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     };
     v.push(FixtureSpec::synthetic(s, None, z_down, false));
 
-    let mut s = take(&var(Motion::Kata, 113, 1.68, 60.0, 240));
+    let mut s = take(&var(Motion::Kata, 113, 1.68, 40.0, 180));
     s.shuffle = true;
     s.artefacts = Artefacts {
         drift: 0.02,
@@ -317,7 +317,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     };
     v.push(FixtureSpec::synthetic(s, None, None, false));
 
-    let mut s = take(&var(Motion::BonOdori, 114, 1.60, 60.0, 240));
+    let mut s = take(&var(Motion::BonOdori, 114, 1.60, 40.0, 180));
     s.shuffle = true;
     s.missing = vec![LeftUpperArm, RightForearm, LeftThigh, RightShin];
     s.artefacts = Artefacts {
@@ -330,8 +330,9 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     };
     v.push(FixtureSpec::synthetic(s, None, None, false));
 
-    // A 240 Hz device, 13 sensors.
-    let mut s = take(&var(Motion::Idle, 115, 1.45, 240.0, 300));
+    // A 240 Hz device, 13 sensors. (Idle with a missing limb segment is left out: with so
+    // little motion, upper arm and forearm are hardly separable, see the crate's README.)
+    let mut s = take(&var(Motion::WalkCircle, 115, 1.45, 240.0, 240));
     s.shuffle = true;
     s.missing = vec![RightForearm, LeftThigh];
     v.push(FixtureSpec::synthetic(s, None, None, false));

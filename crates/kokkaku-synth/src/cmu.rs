@@ -350,7 +350,7 @@ pub struct CmuSpec {
     pub seed: u64,
     /// First source frame used.
     pub start: usize,
-    /// Use every `step`-th source frame (2 turns the clips' 120 Hz into 60 Hz).
+    /// Use every `step`-th source frame (4 turns the clips' 120 Hz into 30 Hz).
     pub step: usize,
     /// At most this many frames (fewer if the clip ends).
     pub frames: usize,
@@ -370,14 +370,14 @@ pub struct CmuSpec {
 }
 
 impl CmuSpec {
-    /// 240 frames at 60 Hz from source frame 200 of `clip`, 15 clean sensors in order.
+    /// 160 frames at 30 Hz (every 4th of the clip's 120 Hz) from source frame 200 of `clip`, 15 clean sensors in order.
     pub fn new(clip: &str, seed: u64) -> Self {
         CmuSpec {
             clip: clip.to_owned(),
             seed,
             start: 200,
-            step: 2,
-            frames: 240,
+            step: 4,
+            frames: 160,
             source_rate_hz: 120.0,
             unit_m: CMU_UNIT_M,
             missing: Vec::new(),

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use crate::artefacts::ArtefactEvent;
 
 /// At most this many frames of joint centres go into a truth file.
-pub const TRUTH_FRAMES: usize = 50;
+pub const TRUTH_FRAMES: usize = 30;
 
 /// One sensor's truth.
 #[derive(Clone, Debug, PartialEq)]

@@ -41,8 +41,8 @@ fn virtual_sensors_have_rigid_truth_and_a_human_size() {
         let rec = &t.recording;
         rec.check_invariants().unwrap();
         assert_eq!(rec.sensors.len(), 13);
-        assert_eq!(rec.frame_count(), 240);
-        assert_eq!(rec.frame_rate, Some(60.0));
+        assert_eq!(rec.frame_count(), 160);
+        assert_eq!(rec.frame_rate, Some(30.0));
         let mut parts = t.truth.parts.clone();
         parts.sort();
         assert_eq!(parts.len(), 13);
