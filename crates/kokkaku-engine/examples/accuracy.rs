@@ -1,5 +1,5 @@
 //! Prints the accuracy table, paper method against the default, per catalogue fixture:
-//! `cargo run --release -p kokkaku-engine --example accuracy [-- --positions-only]`.
+//! `cargo run --release -p kokkaku-engine --example accuracy [-- --positions-only] [-- --full]`.
 #![allow(clippy::print_stdout)]
 
 #[path = "../tests/common/mod.rs"]
@@ -12,7 +12,12 @@ fn main() {
     println!("| fixture | sensors | paper | robust |");
     println!("|---|---|---|---|");
     let (mut tp, mut tr, mut tn) = (0, 0, 0);
-    for mut c in common::cases() {
+    let cases = if std::env::args().any(|a| a == "--full") {
+        common::full_cases()
+    } else {
+        common::cases()
+    };
+    for mut c in cases {
         if positions {
             c.recording = common::positions_only(&c.recording);
         }

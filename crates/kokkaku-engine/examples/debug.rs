@@ -8,7 +8,12 @@ use kokkaku_engine::{LabelOptions, label};
 
 fn main() {
     let want = std::env::args().nth(1).unwrap_or_default();
-    for c in common::cases() {
+    let cases = if std::env::var_os("FULL").is_some() {
+        common::full_cases()
+    } else {
+        common::cases()
+    };
+    for c in cases {
         if !c.name.contains(&want) {
             continue;
         }

@@ -152,17 +152,33 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     // declared up) is as good a fit as the true plan of a reflected take: fits cannot tell
     // them apart. Where the fits barely separate plans (a body that hardly bends), an
     // upright plan of almost the same cost is the likelier reading; prefer it.
-    if decide_up(take, best.head, feet_of(&best), &all_frames, forced).reflect
-        && let Some(alt) = result.plans.iter().skip(1).find(|p| {
-            p.cost <= best.cost * 1.1
-                && !decide_up(take, p.head, feet_of(p), &all_frames, forced).reflect
-        })
-    {
-        warnings.push(format!(
-            "robust: the cheapest plan would be upside down; an upright plan costing {:.1} % more was taken",
-            100.0 * (alt.cost / best.cost - 1.0)
-        ));
-        best = alt.clone();
+    if decide_up(take, best.head, feet_of(&best), &all_frames, forced).reflect {
+        let (uj, us) = (used_fits.joint_costs(), used_fits.skip_costs());
+        let mut forbid = 0u32;
+        let mut cur = best.clone();
+        // Up to three other heads: the cheapest upright plan near the best's cost.
+        for _ in 0..3 {
+            forbid |= 1 << cur.head;
+            let Some(alt) = plan::search_without_heads(n, &uj, &us, 1, forbid)
+                .plans
+                .into_iter()
+                .next()
+            else {
+                break;
+            };
+            if alt.cost > best.cost * 1.1 {
+                break;
+            }
+            if !decide_up(take, alt.head, feet_of(&alt), &all_frames, forced).reflect {
+                warnings.push(format!(
+                    "robust: the cheapest plan would be upside down; an upright plan costing {:.1} % more was taken",
+                    100.0 * (alt.cost / best.cost - 1.0)
+                ));
+                best = alt;
+                break;
+            }
+            cur = alt;
+        }
     }
     let (used_joint, used_skip) = (used_fits.joint_costs(), used_fits.skip_costs());
     let middle_notes = resolve_middles(
@@ -198,6 +214,13 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         warnings.push("precondition not met: no upright frames".into());
     }
     let pos_sign = if up.reflect { -1.0 } else { 1.0 };
+    if !up.upright.is_empty() {
+        let heights: Vec<f64> = crate::stats::mean_heights(take, up.axis.unit(), Some(&up.upright))
+            .into_iter()
+            .map(|h| h * pos_sign)
+            .collect();
+        warnings.extend(order_rigid_chains(&mut best, &used_joint, &heights));
+    }
     let (sides, _left, notes) = sides::decide(&used_samples, &used_fits, &best, pos_sign);
     warnings.extend(notes.into_iter().map(|s| format!("robust: {s}")));
     apply_sides(
@@ -281,6 +304,32 @@ fn resolve_middles(
                 "robust: a one-middle chain's two readings fit alike; its middle sensor placed by distance from the joint ({:.3} to the joint, {:.3} to the end)",
                 to_hub / k as f64,
                 to_end / k as f64
+            ));
+        }
+    }
+    notes
+}
+
+/// A three-sensor chain read the other way round costs the same but for its first edge (the
+/// hub's joint with the proximal or with the distal sensor). Where those two fit alike — a
+/// limb held rigid, arms folded behind the back — the fits cannot order it; in upright
+/// frames a hand or foot hangs below its upper arm or thigh, and a raised arm moves, so its
+/// fits decide. Returns a warning per chain turned round.
+fn order_rigid_chains(plan: &mut Plan, joint: &[f64], heights: &[f64]) -> Vec<String> {
+    let n = heights.len();
+    let mut notes = Vec::new();
+    for c in &mut plan.chains {
+        let [u, _, k] = c.sensors[..] else { continue };
+        let hub = if c.limb == kokkaku_model::Limb::Arm {
+            plan.chest
+        } else {
+            plan.hips
+        };
+        let (ju, jk) = (joint[hub * n + u], joint[hub * n + k]);
+        if (ju - jk).abs() < 0.15 * ju.max(jk) && heights[k] > heights[u] {
+            c.sensors.reverse();
+            notes.push(format!(
+                "robust: a rigid limb chain fits both ways round; ordered by height in upright frames (joint costs {ju:.4} and {jk:.4})"
             ));
         }
     }

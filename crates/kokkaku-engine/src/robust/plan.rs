@@ -108,6 +108,8 @@ struct Search<'a> {
     /// competitive plan and only slow the search.
     allow_j: Vec<u32>,
     allow_k: Vec<u32>,
+    /// Sensors that may not be the head.
+    forbid_head: u32,
     /// Chain candidates per hub, built on first use.
     cands: Vec<Option<std::rc::Rc<Vec<Cand>>>>,
 }
@@ -217,7 +219,11 @@ impl Search<'_> {
                 continue;
             }
             let mut heads: Vec<(f64, usize)> = (0..n)
-                .filter(|&e| used & (1 << e) == 0 && self.allow_j[e] & (1 << c) != 0)
+                .filter(|&e| {
+                    used & (1 << e) == 0
+                        && self.allow_j[e] & (1 << c) != 0
+                        && self.forbid_head & (1 << e) == 0
+                })
                 .map(|e| (self.j(c, e), e))
                 .collect();
             heads.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -319,7 +325,7 @@ impl Search<'_> {
 }
 
 /// Parents considered per sensor.
-const PARENTS: usize = 5;
+const PARENTS: usize = 7;
 
 /// Per sensor, the `m` cheapest parents under `cost` as a bit set.
 fn allowed(n: usize, cost: &[f64], m: usize) -> Vec<u32> {
@@ -342,6 +348,17 @@ pub(crate) struct PlanSearch {
 
 /// Searches all body plans of `n` sensors (11 to 15) and returns the `keep` cheapest.
 pub(crate) fn search(n: usize, joint: &[f64], skip: &[f64], keep: usize) -> PlanSearch {
+    search_without_heads(n, joint, skip, keep, 0)
+}
+
+/// [`search`] among plans whose head is none of the sensors in the bit set `forbid_head`.
+pub(crate) fn search_without_heads(
+    n: usize,
+    joint: &[f64],
+    skip: &[f64],
+    keep: usize,
+    forbid_head: u32,
+) -> PlanSearch {
     debug_assert!((11..=15).contains(&n));
     let min_in = (0..n)
         .map(|v| {
@@ -369,6 +386,7 @@ pub(crate) fn search(n: usize, joint: &[f64], skip: &[f64], keep: usize) -> Plan
         budget: 400_000,
         limit: f64::INFINITY,
         cands: vec![None; n],
+        forbid_head,
         allow_j: allowed(n, joint, PARENTS),
         allow_k: if n < 15 {
             allowed(n, skip, PARENTS)

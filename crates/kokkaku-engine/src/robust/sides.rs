@@ -136,18 +136,6 @@ fn hinge(s: &Samples, fits: &FitTable, plan: &Plan, chain: &Chain) -> Hinge {
     }
 }
 
-/// Where a chain leaves its hub, in the hub's frame: the joint centre (`joint`, when the
-/// chain's first edge is a joint: a fixed point, well determined), or the first sensor's mean
-/// position in the hub's frame (across a missing segment the bone fit's end can slide along
-/// the joint's axis; a shin or forearm keeps to its own side on average).
-fn side_point(s: &Samples, fits: &FitTable, hub: usize, chain: &Chain, joint: bool) -> DVec3 {
-    let first = chain.sensors[0];
-    if joint {
-        return fits.hub_point(hub, first, false);
-    }
-    mean_in_hub(s, hub, first)
-}
-
 /// The mean position of sensor `i` in the hub's frame.
 fn mean_in_hub(s: &Samples, hub: usize, i: usize) -> DVec3 {
     let (mut sum, mut c) = (DVec3::ZERO, 0usize);
@@ -215,23 +203,24 @@ pub(crate) fn decide(
         } else {
             (plan.hips, left_h)
         };
-        // Compare like with like: joint centres where both chains leave the hub by a joint,
-        // else the first sensors' mean positions.
-        let joints = ca.places[0] == 0 && cb.places[0] == 0;
-        // Legs leaving the hips by different kinds (a thigh against a shin) differ along the
-        // leg by far more than across it; the feet are alike and keep to their sides.
-        let by_end = !joints && ca.limb == Limb::Leg && ca.places[0] != cb.places[0];
-        let (ja, jb) = if by_end {
-            (
-                mean_in_hub(s, hub, *ca.sensors.last().unwrap_or(&hub)) * pos_sign,
-                mean_in_hub(s, hub, *cb.sensors.last().unwrap_or(&hub)) * pos_sign,
-            )
-        } else {
-            (
-                side_point(s, fits, hub, ca, joints) * pos_sign,
-                side_point(s, fits, hub, cb, joints) * pos_sign,
-            )
-        };
+        // Compare like with like, by the sensors' mean positions in the hub's frame (a joint
+        // centre is a worse guide: a hip or shoulder that mostly flexes leaves its centre
+        // undetermined along exactly the left-right axis). Legs add their feet, which keep to
+        // their sides; a thigh is compared with a thigh only (with a shin it differs along
+        // the leg by far more than across it). Hands are left out: they clap and cross.
+        let same = ca.places[0] == cb.places[0];
+        let end = |c: &Chain| *c.sensors.last().unwrap_or(&hub);
+        let (mut ja, mut jb) = (DVec3::ZERO, DVec3::ZERO);
+        if same || ca.limb == Limb::Arm {
+            ja += mean_in_hub(s, hub, ca.sensors[0]);
+            jb += mean_in_hub(s, hub, cb.sensors[0]);
+        }
+        if ca.limb == Limb::Leg {
+            ja += mean_in_hub(s, hub, end(ca));
+            jb += mean_in_hub(s, hub, end(cb));
+        }
+        let (ja, jb) = (ja * pos_sign, jb * pos_sign);
+        let joints = same;
         let diff = ja - jb;
         let d = diff.dot(axis);
         let cos = d.abs() / diff.length().max(1e-300);

@@ -45,8 +45,17 @@ pub fn misread(rec: &Recording, axes: AxisConvention, unit: LengthUnit) -> Recor
 /// clips are present), each as the canonical recording and, where the fixture names a frame or
 /// unit, also misread in it.
 pub fn cases() -> Vec<Case> {
+    cases_of(catalogue())
+}
+
+/// [`cases`] of the long takes (`full_catalogue`).
+pub fn full_cases() -> Vec<Case> {
+    cases_of(kokkaku_synth::full_catalogue())
+}
+
+fn cases_of(specs: Vec<FixtureSpec>) -> Vec<Case> {
     let mut out = Vec::new();
-    for f in catalogue() {
+    for f in specs {
         let take = match &f.kind {
             FixtureKind::Synthetic(s) => generate(s),
             FixtureKind::Cmu(_) => match generate_fixture(&f, &sources()) {
