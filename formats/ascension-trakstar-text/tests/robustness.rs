@@ -1,0 +1,115 @@
+//! No input panics the `PyTrak` log reader, and memory stays bounded by the input size: random
+//! bytes, mutated fixtures, and random takes that must round-trip through the writer.
+
+use glam::{DQuat, DVec3};
+use kokkaku_format_ascension_trakstar_text::AscensionTrakstarTextReader;
+use kokkaku_model::{FormatReader, ReadOptions, Recording, Sensor, SourceFrame, WriteOptions};
+use proptest::prelude::*;
+
+const FIXTURES: &[&[u8]] = &[
+    include_bytes!("../../../fixtures/ascension-trakstar-text/ok/0001_expyriment_two_sensors.xpd"),
+    include_bytes!("../../../fixtures/ascension-trakstar-text/ok/0002_pytrak_angles_quality.csv"),
+    include_bytes!(
+        "../../../fixtures/ascension-trakstar-text/ok/0005_malformed_row_dropout_missing_sensor.csv"
+    ),
+];
+
+/// A read either fails cleanly or gives a recording that keeps the invariants and whose heap
+/// use is bounded by a multiple of the input length (never by a declared count).
+fn check(bytes: &[u8], strict: bool) {
+    let opts = ReadOptions {
+        strict,
+        ..ReadOptions::default()
+    };
+    match AscensionTrakstarTextReader.read(bytes, "fuzz", &opts) {
+        Ok(rec) => {
+            assert!(
+                rec.check_invariants().is_ok(),
+                "{:?}",
+                rec.check_invariants()
+            );
+            assert!(
+                rec.heap_bytes() <= 64 * bytes.len() + 65_536,
+                "{} bytes from {}",
+                rec.heap_bytes(),
+                bytes.len()
+            );
+        }
+        Err(e) => assert!(!e.to_string().is_empty()),
+    }
+}
+
+/// A take of `sensors` × `frames` with positions within a metre or so of the transmitter and
+/// random orientations; names `1`, `2`, … as the dialect numbers them.
+fn take(sensors: usize, frames: usize, seed: u64) -> Recording {
+    let mut rec = Recording::new(SourceFrame::canonical());
+    rec.frame_rate = Some(100.0);
+    let mut x = seed | 1;
+    let mut next = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x % 20_000) as f64 / 10_000.0 - 1.0
+    };
+    for s in 0..sensors {
+        let mut sensor = Sensor::new((s + 1).to_string(), frames, true);
+        for f in 0..frames {
+            sensor.positions[f] = DVec3::new(next(), next() * 0.9, next() * 0.9 + 0.1);
+            let axis = DVec3::new(next(), next(), next() + 0.01).normalize();
+            sensor.orientations.as_mut().expect("oriented")[f] =
+                DQuat::from_axis_angle(axis, next() * 3.0);
+        }
+        rec.sensors.push(sensor);
+    }
+    rec
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    #[test]
+    fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..2048), strict in any::<bool>()) {
+        check(&bytes, strict);
+    }
+
+    #[test]
+    fn mutated_fixtures_never_panic(
+        which in any::<prop::sample::Index>(),
+        edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..16),
+        cut in any::<prop::sample::Index>(),
+        strict in any::<bool>(),
+    ) {
+        let mut bytes = FIXTURES[which.index(FIXTURES.len())].to_vec();
+        for (at, b) in &edits {
+            let i = at.index(bytes.len());
+            bytes[i] = *b;
+        }
+        let keep = cut.index(bytes.len() + 1);
+        bytes.truncate(keep.max(bytes.len() / 2));
+        check(&bytes, strict);
+    }
+
+    #[test]
+    fn written_takes_read_back(sensors in 1usize..6, frames in 1usize..30, seed in any::<u64>(), mm in any::<bool>()) {
+        let rec = take(sensors, frames, seed);
+        let unit = if mm { kokkaku_model::LengthUnit::Millimetres } else { kokkaku_model::LengthUnit::Inches };
+        let wopts = WriteOptions {
+            unit: Some(unit),
+            params: [("precision".to_owned(), "7".to_owned())].into(),
+            ..WriteOptions::default()
+        };
+        let ropts = ReadOptions::default();
+        let bytes = AscensionTrakstarTextReader.write(&rec, &wopts).unwrap();
+        let back = AscensionTrakstarTextReader.read(&bytes, "rt", &ropts).unwrap();
+        prop_assert_eq!(back.sensors.len(), sensors);
+        prop_assert_eq!(back.frame_count(), frames);
+        for (a, b) in rec.sensors.iter().zip(&back.sensors) {
+            for f in 0..frames {
+                let d = (a.positions[f] - b.positions[f]).length();
+                prop_assert!(d < 1e-6, "position off by {} m", d);
+                let (qa, qb) = (a.orientations.as_ref().unwrap()[f], b.orientations.as_ref().unwrap()[f]);
+                prop_assert!(qa.dot(qb).abs() > 1.0 - 1e-9, "{} vs {}", qa, qb);
+            }
+        }
+    }
+}
