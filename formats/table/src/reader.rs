@@ -1196,7 +1196,18 @@ fn finish(
             };
             match (stats.first_time, stats.last_time) {
                 (Some(a), Some(b)) if frames > 1 && b > a => {
-                    let r = (frames - 1) as f64 / ((b - a) * scale);
+                    let mut r = (frames - 1) as f64 / ((b - a) * scale);
+                    // A plain `time` column counting milliseconds (PyTrak logs do) would
+                    // give a rate below 2 Hz; a tracker runs at 10 Hz to 10 kHz.
+                    if matches!(layout.time, Some((_, TimeUnit::Seconds)))
+                        && r < 2.0
+                        && (10.0..=10_000.0).contains(&(r * 1e3))
+                    {
+                        r *= 1e3;
+                        notes.push(
+                            "the time column counts in milliseconds, by its step (name it `time_ms` to say so)".into(),
+                        );
+                    }
                     let whole = r.round();
                     let r = if whole >= 1.0 && (whole - r).abs() < 1e-3 * whole {
                         whole

@@ -166,3 +166,16 @@ fn duplicates_can_be_kept() {
         0
     );
 }
+
+#[test]
+fn a_time_column_in_milliseconds_is_recognised_by_its_step() {
+    let rec = read_with("time,x,y,z\n0,1,2,3\n4.1667,1,2,4\n8.3333,1,2,5\n", &[]);
+    assert_eq!(rec.frame_rate, Some(240.0));
+    assert!(
+        rec.reader_notes.iter().any(|n| n.contains("milliseconds")),
+        "{:?}",
+        rec.reader_notes
+    );
+    let rec = read_with("time_s,x,y,z\n0,1,2,3\n0.5,1,2,4\n1.0,1,2,5\n", &[]);
+    assert_eq!(rec.frame_rate, Some(2.0));
+}
