@@ -157,7 +157,7 @@ fn entry(input: &str) -> PResult<'_, (&str, String)> {
 }
 
 /// `column := ws+ name ws* ":" ws* target` — the name and its offset in the line.
-fn column(input: &str) -> PResult<'_, (String, usize, usize, String)> {
+fn column(input: &str) -> PResult<'_, (String, usize, usize, String, usize)> {
     let (after_ws, _) = space1(input)?;
     let start = input.len() - after_ws.len();
     let (rest, name) = context(
@@ -172,8 +172,9 @@ fn column(input: &str) -> PResult<'_, (String, usize, usize, String)> {
         space0,
     )
         .parse(rest)?;
+    let target_start = input.len() - rest.len();
     let (rest, target) = value(rest)?;
-    Ok((rest, (name, start, len, target)))
+    Ok((rest, (name, start, len, target, target_start)))
 }
 
 /// A dialect error at `offset` of the dialect text.
@@ -232,8 +233,8 @@ pub(crate) fn parse(text: &str, origin: &str) -> Result<Dialect, ReadError> {
                     "expected a key at the start of the line (only `columns:` has indented entries)",
                 ));
             }
-            let (_, (name, start, len, target)) = column(line).map_err(rule_error)?;
-            let target_at = at + line.find(&target[..]).unwrap_or(start);
+            let (_, (name, start, len, target, target_start)) = column(line).map_err(rule_error)?;
+            let target_at = at + target_start;
             let target = parse_target(&target).ok_or_else(|| {
                 error(
                     origin,
@@ -446,7 +447,8 @@ mod tests {
             Ok(("units", "mm".to_owned()))
         );
         assert!(entry("units mm").is_err());
-        let (_, (name, start, _, target)) = column("  \"x (mm)\": S1.x").unwrap();
+        let (_, (name, start, _, target, at)) = column("  \"x (mm)\": S1.x").unwrap();
+        assert_eq!(at, 12);
         assert_eq!(
             (name.as_str(), start, target.as_str()),
             ("x (mm)", 2, "S1.x")
@@ -489,6 +491,9 @@ mod tests {
         );
         let e = parse("columns:\n  a: S1.banana\n", "d.yaml").unwrap_err();
         assert!(e.to_string().starts_with("d.yaml:2:6:"), "{e}");
+        // The target is located after the colon even when the name contains its text.
+        let e = parse("columns:\n  bogus: bogus\n", "d.yaml").unwrap_err();
+        assert!(e.to_string().starts_with("d.yaml:2:10:"), "{e}");
     }
 
     #[test]
