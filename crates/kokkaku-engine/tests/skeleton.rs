@@ -22,7 +22,7 @@ fn joint_errors(take: &Take) -> (Vec<(Part, f64)>, Skeleton) {
     }
     let skeleton = estimate_skeleton(&clean_take, &outcome.labeling).unwrap();
     let rec = kokkaku_engine::cleaned_recording(&clean_take);
-    let mut sums = vec![0.0; 15];
+    let mut sums = [0.0; 15];
     let n = rec.frame_count();
     for t in 0..n {
         let pose = |i: usize| {
@@ -136,9 +136,7 @@ fn joint_centres_of_noise_free_takes_are_within_5_mm() {
 
 #[test]
 fn joint_centres_of_takes_with_2_mm_noise_are_within_15_mm() {
-    for s in [spec(Motion::Kata, 21, &[], 2.0)] {
-        check(&s, 0.015);
-    }
+    check(&spec(Motion::Kata, 21, &[], 2.0), 0.015);
 }
 
 #[test]

@@ -150,7 +150,7 @@ fn axis_rotation(channel: &str, deg: f64) -> DMat3 {
 
 impl Bvh {
     /// World position of every joint (and end site, by joint index) at a frame: the usual
-    /// BVH semantics, p = p_parent + W_parent·offset, W = W_parent·R₁·R₂·R₃ in channel order,
+    /// BVH semantics, `p = p_parent + W_parent·offset`, `W = W_parent·R₁·R₂·R₃` in channel order,
     /// root position from its position channels.
     pub fn world(&self, frame: usize) -> (Vec<DVec3>, Vec<Option<DVec3>>) {
         let vals = &self.frames[frame];
