@@ -226,6 +226,33 @@ pub(crate) fn record(layout: Layout) -> impl Fn(&[u8]) -> PResult<'_, RawRecord>
     }
 }
 
+/// [`record`] for a slice of exactly one record, without nom's bookkeeping: `None` when the
+/// phasing is wrong.
+#[inline]
+fn quick(bytes: &[u8], layout: Layout) -> Option<RawRecord> {
+    let inner = bytes[1..].iter().fold(0u8, |acc, b| acc | b);
+    if bytes[0] & 0x80 == 0 || inner & 0x80 != 0 {
+        return None;
+    }
+    let n = layout.mode.words();
+    let mut words = [0i16; MAX_WORDS];
+    for (w, pair) in words.iter_mut().zip(bytes[..2 * n].chunks_exact(2)) {
+        *w = word(pair[0], pair[1]);
+    }
+    let k = 2 * n;
+    let button = if layout.button { bytes[k] } else { 0 };
+    let address = if layout.group {
+        bytes[k + usize::from(layout.button)]
+    } else {
+        1
+    };
+    Some(RawRecord {
+        words,
+        button,
+        address,
+    })
+}
+
 /// Values a button byte takes (none, left, middle, right).
 fn is_button(b: u8) -> bool {
     matches!(b, 0x00 | 0x10 | 0x30 | 0x70)
@@ -549,6 +576,13 @@ pub(crate) fn stream(input: &[u8], layout: Layout, strict: bool) -> Result<Strea
         out.resyncs += 1;
     }
     while pos < input.len() {
+        // Fast path for the common case, a whole record with its phasing right; anything else
+        // goes through the grammar rule, which says what is wrong.
+        if let Some(r) = input.get(pos..pos + len).and_then(|b| quick(b, layout)) {
+            out.records.push(r);
+            pos += len;
+            continue;
+        }
         let rest = &input[pos..];
         match parse(rest) {
             Ok((_, r)) => {
@@ -633,6 +667,7 @@ mod tests {
         };
         let (rest, r) = record(layout)(&SPEC).unwrap();
         assert!(rest.is_empty());
+        assert_eq!(quick(&SPEC, layout), Some(r));
         assert_eq!(r.words[3], 8192); // 45 degrees
         let mut bad = SPEC;
         bad[5] |= 0x80;
