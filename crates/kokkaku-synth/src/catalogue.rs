@@ -261,7 +261,7 @@ pub fn catalogue() -> Vec<FixtureSpec> {
     let s = take(&var(Motion::TurnInPlace, 105, 1.72, 60.0, 180));
     v.push(FixtureSpec::synthetic(s, Some(Centimetres), z_down, false));
 
-    let mut s = take(&var(Motion::Idle, 106, 1.62, 30.0, 300));
+    let mut s = take(&var(Motion::Idle, 106, 1.62, 30.0, 200));
     s.artefacts = Artefacts {
         noise_mm: 2.0,
         angle_noise_deg: 0.5,

@@ -370,14 +370,14 @@ pub struct CmuSpec {
 }
 
 impl CmuSpec {
-    /// 160 frames at 30 Hz (every 4th of the clip's 120 Hz) from source frame 200 of `clip`, 15 clean sensors in order.
+    /// 180 frames at 30 Hz (every 4th of the clip's 120 Hz) from source frame 200 of `clip`, 15 clean sensors in order.
     pub fn new(clip: &str, seed: u64) -> Self {
         CmuSpec {
             clip: clip.to_owned(),
             seed,
             start: 200,
             step: 4,
-            frames: 160,
+            frames: 180,
             source_rate_hz: 120.0,
             unit_m: CMU_UNIT_M,
             missing: Vec::new(),

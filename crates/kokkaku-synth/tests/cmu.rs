@@ -41,7 +41,7 @@ fn virtual_sensors_have_rigid_truth_and_a_human_size() {
         let rec = &t.recording;
         rec.check_invariants().unwrap();
         assert_eq!(rec.sensors.len(), 13);
-        assert_eq!(rec.frame_count(), 160);
+        assert_eq!(rec.frame_count(), 180);
         assert_eq!(rec.frame_rate, Some(30.0));
         let mut parts = t.truth.parts.clone();
         parts.sort();
