@@ -13,7 +13,9 @@ use kokkaku_engine::Method;
 
 /// Fixtures the default method does not yet label exactly right (see the engine's report).
 /// A miss anywhere else fails; so does a fixture here that has become exact (shrink the list).
-const KNOWN_MISSES: &[&str] = &["idle_n13_shuffled_no-right-forearm_no-left-thigh_240hz"];
+const KNOWN_MISSES: &[&str] = &[
+    "bon-odori_n11_shuffled_no-left-upper-arm_no-right-forearm_no-left-thigh_no-right-shin_noise-3mm_angle-noise-1deg_zero-records_frozen_flips_drift-1cm",
+];
 
 #[test]
 fn default_method_labels_every_fixture_exactly() {

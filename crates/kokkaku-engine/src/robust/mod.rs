@@ -221,7 +221,8 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
             .collect();
         warnings.extend(order_rigid_chains(&mut best, &used_joint, &heights));
     }
-    let (sides, _left, notes) = sides::decide(&used_samples, &used_fits, &best, pos_sign);
+    let (sides, _left, notes) =
+        sides::decide(&used_samples, &used_fits, &best, pos_sign, up.axis.unit());
     warnings.extend(notes.into_iter().map(|s| format!("robust: {s}")));
     apply_sides(
         &best,
@@ -435,9 +436,10 @@ pub(crate) fn debug(rec: &kokkaku_model::Recording, truth: &[Part]) -> String {
             .map(|u| (j[u * n + c].min(k[u * n + c]), u))
             .collect();
         others.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let rank = others.iter().position(|(_, u)| *u == p).unwrap_or(99);
         let _ = writeln!(
             out,
-            "{:>15} <- {:>15} {} {:.4}   cheapest: {}",
+            "{:>15} <- {:>15} {} {:.4} rank {rank}  cheapest: {}",
             pc.name(),
             pp.name(),
             if direct { "J" } else { "S" },

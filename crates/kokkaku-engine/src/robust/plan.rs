@@ -383,7 +383,7 @@ pub(crate) fn search_without_heads(
         keep: keep.max(1),
         best: Vec::new(),
         nodes: 0,
-        budget: 400_000,
+        budget: 3_000_000,
         limit: f64::INFINITY,
         cands: vec![None; n],
         forbid_head,

@@ -136,6 +136,69 @@ fn hinge(s: &Samples, fits: &FitTable, plan: &Plan, chain: &Chain) -> Hinge {
     }
 }
 
+/// Below this hinge strength the feet decide left and right.
+const WEAK_HINGES: f64 = 0.4;
+
+/// Left and right where the hinges say too little: a foot reaches forward of its leg (the
+/// foot sensor lies ahead of the shin's, or of the thigh's where the shin is missing), so
+/// per frame forward is the horizontal mean of the feet's reach, left = up × forward, and
+/// each pair of chains votes by its first sensors (arms) or the mean of its sensors (legs).
+fn by_feet(s: &Samples, plan: &Plan, sign: f64, up: DVec3) -> Option<Vec<SideDecision>> {
+    let flat = |v: DVec3| v - up * v.dot(up);
+    let legs = [&plan.chains[2], &plan.chains[3]];
+    let mut votes = [[0usize; 2]; 2];
+    for k in 0..s.len() {
+        let all_ok = plan
+            .chains
+            .iter()
+            .all(|c| c.sensors.iter().all(|&i| s.ok(k, i)));
+        if !all_ok {
+            continue;
+        }
+        let fwd: DVec3 = legs
+            .iter()
+            .map(|c| {
+                let foot = c.sensors[c.sensors.len() - 1];
+                let above = c.sensors[c.sensors.len() - 2];
+                flat(s.p(k, foot) - s.p(k, above)) * sign
+            })
+            .sum();
+        let left = up.cross(fwd);
+        if left.length_squared() == 0.0 {
+            continue;
+        }
+        for (pair, (a, b)) in [(0usize, 1usize), (2, 3)].into_iter().enumerate() {
+            let point = |c: usize| {
+                let ch = &plan.chains[c];
+                let ids: &[usize] = if ch.limb == Limb::Arm {
+                    &ch.sensors[..1]
+                } else {
+                    &ch.sensors
+                };
+                ids.iter().map(|&i| s.p(k, i)).sum::<DVec3>() * sign / ids.len() as f64
+            };
+            let d = (point(a) - point(b)).dot(left);
+            votes[pair][usize::from(d <= 0.0)] += 1;
+        }
+    }
+    let mut out = Vec::new();
+    for (pair, (a, b)) in [(0usize, 1usize), (2, 3)].into_iter().enumerate() {
+        let [va, vb] = votes[pair];
+        let total = va + vb;
+        if total == 0 {
+            return None;
+        }
+        let (left, right) = if va >= vb { (a, b) } else { (b, a) };
+        out.push(SideDecision {
+            left,
+            right,
+            // A vote with one cue only: never fully confident.
+            margin: 0.8 * va.abs_diff(vb) as f64 / total as f64,
+        });
+    }
+    Some(out)
+}
+
 /// The mean position of sensor `i` in the hub's frame.
 fn mean_in_hub(s: &Samples, hub: usize, i: usize) -> DVec3 {
     let (mut sum, mut c) = (DVec3::ZERO, 0usize);
@@ -154,6 +217,7 @@ pub(crate) fn decide(
     fits: &FitTable,
     plan: &Plan,
     pos_sign: f64,
+    up: DVec3,
 ) -> (Vec<SideDecision>, DVec3, Vec<String>) {
     let mut notes = Vec::new();
     let hinges: Vec<Hinge> = plan
@@ -195,6 +259,15 @@ pub(crate) fn decide(
         left_h
     };
     let strength = (wsum.min(1.0) * agree).clamp(0.0, 1.0);
+    if strength < WEAK_HINGES {
+        // The joints hardly bend (idle standing): the feet point forward instead.
+        if let Some(v) = by_feet(s, plan, pos_sign, up) {
+            notes.push(format!(
+                "the hinges hardly bend (strength {strength:.2}): left and right from the feet's forward direction, frame by frame"
+            ));
+            return (v, left_h, notes);
+        }
+    }
     let mut out = Vec::new();
     for (a, b) in [(0usize, 1usize), (2, 3)] {
         let (ca, cb) = (&plan.chains[a], &plan.chains[b]);
