@@ -148,3 +148,52 @@ fn the_layout_follows_the_spec() {
     );
     assert_eq!(text, again);
 }
+
+/// Positions-only takes: sensor positions stand in for the joints; rotations are swing only
+/// (a segment with one child) or a two-vector frame (hips, chest), so every bone of the
+/// written BVH points where the sensors do, at the bone lengths of the reference frame.
+#[test]
+fn positions_only_takes_follow_the_sensor_directions() {
+    let mut spec = TakeSpec::new(Motion::Kata, 9);
+    spec.frames = 120;
+    let mut take = generate(&spec);
+    for s in &mut take.recording.sensors {
+        s.orientations = None;
+    }
+    let f = common::fit_truth(&take.recording, &take.truth.parts);
+    assert!(f.skeleton.positions_only);
+    let text = write_bvh(
+        &f.recording,
+        &f.skeleton,
+        &BvhOptions {
+            unit: BvhUnit::Metres,
+            up: Y_UP,
+        },
+    );
+    let bvh = common::parse(&text);
+    let poses = Poses::new(&f.recording, Y_UP);
+    let mut worst_deg: f64 = 0.0;
+    for t in (0..120).step_by(7) {
+        let (pos, _) = bvh.world(t);
+        let want = f.skeleton.world_joints(|i| poses.at(i, t));
+        let at = |name: &str| bvh.joints.iter().position(|j| j.name == name).unwrap();
+        assert!(
+            pos[0].distance(want[0].1) < 1e-5,
+            "the root follows the hips sensor"
+        );
+        for j in &f.skeleton.joints {
+            // The first child of a segment (and every only child) points exactly.
+            if f.skeleton.children_of(j.parent).first() != Some(&j.part) {
+                continue;
+            }
+            let got = pos[at(j.part.name())] - pos[at(j.parent.name())];
+            let w = |p: Part| want.iter().find(|x| x.0 == p).unwrap().1;
+            let dir = w(j.part) - w(j.parent);
+            worst_deg = worst_deg.max(got.angle_between(dir).to_degrees());
+        }
+    }
+    assert!(
+        worst_deg < 0.01,
+        "bones point where the sensors do: {worst_deg}°"
+    );
+}
