@@ -1,7 +1,7 @@
 //! Every generated scene (`fixtures/scenes/<format-id>/<stem>.<ext>`, written by
 //! `cargo xtask fixtures`) is read through the registry's probe, its `inspect` summary is
 //! pinned, and its truth file parses and matches it sensor for sensor. Snapshots are
-//! `scene@<format-id>-<file>.snap`.
+//! `scene@<format-id>__<file>.snap`.
 
 use std::path::Path;
 
@@ -85,7 +85,7 @@ fn scene() {
                 .collect(),
         };
         // Named after the dialect and the file: two dialects may share an ending.
-        let suffix = format!("{dir}-{}", path.file_name().unwrap().to_string_lossy());
+        let suffix = format!("{dir}__{}", path.file_name().unwrap().to_string_lossy());
         insta::with_settings!({
             prepend_module_to_snapshot => false,
             omit_expression => true,
