@@ -195,6 +195,8 @@ pub(crate) struct Body {
     pub(crate) first_damage: Option<(usize, usize)>,
     /// `true` when the last row was short and padded with missing cells (lenient mode).
     pub(crate) padded_last: bool,
+    /// Rows before the last that were short and padded with missing cells (lenient mode).
+    pub(crate) short_rows: usize,
     /// Byte offset of the first data row.
     pub(crate) data_offset: usize,
 }
@@ -447,9 +449,9 @@ fn value(cell: &str) -> Value {
 /// ```
 ///
 /// Rules of repair (lenient mode): a cell that is not a number makes that marker's sample
-/// missing and is counted; the last row may be short (an interrupted capture) and is padded
-/// with missing cells. With `strict` both are errors. Any other short row is always an error:
-/// padding it would let a few bytes stand for many samples.
+/// missing and is counted; a short row (trailing empty cells trimmed, or an interrupted last
+/// row) is padded with missing cells, as long as the padding stays within the bytes read so
+/// far. With `strict` both are errors.
 pub(crate) fn body(
     lines: &mut Lines<'_>,
     markers: usize,
@@ -471,6 +473,7 @@ pub(crate) fn body(
         ..Body::default()
     };
     let mut row_cells: Vec<(usize, &str)> = Vec::with_capacity(width + 4);
+    let mut padded = 0usize;
     while let Some(line) = lines.next_line() {
         if line.text.trim().is_empty() {
             continue;
@@ -504,8 +507,13 @@ pub(crate) fn body(
         }
         if row_cells.len() < width {
             let last = lines.at_end();
-            if !last || opts.strict {
-                let kind = if last {
+            // Lenient: a short row is a writer that trimmed trailing empty cells (markers not
+            // seen), or an interrupted last row. The padding is budgeted by the bytes read so
+            // far, so a few bytes can never stand for many samples.
+            padded += width - row_cells.len();
+            let over_budget = padded > line.offset + line.text.len();
+            if opts.strict || over_budget {
+                let kind = if last && !over_budget {
                     ReadErrorKind::Truncated
                 } else {
                     ReadErrorKind::Syntax
@@ -522,7 +530,11 @@ pub(crate) fn body(
                     ),
                 ));
             }
-            body.padded_last = true;
+            if last {
+                body.padded_last = true;
+            } else {
+                body.short_rows += 1;
+            }
         }
         row(
             &row_cells,

@@ -293,6 +293,16 @@ fn to_recording(
             kokkaku_model::Location::in_text(text, offset)
         ));
     }
+    if body.short_rows > 0 {
+        notes.push(format!(
+            "{} early (trailing empty cells left out): the missing markers are marked invalid",
+            if body.short_rows == 1 {
+                "1 row ends".to_owned()
+            } else {
+                format!("{} rows end", body.short_rows)
+            }
+        ));
+    }
     if body.padded_last {
         notes.push("the last row is short: its missing cells are marked invalid".into());
     }

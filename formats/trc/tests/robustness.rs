@@ -128,7 +128,7 @@ fn a_lying_frame_count_does_not_allocate_it() {
 
 #[test]
 fn many_names_with_few_rows_stay_small() {
-    // A wide names line and a short last row: padding is for one row only.
+    // A wide names line and many short rows: padding stops at the bytes read so far.
     let mut text = String::from("PathFileType\t4\nDataRate\n60\nFrame#\tTime");
     for i in 0..300 {
         let _ = write!(text, "\tM{i}\t\t");
@@ -137,7 +137,10 @@ fn many_names_with_few_rows_stay_small() {
     for i in 1..=300 {
         let _ = write!(text, "\tX{i}\tY{i}\tZ{i}");
     }
-    text.push_str("\n1\t0\n2\t0\n");
+    text.push('\n');
+    for f in 0..2000 {
+        let _ = writeln!(text, "{f}\t0");
+    }
     let err = TrcReader
         .read(text.as_bytes(), "wide", &ReadOptions::default())
         .unwrap_err();
