@@ -3,5 +3,6 @@
 
 mod cli;
 mod convert;
+mod export;
 mod scenes;
 mod support;
