@@ -124,7 +124,14 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         None => None,
     };
 
-    let mut tracks = Tracks::new(opts.max_sensors, opts.max_frames);
+    // Records are about as long as the first one.
+    let first_line = text
+        .as_bytes()
+        .split(|b| *b == b'\n')
+        .find(|l| l.first() == Some(&b'0'))
+        .map_or(1, <[u8]>::len);
+    let mut tracks = Tracks::new(opts.max_sensors, opts.max_frames)
+        .with_hint(text.len() / first_line.max(8));
     let mut layouts: [Option<Layout>; 16] = Default::default();
     let mut status_units: Option<LengthUnit> = None;
     let mut damage = Damage {

@@ -103,7 +103,7 @@ impl Layout {
     }
 
     /// Which item gives the orientation: quaternion, Euler angles, or the attitude matrix.
-    fn orientation_source(&self) -> Option<Item> {
+    pub(crate) fn orientation_source(&self) -> Option<Item> {
         let has = |x: Item| self.items.iter().any(|i| i.item == x);
         if has(Item::Quaternion) {
             Some(Item::Quaternion)
@@ -182,6 +182,99 @@ impl Layout {
                 sane,
             },
         ))
+    }
+}
+
+/// A layout compiled to byte offsets: the body decoded at fixed places instead of walking
+/// the items through the grammar, for long takes. Gives what [`Layout::body`] gives (a
+/// test checks it on random bytes).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct Plan {
+    width: usize,
+    position: Option<usize>,
+    euler: Option<usize>,
+    quaternion: Option<usize>,
+    rows: [Option<usize>; 3],
+    crlf: Vec<usize>,
+    source: Option<Item>,
+}
+
+impl Plan {
+    /// The offsets of a layout's items (the last of each kind wins, as in [`Layout::body`]).
+    pub(crate) fn new(layout: &Layout) -> Plan {
+        let mut plan = Plan {
+            width: 0,
+            position: None,
+            euler: None,
+            quaternion: None,
+            rows: [None; 3],
+            crlf: Vec::new(),
+            source: layout.orientation_source(),
+        };
+        for li in &layout.items {
+            let at = plan.width;
+            match li.item {
+                Item::Position => plan.position = Some(at),
+                Item::Euler => plan.euler = Some(at),
+                Item::Quaternion => plan.quaternion = Some(at),
+                Item::Cosines(r) => plan.rows[usize::from(r)] = Some(at),
+                Item::Crlf => plan.crlf.push(at),
+                Item::Space | Item::Stylus | Item::Relative => {}
+            }
+            plan.width += item_width(*li);
+        }
+        plan
+    }
+
+    /// Decodes a body of at least the layout's width; the error is the offset of a CR LF item
+    /// that is not CR LF, or of the body's end when it is short.
+    pub(crate) fn decode(&self, body: &[u8]) -> Result<Values, usize> {
+        if body.len() < self.width {
+            return Err(body.len());
+        }
+        if let Some(&at) = self.crlf.iter().find(|&&at| &body[at..at + 2] != b"\r\n") {
+            return Err(at);
+        }
+        // Plain byte reads: nom's number parsers are not inlined across the crate boundary
+        // and cost more than the rest of a record together; the width was checked above.
+        let f = |at: usize| -> f64 {
+            body.get(at..at + 4).map_or(f64::NAN, |b| {
+                f64::from(f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            })
+        };
+        let v3 = |at: Option<usize>| at.map_or([0.0; 3], |at| [f(at), f(at + 4), f(at + 8)]);
+        let position = DVec3::from_array(v3(self.position));
+        let orientation = match self.source {
+            Some(Item::Quaternion) => self
+                .quaternion
+                .map(|at| DQuat::from_xyzw(f(at + 4), f(at + 8), f(at + 12), f(at))),
+            Some(Item::Euler) => {
+                let [az, el, roll] = v3(self.euler);
+                Some(quat_from_euler_deg(EulerOrder::Zyx, az, el, roll))
+            }
+            Some(_) => {
+                let rows = [v3(self.rows[0]), v3(self.rows[1]), v3(self.rows[2])];
+                Some(DQuat::from_mat3(
+                    &DMat3::from_cols_array_2d(&rows).transpose(),
+                ))
+            }
+            None => None,
+        };
+        let mut sane = position.is_finite();
+        let orientation = orientation.map(|q| {
+            let len = q.length();
+            if q.is_finite() && (0.5..2.0).contains(&len) {
+                q / len
+            } else {
+                sane = false;
+                DQuat::IDENTITY
+            }
+        });
+        Ok(Values {
+            position,
+            orientation,
+            sane,
+        })
     }
 }
 
@@ -283,7 +376,8 @@ pub(crate) fn detect_layout(bodies: &[&[u8]]) -> Option<Layout> {
             });
         }
         let layout = Layout { items };
-        if layout.width() == first.len() {
+        // The guess must parse every sampled record by the grammar.
+        if layout.width() == first.len() && bodies.iter().all(|b| layout.body(b).is_ok()) {
             return Some(layout);
         }
     }
@@ -312,6 +406,38 @@ mod tests {
         assert_eq!(v.position, DVec3::new(10.0, -5.0, 2.5));
         let q = quat_from_euler_deg(EulerOrder::Zyx, 45.0, -10.0, 90.0);
         assert!(v.orientation.unwrap().dot(q) > 1.0 - 1e-12);
+    }
+
+    #[test]
+    fn the_plan_decodes_as_the_grammar_does() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for list in ["2,4,1", "2,11", "2,0,4,1", "2,5,6,7,1", "52,61,16", "2"] {
+            let layout = Layout::from_list(&crate::items::parse_list(list).unwrap()).unwrap();
+            let plan = Plan::new(&layout);
+            for _ in 0..200 {
+                let mut body: Vec<u8> = (0..layout.width())
+                    .map(|_| {
+                        x ^= x << 13;
+                        x ^= x >> 7;
+                        x ^= x << 17;
+                        if x.is_multiple_of(5) {
+                            (x >> 8) as u8
+                        } else {
+                            [0x00, 0x3f, 0x40, 0xbf][(x % 4) as usize]
+                        }
+                    })
+                    .collect();
+                if list.ends_with(",1") && !x.is_multiple_of(7) {
+                    let n = body.len();
+                    body[n - 2..].copy_from_slice(b"\r\n");
+                }
+                match (layout.body(&body), plan.decode(&body)) {
+                    (Ok((_, a)), Ok(b)) => assert_eq!(format!("{a:?}"), format!("{b:?}")),
+                    (Err(_), Err(_)) => {}
+                    (a, b) => panic!("{list}: grammar {a:?}, plan {b:?}"),
+                }
+            }
+        }
     }
 
     #[test]

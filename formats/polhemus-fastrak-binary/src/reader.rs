@@ -11,7 +11,7 @@ use nom::Finish;
 use crate::error::ID;
 use crate::items::{list_text, parse_list};
 use crate::parse::{
-    Layout, detect_layout, header, leading_bodies, period_candidates, starts_record,
+    Layout, Plan, detect_layout, header, leading_bodies, period_candidates, starts_record,
 };
 use crate::track::{Sample, TrackLimit, Tracks, orientation_to_canonical};
 
@@ -152,7 +152,8 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
     };
     let (layout, detected) = layout(input, origin, opts)?;
     let period = 3 + layout.width();
-    let mut tracks = Tracks::new(opts.max_sensors, opts.max_frames);
+    let plan = Plan::new(&layout);
+    let mut tracks = Tracks::new(opts.max_sensors, opts.max_frames).with_hint(input.len() / period);
     let mut notes = Vec::new();
     let mut first_damage: Option<ReadError> = None;
     let mut resyncs = 0usize;
@@ -163,16 +164,16 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
     while at < input.len() {
         let rec = &input[at..];
         let parsed = header(rec).finish().and_then(|(body, (station, error))| {
-            if body.len() < layout.width() {
-                return Err(crate::error::RecordError {
-                    rest: &rec[rec.len()..],
-                    expected: "the rest of the record",
-                });
-            }
-            layout
-                .body(&body[..layout.width()])
-                .finish()
-                .map(|(_, v)| (station, error, v))
+            plan.decode(body)
+                .map(|v| (station, error, v))
+                .map_err(|off| crate::error::RecordError {
+                    rest: &body[off..],
+                    expected: if off < body.len() {
+                        "CR LF"
+                    } else {
+                        "the rest of the record"
+                    },
+                })
         });
         let (station, error, values) = match parsed {
             Ok(x) => x,

@@ -126,6 +126,42 @@ pub(crate) fn logical_record(input: &[u8]) -> PResult<'_, Record> {
     ))
 }
 
+/// The fast path of [`wire_record`] + [`unpack`] + [`logical_record`] for a good record:
+/// `None` when any rule would fail, and the rules then name the fault. Checks the high bits
+/// eight bytes at a time; a long take is nearly all good records.
+pub(crate) fn decode(input: &[u8]) -> Option<Record> {
+    let w: &[u8; WIRE] = input.get(..WIRE)?.try_into().ok()?;
+    let word = |i: usize| {
+        u64::from_le_bytes([
+            w[i],
+            w[i + 1],
+            w[i + 2],
+            w[i + 3],
+            w[i + 4],
+            w[i + 5],
+            w[i + 6],
+            w[i + 7],
+        ])
+    };
+    let high = 0x8080_8080_8080_8080u64;
+    let tail = u32::from_le_bytes([w[16], w[17], w[18], w[19]]);
+    if word(0) & high != 0x80 || word(8) & high != 0 || tail & 0x8080_8080 != 0 {
+        return None;
+    }
+    let l = unpack(w);
+    if l[0] != b'0' {
+        return None;
+    }
+    let station = station_number(l[1])?;
+    let i = |k: usize| i16::from_le_bytes([l[k], l[k + 1]]);
+    Some(Record {
+        station,
+        status: l[2],
+        position: [i(3), i(5), i(7)],
+        quaternion: [i(9), i(11), i(13), i(15)],
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -159,6 +195,28 @@ mod tests {
         bad[5] |= 0x80;
         assert!(wire_record(&bad).is_err());
         assert!(wire_record(&WIRE_SPEC[..19]).is_err());
+    }
+
+    #[test]
+    fn the_fast_path_agrees_with_the_rules() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for n in 0..2000 {
+            let mut l = LOGICAL_SPEC;
+            for b in l.iter_mut().skip(if n % 3 == 0 { 0 } else { 3 }) {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                *b = x as u8;
+            }
+            let mut w = pack(&l);
+            if n % 5 == 0 {
+                w[(x % 20) as usize] ^= 0x80;
+            }
+            let by_rules = wire_record(&w)
+                .ok()
+                .and_then(|(_, w)| logical_record(&unpack(w)).ok().map(|(_, r)| r));
+            assert_eq!(decode(&w), by_rules, "{w:02x?}");
+        }
     }
 
     #[test]

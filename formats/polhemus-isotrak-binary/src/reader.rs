@@ -9,7 +9,7 @@ use kokkaku_model::{
 use nom::Finish;
 
 use crate::error::ID;
-use crate::parse::{WIRE, logical_record, unpack, wire_record};
+use crate::parse::{WIRE, decode, logical_record, unpack, wire_record};
 use crate::track::{Sample, TrackLimit, Tracks, orientation_to_canonical};
 
 /// The Polhemus ISOTRAK / 3SPACE 16-bit binary reader and writer.
@@ -113,7 +113,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         }
     };
     let (unit, per_count) = device.scale();
-    let mut tracks = Tracks::new(opts.max_sensors, opts.max_frames);
+    let mut tracks = Tracks::new(opts.max_sensors, opts.max_frames).with_hint(input.len() / WIRE);
     let mut notes = Vec::new();
     let mut first_damage: Option<ReadError> = None;
     let mut resyncs = 0usize;
@@ -131,7 +131,9 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         }
     }
     while at < input.len() {
-        let parsed = wire_record(&input[at..]).finish().and_then(|(_, wire)| {
+        let parsed = decode(&input[at..]).ok_or(()).or_else(|()| {
+            // Not a good record: the rules say where and why.
+            let (_, wire) = wire_record(&input[at..]).finish()?;
             let logical = unpack(wire);
             logical_record(&logical)
                 .finish()

@@ -229,22 +229,120 @@ pub(crate) fn payload<'a>(list: &[Item], input: &'a [u8]) -> PResult<'a, Payload
     Ok((rest, out))
 }
 
+/// A list compiled to byte offsets: the payload decoded at fixed places instead of walking
+/// the items through the grammar, for long takes. Gives what [`payload`] gives (a test
+/// checks it on random bytes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Plan {
+    width: usize,
+    position: Option<usize>,
+    quaternion: Option<usize>,
+    euler: Option<usize>,
+    timestamp: Option<usize>,
+}
+
+impl Plan {
+    /// The offsets of a list's items.
+    pub(crate) fn new(list: &[Item]) -> Plan {
+        let mut plan = Plan {
+            width: 0,
+            position: None,
+            quaternion: None,
+            euler: None,
+            timestamp: None,
+        };
+        for item in list {
+            let at = Some(plan.width);
+            // The same precedence as `payload`: the last position, quaternion and timestamp
+            // win, the first Euler angles count only without a quaternion.
+            match item {
+                Item::Position => plan.position = at,
+                Item::Quaternion => plan.quaternion = at,
+                Item::Euler => plan.euler = plan.euler.or(at),
+                Item::Timestamp => plan.timestamp = at,
+                Item::Buttons | Item::Space | Item::Crlf => {}
+            }
+            plan.width += item.width();
+        }
+        plan
+    }
+
+    /// Bytes the list takes.
+    pub(crate) fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Decodes a payload of at least [`width`](Self::width) bytes.
+    pub(crate) fn decode(&self, body: &[u8]) -> Option<Payload> {
+        if body.len() < self.width {
+            return None;
+        }
+        // Plain byte reads: nom's number parsers are not inlined across the crate boundary
+        // and cost more than the rest of a record together; the width was checked above.
+        let f = |at: usize| -> Option<f64> {
+            let b = body.get(at..at + 4)?;
+            Some(f64::from(f32::from_le_bytes([b[0], b[1], b[2], b[3]])))
+        };
+        let v3 = |at: usize| -> Option<DVec3> { Some(DVec3::new(f(at)?, f(at + 4)?, f(at + 8)?)) };
+        let position = match self.position {
+            Some(at) => v3(at)?,
+            None => DVec3::ZERO,
+        };
+        let orientation = match (self.quaternion, self.euler) {
+            (Some(at), _) => Some(DQuat::from_xyzw(
+                f(at + 4)?,
+                f(at + 8)?,
+                f(at + 12)?,
+                f(at)?,
+            )),
+            (None, Some(at)) => {
+                let a = v3(at)?;
+                Some(quat_from_euler_deg(EulerOrder::Zyx, a.x, a.y, a.z))
+            }
+            (None, None) => None,
+        };
+        let timestamp = match self.timestamp {
+            Some(at) => {
+                let b = body.get(at..at + 4)?;
+                Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            }
+            None => None,
+        };
+        let mut out = Payload {
+            position,
+            orientation,
+            timestamp,
+            sane: position.is_finite(),
+        };
+        if let Some(q) = out.orientation {
+            let len = q.length();
+            if q.is_finite() && (0.5..2.0).contains(&len) {
+                out.orientation = Some(q / len);
+            } else {
+                out.sane = false;
+                out.orientation = Some(DQuat::IDENTITY);
+            }
+        }
+        Some(out)
+    }
+}
+
 /// Guesses the output list from a payload: position, then a quaternion if the next four
 /// floats have unit norm or else Euler angles, then a timestamp and buttons (u32 each), then
 /// a trailing space and CR LF.
-pub(crate) fn detect_list(payload: &[u8]) -> Option<Vec<Item>> {
-    let mut end = payload.len();
+pub(crate) fn detect_list(bytes: &[u8]) -> Option<Vec<Item>> {
+    let mut end = bytes.len();
     let mut tail = Vec::new();
-    if payload[..end].ends_with(b"\r\n") {
+    if bytes[..end].ends_with(b"\r\n") {
         end -= 2;
         tail.push(Item::Crlf);
     }
-    if payload[..end].ends_with(b" ") {
+    if bytes[..end].ends_with(b" ") {
         end -= 1;
         tail.push(Item::Space);
     }
     tail.reverse();
-    let body = &payload[..end];
+    let body = &bytes[..end];
     if body.len() < 12 {
         return None;
     }
@@ -275,7 +373,11 @@ pub(crate) fn detect_list(payload: &[u8]) -> Option<Vec<Item>> {
         _ => return None,
     }
     list.extend(tail);
-    Some(list)
+    // The guess must parse the whole payload by the grammar.
+    payload(&list, bytes)
+        .ok()
+        .filter(|(rest, _)| rest.is_empty())
+        .map(|_| list)
 }
 
 #[cfg(test)]
@@ -310,6 +412,34 @@ mod tests {
         assert!(header(b"LY\x00P\0\0\x1d\0").is_err());
         assert!(header(b"LY\x11P\0\0\x1d\0").is_err());
         assert!(header(b"LY\x01P\0\0\x1d").is_err());
+    }
+
+    #[test]
+    fn the_plan_decodes_as_the_grammar_does() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for list in ["2,7,8,0", "2,4", "4,2,7,10,1", "7,2,4,8", "2"] {
+            let list = parse_list(list).unwrap();
+            let plan = Plan::new(&list);
+            for _ in 0..200 {
+                let body: Vec<u8> = (0..plan.width())
+                    .map(|_| {
+                        x ^= x << 13;
+                        x ^= x >> 7;
+                        x ^= x << 17;
+                        // Mostly small floats, sometimes anything.
+                        if x.is_multiple_of(5) {
+                            (x >> 8) as u8
+                        } else {
+                            [0x00, 0x3f, 0x40, 0xbf][(x % 4) as usize]
+                        }
+                    })
+                    .collect();
+                let (_, a) = payload(&list, &body).unwrap();
+                let b = plan.decode(&body).unwrap();
+                assert_eq!(format!("{a:?}"), format!("{b:?}"));
+            }
+            assert!(plan.decode(&vec![0; plan.width() - 1]).is_none());
+        }
     }
 
     #[test]

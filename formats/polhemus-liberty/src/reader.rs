@@ -9,7 +9,7 @@ use kokkaku_model::{
 use nom::Finish;
 
 use crate::error::ID;
-use crate::parse::{Header, Item, detect_list, header, list_text, list_width, parse_list, payload};
+use crate::parse::{Header, Item, Plan, detect_list, header, list_text, list_width, parse_list};
 use crate::track::{Sample, TrackLimit, Tracks, orientation_to_canonical};
 
 /// The Polhemus LIBERTY / PATRIOT binary reader and writer.
@@ -139,8 +139,11 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         None => detect_size(input),
     };
 
-    let mut tracks = Tracks::new(opts.max_sensors, opts.max_frames);
-    let mut lists: Vec<(u8, usize, Vec<Item>)> = Vec::new();
+    let first_total = header_at(input, 0, size).map_or(9, |(_, total)| total);
+    let mut tracks =
+        Tracks::new(opts.max_sensors, opts.max_frames).with_hint(input.len() / first_total);
+    let mut lists: Vec<(u8, usize, Vec<Item>, Plan)> = Vec::new();
+    let fixed_plan = list.as_deref().map(Plan::new);
     let mut first_preamble = None;
     let mut skipped_bytes = 0usize;
     let mut resyncs = 0usize;
@@ -229,14 +232,16 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         let body = &input[at + 8..at + total];
         let known = lists
             .iter()
-            .position(|(s, len, _)| *s == h.station && *len == body.len());
-        let station_list: &[Item] = if let Some(l) = &list {
-            l
+            .position(|(s, len, _, _)| *s == h.station && *len == body.len());
+        let (station_list, plan): (&[Item], Plan) = if let (Some(l), Some(p)) = (&list, fixed_plan)
+        {
+            (l, p)
         } else if let Some(i) = known {
-            &lists[i].2
+            (&lists[i].2, lists[i].3)
         } else if let Some(l) = detect_list(body) {
-            lists.push((h.station, body.len(), l));
-            &lists[lists.len() - 1].2
+            let plan = Plan::new(&l);
+            lists.push((h.station, body.len(), l, plan));
+            (&lists[lists.len() - 1].2, plan)
         } else {
             let err = ReadError::binary(
                 ReadErrorKind::Syntax,
@@ -258,7 +263,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             at += total;
             continue;
         };
-        if list_width(station_list) > body.len() {
+        if plan.width() > body.len() {
             let err = ReadError::binary(
                 ReadErrorKind::Inconsistent,
                 ID,
@@ -280,17 +285,15 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             at += total;
             continue;
         }
-        let p = match payload(station_list, body).finish() {
-            Ok((_, p)) => p,
-            Err(e) => {
-                return Err(ReadError::binary(
-                    ReadErrorKind::Syntax,
-                    ID,
-                    origin,
-                    at + 8 + (body.len() - e.rest.len()),
-                    format!("expected {}", e.expected),
-                ));
-            }
+        let Some(p) = plan.decode(body) else {
+            // The width was checked above.
+            return Err(ReadError::binary(
+                ReadErrorKind::Truncated,
+                ID,
+                origin,
+                at + 8,
+                "expected a whole payload",
+            ));
         };
         first_preamble.get_or_insert(h.preamble);
         records += 1;
@@ -358,8 +361,8 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             "{flagged} record(s) carry an error byte: kept as invalid samples"
         ));
     }
-    lists.sort_by_key(|(s, len, _)| (*s, *len));
-    for (s, _, l) in &lists {
+    lists.sort_by_key(|(s, len, _, _)| (*s, *len));
+    for (s, _, l, _) in &lists {
         front.push(format!(
             "station {s}: output list {} (detected)",
             list_text(l)

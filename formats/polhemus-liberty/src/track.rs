@@ -41,6 +41,9 @@ pub(crate) struct Tracks {
     max_sensors: usize,
     /// How many frames may appear.
     max_frames: usize,
+    /// How many records the input can hold at most, for reserving once the stations of the
+    /// first frame are known (bounded by the input, never by a header).
+    records_hint: usize,
 }
 
 /// Why a sample could not be added.
@@ -62,7 +65,16 @@ impl Tracks {
             started: false,
             max_sensors: max_sensors.min(255),
             max_frames,
+            records_hint: 0,
         }
+    }
+
+    /// The same, reserving room for about `records` records in all once the first frame is
+    /// complete (so that the sample arrays grow once instead of doubling).
+    #[must_use]
+    pub(crate) fn with_hint(mut self, records: usize) -> Self {
+        self.records_hint = records;
+        self
     }
 
     /// Adds one record; a station already present in the current frame starts a new frame.
@@ -92,6 +104,12 @@ impl Tracks {
         };
         if self.list[t].last_frame == self.frame {
             self.frame += 1;
+            if self.frame == 1 && self.records_hint > 0 {
+                let per = (self.records_hint / self.list.len()).min(self.max_frames) + 1;
+                for track in &mut self.list {
+                    reserve(&mut track.sensor, per);
+                }
+            }
         }
         if self.frame >= self.max_frames {
             return Err(TrackLimit::Frames);
@@ -148,6 +166,19 @@ impl Tracks {
                 s
             })
             .collect()
+    }
+}
+
+/// Room for `frames` samples in every array of a sensor.
+fn reserve(sensor: &mut Sensor, frames: usize) {
+    let more = frames.saturating_sub(sensor.positions.len());
+    sensor.positions.reserve_exact(more);
+    if let Some(o) = sensor.orientations.as_mut() {
+        o.reserve_exact(more);
+    }
+    sensor.valid.reserve_exact(more);
+    if let Some(st) = sensor.status.as_mut() {
+        st.reserve_exact(more);
     }
 }
 
