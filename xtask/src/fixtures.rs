@@ -400,4 +400,30 @@ mod tests {
             }
         }
     }
+    #[test]
+    fn compare_finds_missing_differing_and_stale_files() {
+        let dir = std::env::temp_dir().join(format!("kokkaku-fixtures-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let files: BTreeMap<String, Vec<u8>> = [
+            ("a/same.txt".to_owned(), b"same".to_vec()),
+            ("a/changed.txt".to_owned(), b"new".to_vec()),
+            ("b/missing.txt".to_owned(), b"x".to_vec()),
+        ]
+        .into();
+        write_all(&dir, &files).unwrap();
+        std::fs::remove_file(dir.join("b/missing.txt")).unwrap();
+        std::fs::write(dir.join("a/changed.txt"), b"old").unwrap();
+        std::fs::write(dir.join("a/extra.txt"), b"stale").unwrap();
+        std::fs::write(dir.join(".gitattributes"), b"* -text").unwrap();
+        let problems = compare(&dir, &files).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!(
+            problems,
+            [
+                "differs: a/changed.txt",
+                "missing: b/missing.txt",
+                "stale: a/extra.txt"
+            ]
+        );
+    }
 }
