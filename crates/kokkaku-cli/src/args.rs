@@ -159,6 +159,10 @@ pub(crate) enum BvhUnits {
 }
 
 #[derive(Debug, Args)]
+#[allow(
+    clippy::struct_excessive_bools,
+    reason = "each bool is an independent command-line flag"
+)]
 pub(crate) struct ConvertArgs {
     /// Files or folders (walked recursively; outputs mirror the tree below a folder).
     #[arg(required = true)]
