@@ -71,6 +71,23 @@ pub(crate) fn record(stride: usize) -> impl Fn(&[u8]) -> PResult<'_, Record> {
     }
 }
 
+/// [`record`] on a slice of at least [`PACKED`] bytes, without nom's bookkeeping (the hot
+/// loop of the reader).
+#[inline]
+pub(crate) fn quick(bytes: &[u8]) -> Option<Record> {
+    let b: &[u8; PACKED] = bytes.get(..PACKED)?.try_into().ok()?;
+    let f = |i: usize| {
+        let mut w = [0u8; 8];
+        w.copy_from_slice(&b[8 * i..8 * i + 8]);
+        f64::from_le_bytes(w)
+    };
+    Some(Record {
+        values: [f(0), f(1), f(2), f(3), f(4), f(5)],
+        time: f(6),
+        quality: u16::from_le_bytes([b[56], b[57]]),
+    })
+}
+
 /// How many of the first records (at most 64) in `sample` are plausible with `stride`, with
 /// times that never go backwards, and how many were looked at. Allocation-free.
 pub(crate) fn score(sample: &[u8], stride: usize) -> (usize, usize) {
@@ -128,6 +145,7 @@ mod tests {
         let b = rec([1.0, -2.0, 3.0, 45.0, -10.0, 90.0, 1.5e9], 7, 6);
         let (rest, r) = record(PADDED)(&b).unwrap();
         assert!(rest.is_empty());
+        assert_eq!(quick(&b), Some(r));
         assert!((r.values[3] - 45.0).abs() < 1e-12);
         assert!((r.time - 1.5e9).abs() < 1e-3 && r.quality == 7);
         assert!(r.plausible() && !r.is_zero());

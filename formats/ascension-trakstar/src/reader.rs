@@ -114,6 +114,13 @@ fn scan(input: &[u8], stride: usize, origin: &str, strict: bool) -> Result<Scan,
     let mut pos = 0;
     let mut after_resync = false;
     while pos + stride <= input.len() {
+        // Fast path: a whole plausible record.
+        if let Some(r) = parse::quick(&input[pos..pos + stride]).filter(Record::plausible) {
+            s.records.push((r, after_resync));
+            after_resync = false;
+            pos += stride;
+            continue;
+        }
         let Ok((_, r)) = parse(&input[pos..]) else {
             break;
         };
