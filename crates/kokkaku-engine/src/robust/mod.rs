@@ -181,6 +181,12 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         }
     }
     let (used_joint, used_skip) = (used_fits.joint_costs(), used_fits.skip_costs());
+    warnings.extend(order_short_chains(
+        &mut best,
+        &used_samples,
+        &used_joint,
+        &used_skip,
+    ));
     let middle_notes = resolve_middles(
         &mut best,
         &used_samples,
@@ -286,12 +292,17 @@ fn resolve_middles(
             continue;
         }
         let centre = fits.hub_point(hub, x, false);
-        let (mut to_hub, mut to_end, mut k) = (0.0, 0.0, 0usize);
+        // The largest distances over the take: a bent elbow or knee brings the end close to
+        // the middle sensor, an extended one shows the segments' lengths.
+        let (mut to_hub, mut to_end, mut k) = (0.0f64, 0.0f64, 0usize);
         for f in 0..s.len() {
             if s.ok(f, hub) && s.ok(f, x) && s.ok(f, end) {
+                // From the joint and from the hub sensor (the paper's step 8): the joint fit
+                // of a hub with a sensor two joints away finds a point between the joints.
                 let j = s.r(f, hub) * centre + s.p(f, hub);
-                to_hub += j.distance(s.p(f, x));
-                to_end += s.p(f, x).distance(s.p(f, end));
+                to_hub =
+                    to_hub.max(0.5 * (j.distance(s.p(f, x)) + s.p(f, hub).distance(s.p(f, x))));
+                to_end = to_end.max(s.p(f, x).distance(s.p(f, end)));
                 k += 1;
             }
         }
@@ -302,9 +313,45 @@ fn resolve_middles(
         if place != c.places[0] {
             plan.chains[ci].places[0] = place;
             notes.push(format!(
-                "robust: a one-middle chain's two readings fit alike; its middle sensor placed by distance from the joint ({:.3} to the joint, {:.3} to the end)",
-                to_hub / k as f64,
-                to_end / k as f64
+                "robust: a one-middle chain's two readings fit alike; its middle sensor placed by distance (at most {to_hub:.3} from the hub, {to_end:.3} from the end)"
+            ));
+        }
+    }
+    notes
+}
+
+/// A two-sensor chain whose sensors are rigid together (a wrist or ankle that never bends)
+/// fits about equally either way round; then the sensor that stays nearer the hub (largest
+/// distance over the take, the limb's extended reach) is the middle one, the other the end.
+fn order_short_chains(plan: &mut Plan, s: &Samples, joint: &[f64], skip: &[f64]) -> Vec<String> {
+    let n = s.n;
+    let mut notes = Vec::new();
+    for c in &mut plan.chains {
+        let [x, k] = c.sensors[..] else { continue };
+        let hub = if c.limb == kokkaku_model::Limb::Arm {
+            plan.chest
+        } else {
+            plan.hips
+        };
+        let reading = |a: usize, b: usize| {
+            (joint[hub * n + a] + skip[a * n + b]).min(skip[hub * n + a] + joint[a * n + b])
+        };
+        let (here, there) = (reading(x, k), reading(k, x));
+        if (here - there).abs() > 0.15 * here.max(there) {
+            continue;
+        }
+        let reach = |i: usize| {
+            (0..s.len())
+                .filter(|&f| s.ok(f, hub) && s.ok(f, i))
+                .map(|f| s.p(f, hub).distance(s.p(f, i)))
+                .fold(0.0f64, f64::max)
+        };
+        if reach(k) < reach(x) {
+            c.sensors.swap(0, 1);
+            notes.push(format!(
+                "robust: a two-sensor chain fits both ways round; its end is the sensor reaching further from the hub ({:.3} against {:.3})",
+                reach(x),
+                reach(k)
             ));
         }
     }
@@ -452,10 +499,22 @@ pub(crate) fn debug(rec: &kokkaku_model::Recording, truth: &[Part]) -> String {
                 .join(" ")
         );
     }
+    let al = plan::allowed(n, &j, plan::PARENTS);
+    for (c, &pc) in truth.iter().enumerate() {
+        if let Some(pp) = pc.parent_among(present) {
+            let p = truth.iter().position(|&x| x == pp).unwrap_or(0);
+            if al[c] & (1 << p) == 0 {
+                let _ = writeln!(out, "NOT ALLOWED: {pc} <- {pp}");
+            }
+        }
+    }
+    let r = plan::search(n, &j, &k, KEEP_PLANS);
     let _ = writeln!(
         out,
-        "true plan cost {true_cost:.4}, scale {:.3}",
-        take.scale()
+        "true plan cost {true_cost:.4}, scale {:.3}; search on these costs: {:?} exhaustive {}",
+        take.scale(),
+        r.plans.iter().map(|p| p.cost).collect::<Vec<_>>(),
+        r.exhaustive
     );
     out
 }

@@ -325,15 +325,22 @@ impl Search<'_> {
 }
 
 /// Parents considered per sensor.
-const PARENTS: usize = 7;
+pub(crate) const PARENTS: usize = 7;
 
-/// Per sensor, the `m` cheapest parents under `cost` as a bit set.
-fn allowed(n: usize, cost: &[f64], m: usize) -> Vec<u32> {
+/// Per sensor, the parents it may have under `cost` as a bit set: the `m` cheapest, and any
+/// within 2.5 times the cheapest.
+pub(crate) fn allowed(n: usize, cost: &[f64], m: usize) -> Vec<u32> {
     (0..n)
         .map(|v| {
             let mut p: Vec<usize> = (0..n).filter(|&u| u != v).collect();
             p.sort_by(|&a, &b| cost[a * n + v].total_cmp(&cost[b * n + v]).then(a.cmp(&b)));
-            p.iter().take(m).fold(0u32, |acc, &u| acc | (1 << u))
+            let cheapest = p.first().map_or(f64::INFINITY, |&u| cost[u * n + v]);
+            // The few cheapest, and any nearly as cheap: a sensor rigid with many others
+            // (a chest with folded arms) has many cheap parents besides its true one.
+            p.iter()
+                .enumerate()
+                .filter(|&(rank, &u)| rank < m || cost[u * n + v] <= 2.5 * cheapest)
+                .fold(0u32, |acc, (_, &u)| acc | (1 << u))
         })
         .collect()
 }
