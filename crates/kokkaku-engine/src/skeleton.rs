@@ -9,6 +9,17 @@
 //! definitions (root at the midpoint of the legs' joints, end sites) are the model's
 //! (`kokkaku_model::Skeleton`).
 //!
+//! Where the take does not determine a joint, the plain fit would answer with its ridge's
+//! minimum-norm point, centimetres off. So the fit is re-solved without the ridge in the
+//! directions the motion determines, and the others are counted
+//! ([`SkeletonJoint::free_axes`]): a direction is free when the relative rotation about the
+//! other axes stays below a floor (±1°, or 25 times the angle noise measured from second
+//! differences). One free axis is a hinge: for elbow, wrist, knee, ankle and neck the joint
+//! goes where the axis passes nearest the parent's proximal joint (the parent bone meets a
+//! hinge axis at right angles); a shoulder or hip swinging in one plane, and a pair that
+//! never bent (the synthetic performer's rigid wrists), keep the point nearest both sensors
+//! and the warnings say the centre is a guess.
+//!
 //! Input: a cleaned take (validity masks, flip repair, mirror and reflection as labelling
 //! left them) and its labelling. Pure: no I/O.
 
