@@ -154,3 +154,29 @@ fn a_spanning_joint_is_marked_and_warned() {
     );
     let _ = DVec3::ZERO;
 }
+
+/// The spread over seeds and motions (run with `--ignored --nocapture`): the worst
+/// determined joint per take, noise-free and with 2 mm noise.
+#[test]
+#[ignore = "a survey for people, not a check"]
+fn survey() {
+    for motion in [
+        Motion::Kata,
+        Motion::BonOdori,
+        Motion::TurnInPlace,
+        Motion::WalkCircle,
+    ] {
+        for noise in [0.0, 2.0] {
+            for seed in 0..5 {
+                let take = generate(&spec(motion, 100 + seed, &[], noise));
+                let (errors, _) = joint_errors(&take);
+                let worst = errors.iter().map(|e| e.1).fold(0.0, f64::max);
+                println!(
+                    "survey {motion:?} noise {noise} seed {seed}: {} joints determined, worst {:.1} mm",
+                    errors.len(),
+                    worst * 1e3
+                );
+            }
+        }
+    }
+}
