@@ -13,7 +13,7 @@
 
 use nom::bytes::complete::take;
 use nom::error::{ErrorKind, ParseError};
-use nom::number::complete::{be_i16, be_u8, be_u16, be_u32};
+use nom::number::complete::{be_u8, be_u16, be_u32};
 use nom::{IResult, Parser};
 
 /// Header length.
@@ -296,11 +296,8 @@ pub(crate) fn block(input: &[u8]) -> PResult<'_, Block> {
     };
     let (mut rest, data) = take(format.words() * 2).parse(rest)?;
     let mut words = [0i16; MAX_WORDS];
-    let mut d = data;
-    for w in words.iter_mut().take(format.words()) {
-        let (r, v) = be_i16.parse(d)?;
-        *w = v;
-        d = r;
+    for (w, pair) in words.iter_mut().zip(data.chunks_exact(2)) {
+        *w = i16::from_be_bytes([pair[0], pair[1]]);
     }
     let mut buttons = [0; 2];
     if addr & 0x80 != 0 {

@@ -344,8 +344,10 @@ fn assemble(
     }
     let m = AxisConvention::TRACKER_Z_DOWN.matrix();
     let pos_scale = scale.0 / 32768.0 * LengthUnit::Inches.metres();
-    let mut formats: Vec<&str> = Vec::new();
-    let mut orders: Vec<&str> = Vec::new();
+    // Which formats (by code) and nibble orders were seen, in order of first appearance.
+    let mut formats: Vec<Format> = Vec::new();
+    let mut orders: Vec<Nibbles> = Vec::new();
+    let (mut seen_format, mut seen_order) = ([false; 16], [false; 2]);
     for (f, fp) in s.frames.iter().enumerate() {
         for b in &s.blocks[fp.blocks.clone()] {
             let sensor = &mut recording.sensors[slot[usize::from(b.address)]];
@@ -358,38 +360,51 @@ fn assemble(
             if let Some(st) = sensor.status.as_mut() {
                 st[f] = fp.error;
             }
-            if !formats.contains(&b.format.name()) {
-                formats.push(b.format.name());
+            let code = usize::from(b.format.code());
+            if !seen_format[code] {
+                seen_format[code] = true;
+                formats.push(b.format);
             }
-            let order = match b.nibbles {
-                Nibbles::FormatHigh => "format high",
-                Nibbles::CountHigh => "count high",
-            };
-            if b.format != Format::None && !orders.contains(&order) {
-                orders.push(order);
+            let k = usize::from(b.nibbles == Nibbles::CountHigh);
+            if b.format != Format::None && !seen_order[k] {
+                seen_order[k] = true;
+                orders.push(b.nibbles);
             }
         }
     }
+    let formats: Vec<&str> = formats.iter().map(|f| f.name()).collect();
+    let orders: Vec<&str> = orders
+        .iter()
+        .map(|o| match o {
+            Nibbles::FormatHigh => "format high",
+            Nibbles::CountHigh => "count high",
+        })
+        .collect();
     recording.frame_rate = p.rate.or_else(|| rate(&s.frames));
     let md = &mut recording.metadata;
     md.insert("formats".into(), formats.join(", "));
     md.insert("nibble_order".into(), orders.join(", "));
     md.insert("full_scale_in".into(), scale.0.to_string());
     md.insert("start_time_s".into(), format!("{:.3}", s.frames[0].time));
+    scale_note(&mut recording.reader_notes, scale);
+    Ok(recording)
+}
+
+/// The note saying where the full scale came from.
+fn scale_note(notes: &mut Vec<String>, scale: (f64, Chosen)) {
     match scale.1 {
-        Chosen::Plausible(span) => recording.reader_notes.push(format!(
+        Chosen::Plausible(span) => notes.push(format!(
             "full scale {} in chosen from plausibility (the sensors span {span:.2} m, a body \
              1-2.5 m tall near the transmitter); --reader-opt scale=36|72|144 overrides",
             scale.0
         )),
-        Chosen::Default => recording.reader_notes.push(format!(
+        Chosen::Default => notes.push(format!(
             "full scale {} in assumed (too few sensors to judge body size); --reader-opt \
              scale=36|72|144 overrides",
             scale.0
         )),
         Chosen::Param => {}
     }
-    Ok(recording)
 }
 
 /// Frames per second from the packet times (millisecond resolution): the mean of the
