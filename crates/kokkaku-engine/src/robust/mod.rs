@@ -320,6 +320,22 @@ fn resolve_middles(
     notes
 }
 
+/// Whether two sensors keep their relative rotation within about 6° over the sampled frames
+/// (a joint between them that never bends; noise of a degree or two stays well inside).
+fn rigid(s: &Samples, a: usize, b: usize) -> bool {
+    let rel = |f: usize| s.r(f, a).transpose() * s.r(f, b);
+    let frames: Vec<usize> = (0..s.len()).filter(|&f| s.ok(f, a) && s.ok(f, b)).collect();
+    let Some(&first) = frames.first() else {
+        return false;
+    };
+    let r0 = rel(first);
+    frames.iter().all(|&f| {
+        // trace(R0ᵀ R) = 1 + 2 cos θ; θ < 0.1 rad ⇔ trace > 1 + 2 cos 0.1.
+        let m = r0.transpose() * rel(f);
+        m.x_axis.x + m.y_axis.y + m.z_axis.z > 1.0 + 2.0 * 0.1f64.cos()
+    })
+}
+
 /// A two-sensor chain whose sensors are rigid together (a wrist or ankle that never bends)
 /// fits about equally either way round; then the sensor that stays nearer the hub (largest
 /// distance over the take, the limb's extended reach) is the middle one, the other the end.
@@ -337,7 +353,7 @@ fn order_short_chains(plan: &mut Plan, s: &Samples, joint: &[f64], skip: &[f64])
             (joint[hub * n + a] + skip[a * n + b]).min(skip[hub * n + a] + joint[a * n + b])
         };
         let (here, there) = (reading(x, k), reading(k, x));
-        if (here - there).abs() > 0.15 * here.max(there) {
+        if (here - there).abs() > 0.15 * here.max(there) && !rigid(s, x, k) {
             continue;
         }
         let reach = |i: usize| {
