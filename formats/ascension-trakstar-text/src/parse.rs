@@ -118,12 +118,14 @@ pub(crate) struct RowError {
 }
 
 /// A number cell: a float, or a missing value (`nan`, `None`, empty) as NaN.
+#[inline]
 fn number(cell: &str) -> Option<f64> {
     let t = cell.trim();
-    if t.is_empty() || t.eq_ignore_ascii_case("none") || t.eq_ignore_ascii_case("nan") {
-        return Some(f64::NAN);
-    }
-    t.parse().ok()
+    // The float parser already takes `nan`; the other missing-value spellings are rare, so
+    // they are looked at only when it fails.
+    t.parse()
+        .ok()
+        .or_else(|| (t.is_empty() || t.eq_ignore_ascii_case("none")).then_some(f64::NAN))
 }
 
 /// `row := cell ("," cell)*` with the header's number of cells.
