@@ -304,7 +304,7 @@ impl Layout {
         let orientation = orientation.map(|q| {
             let len = q.length();
             if q.is_finite() && (0.5..2.0).contains(&len) {
-                q / len
+                q * len.recip()
             } else {
                 sane = false;
                 DQuat::IDENTITY

@@ -130,9 +130,11 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         .split(|b| *b == b'\n')
         .find(|l| l.first() == Some(&b'0'))
         .map_or(1, <[u8]>::len);
-    let mut tracks = Tracks::new(opts.max_sensors, opts.max_frames)
-        .with_hint(text.len() / first_line.max(8));
-    let mut layouts: [Option<Layout>; 16] = Default::default();
+    let mut tracks =
+        Tracks::new(opts.max_sensors, opts.max_frames).with_hint(text.len() / first_line.max(8));
+    // Per station: its layout and the fewest bytes a record of it may have.
+    let mut layouts: [Option<(Layout, usize)>; 16] = Default::default();
+    let list_needed = list.as_ref().map_or(0, needed_bytes);
     let mut status_units: Option<LengthUnit> = None;
     let mut damage = Damage {
         count: 0,
@@ -194,11 +196,13 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         };
         let number = station_number(station).unwrap_or(1);
         let slot = &mut layouts[usize::from(number)];
-        let layout = match (slot.as_ref(), list.as_ref()) {
-            (Some(l), _) | (None, Some(l)) => l,
+        let (layout, needed) = match (slot.as_ref(), list.as_ref()) {
+            (Some((l, n)), _) => (l, *n),
+            (None, Some(l)) => (l, list_needed),
             (None, None) => {
                 if let Some(l) = detect_layout(body) {
-                    slot.insert(l)
+                    let n = needed_bytes(&l);
+                    (&slot.insert((l, n)).0, n)
                 } else {
                     let e = located(
                         text,
@@ -214,7 +218,6 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
                 }
             }
         };
-        let needed = layout.width().saturating_sub(layout_slack(layout));
         if body.len() < needed {
             let at = start + line.len();
             let e = ReadError::text(
@@ -294,7 +297,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         ));
     }
     for (n, l) in layouts.iter().enumerate() {
-        if let Some(l) = l {
+        if let Some((l, _)) = l {
             notes.push(format!(
                 "station {n}: output list {} (detected)",
                 list_text(&l.items)
@@ -321,6 +324,11 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
     recording.sensors = tracks.finish(unit);
     recording.reader_notes = notes;
     Ok(recording)
+}
+
+/// The fewest bytes after the header a record of `layout` may have.
+fn needed_bytes(layout: &Layout) -> usize {
+    layout.width().saturating_sub(layout_slack(layout))
 }
 
 /// Bytes a log may trim off a record's end: trailing space items and the last extended

@@ -62,6 +62,15 @@ pub(crate) fn header(input: &[u8]) -> PResult<'_, (u8, u8)> {
     Ok((rest, (station_number(s).unwrap_or(1), e)))
 }
 
+/// The fast path of [`header`] for a good header: `(body, (station, error))`, `None` where
+/// the rule would fail (and the rule then names the fault).
+pub(crate) fn quick_header(input: &[u8]) -> Option<(&[u8], (u8, u8))> {
+    match input {
+        [b'0', s, e, body @ ..] if error_byte(*e) => Some((body, (station_number(*s)?, *e))),
+        _ => None,
+    }
+}
+
 /// A station's record layout: its output list (a trailing CR LF included).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub(crate) struct Layout {
@@ -168,7 +177,7 @@ impl Layout {
         let orientation = orientation.map(|q| {
             let len = q.length();
             if q.is_finite() && (0.5..2.0).contains(&len) {
-                q / len
+                q * len.recip()
             } else {
                 sane = false;
                 DQuat::IDENTITY
@@ -264,7 +273,7 @@ impl Plan {
         let orientation = orientation.map(|q| {
             let len = q.length();
             if q.is_finite() && (0.5..2.0).contains(&len) {
-                q / len
+                q * len.recip()
             } else {
                 sane = false;
                 DQuat::IDENTITY
@@ -435,6 +444,18 @@ mod tests {
                     (Ok((_, a)), Ok(b)) => assert_eq!(format!("{a:?}"), format!("{b:?}")),
                     (Err(_), Err(_)) => {}
                     (a, b) => panic!("{list}: grammar {a:?}, plan {b:?}"),
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_quick_header_agrees_with_the_rule() {
+        for a in [b'0', b'1', b'x'] {
+            for s in 0..=255u8 {
+                for e in [0u8, b' ', b'E', 0x7f, 0xff] {
+                    let h = [a, s, e, 9];
+                    assert_eq!(quick_header(&h), header(&h).ok(), "{h:02x?}");
                 }
             }
         }

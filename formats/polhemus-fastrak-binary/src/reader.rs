@@ -11,7 +11,8 @@ use nom::Finish;
 use crate::error::ID;
 use crate::items::{list_text, parse_list};
 use crate::parse::{
-    Layout, Plan, detect_layout, header, leading_bodies, period_candidates, starts_record,
+    Layout, Plan, detect_layout, header, leading_bodies, period_candidates, quick_header,
+    starts_record,
 };
 use crate::track::{Sample, TrackLimit, Tracks, orientation_to_canonical};
 
@@ -163,18 +164,20 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
     let mut at = 0;
     while at < input.len() {
         let rec = &input[at..];
-        let parsed = header(rec).finish().and_then(|(body, (station, error))| {
-            plan.decode(body)
-                .map(|v| (station, error, v))
-                .map_err(|off| crate::error::RecordError {
-                    rest: &body[off..],
-                    expected: if off < body.len() {
-                        "CR LF"
-                    } else {
-                        "the rest of the record"
-                    },
-                })
-        });
+        let parsed = quick_header(rec)
+            .map_or_else(|| header(rec).finish(), Ok)
+            .and_then(|(body, (station, error))| {
+                plan.decode(body)
+                    .map(|v| (station, error, v))
+                    .map_err(|off| crate::error::RecordError {
+                        rest: &body[off..],
+                        expected: if off < body.len() {
+                            "CR LF"
+                        } else {
+                            "the rest of the record"
+                        },
+                    })
+            });
         let (station, error, values) = match parsed {
             Ok(x) => x,
             Err(e) => {

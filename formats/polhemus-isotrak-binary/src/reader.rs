@@ -210,7 +210,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         // The tracker does not normalise (vrpn's 3SPACE driver says so); a zero quaternion is
         // no orientation at all.
         let (q, sane) = if len > 0.5 {
-            (q / len, true)
+            (q * len.recip(), true)
         } else {
             (DQuat::IDENTITY, false)
         };

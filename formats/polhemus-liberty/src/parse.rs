@@ -64,6 +64,20 @@ pub(crate) fn header(input: &[u8]) -> PResult<'_, Header> {
     ))
 }
 
+/// The fast path of [`header`] for a good header (`None` where the rule would fail, and the
+/// rule then names the fault): a long take is nearly all good headers.
+pub(crate) fn quick_header(input: &[u8]) -> Option<Header> {
+    let h: &[u8; 8] = input.get(..8)?.try_into().ok()?;
+    let preamble = [h[0], h[1]];
+    (PREAMBLES.contains(&&preamble) && (1..=MAX_STATION).contains(&h[2])).then_some(Header {
+        preamble,
+        station: h[2],
+        command: h[3],
+        error: h[4],
+        size: u16::from_le_bytes([h[6], h[7]]),
+    })
+}
+
 /// One output-list item of the payload.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Item {
@@ -220,7 +234,7 @@ pub(crate) fn payload<'a>(list: &[Item], input: &'a [u8]) -> PResult<'a, Payload
     if let Some(q) = out.orientation {
         let len = q.length();
         if q.is_finite() && (0.5..2.0).contains(&len) {
-            out.orientation = Some(q / len);
+            out.orientation = Some(q * len.recip());
         } else {
             out.sane = false;
             out.orientation = Some(DQuat::IDENTITY);
@@ -317,7 +331,7 @@ impl Plan {
         if let Some(q) = out.orientation {
             let len = q.length();
             if q.is_finite() && (0.5..2.0).contains(&len) {
-                out.orientation = Some(q / len);
+                out.orientation = Some(q * len.recip());
             } else {
                 out.sane = false;
                 out.orientation = Some(DQuat::IDENTITY);
@@ -404,6 +418,28 @@ mod tests {
         assert!(left.is_empty());
         assert_eq!(p.position, DVec3::new(12.5, -3.25, 8.0));
         assert_eq!(p.orientation, Some(DQuat::IDENTITY));
+    }
+
+    #[test]
+    fn the_quick_header_agrees_with_the_rule() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for n in 0..5000 {
+            let mut h = SPEC[..8].to_vec();
+            for b in h.iter_mut().skip(n % 4) {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                if x.is_multiple_of(3) {
+                    *b = x as u8;
+                }
+            }
+            assert_eq!(
+                quick_header(&h),
+                header(&h).ok().map(|(_, h)| h),
+                "{h:02x?}"
+            );
+        }
+        assert_eq!(quick_header(&SPEC[..7]), None);
     }
 
     #[test]

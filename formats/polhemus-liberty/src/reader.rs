@@ -9,7 +9,9 @@ use kokkaku_model::{
 use nom::Finish;
 
 use crate::error::ID;
-use crate::parse::{Header, Item, Plan, detect_list, header, list_text, list_width, parse_list};
+use crate::parse::{
+    Header, Item, Plan, detect_list, header, list_text, list_width, parse_list, quick_header,
+};
 use crate::track::{Sample, TrackLimit, Tracks, orientation_to_canonical};
 
 /// The Polhemus LIBERTY / PATRIOT binary reader and writer.
@@ -155,7 +157,8 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
     let mut notes = Vec::new();
     let mut at = 0;
     while at < input.len() {
-        let parsed = header(&input[at..]).finish();
+        let parsed = quick_header(&input[at..])
+            .map_or_else(|| header(&input[at..]).finish(), |h| Ok((&input[at..], h)));
         let (h, total) = match parsed {
             Ok((_, h)) if at + size.total(h) <= input.len() && size.total(h) > 8 => {
                 (h, size.total(h))
