@@ -13,9 +13,7 @@ use kokkaku_engine::Method;
 
 /// Fixtures the default method does not yet label exactly right (see the engine's report).
 /// A miss anywhere else fails; so does a fixture here that has become exact (shrink the list).
-const KNOWN_MISSES: &[&str] = &[
-    "bon-odori_n11_shuffled_no-left-upper-arm_no-right-forearm_no-left-thigh_no-right-shin_noise-3mm_angle-noise-1deg_zero-records_frozen_flips_drift-1cm",
-];
+const KNOWN_MISSES: &[&str] = &[];
 
 #[test]
 fn default_method_labels_every_fixture_exactly() {
@@ -43,4 +41,18 @@ fn default_method_labels_every_fixture_exactly() {
         failures.is_empty(),
         "labelled wrong or unexpectedly right: {failures:#?}"
     );
+}
+
+/// The long takes (the paper's three data-set shapes, every motion at 5,000 frames with
+/// artefacts, the CMU clips in full) are labelled exactly right too.
+#[test]
+fn default_method_labels_the_long_takes_exactly() {
+    let mut failures = Vec::new();
+    for c in common::full_cases() {
+        let (right, n) = common::score(&c.recording, &c.truth, Method::Robust);
+        if right != n {
+            failures.push(format!("{} ({right}/{n})", c.name));
+        }
+    }
+    assert!(failures.is_empty(), "labelled wrong: {failures:#?}");
 }

@@ -27,7 +27,7 @@ use fits::{FitTable, Samples};
 use plan::Plan;
 
 /// Frames sampled for the fits.
-pub(crate) const FIT_FRAMES: usize = 160;
+pub(crate) const FIT_FRAMES: usize = 120;
 /// Fewest valid sampled frames for a labelling worth the name.
 const MIN_FRAMES: usize = 30;
 /// A plan whose edges fit this much better than the typical pair (mean edge residual over
@@ -137,7 +137,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         UpChoice::Auto => None,
         UpChoice::Axis(a) => Some(a),
     };
-    let all_frames: Vec<usize> = crate::clean::spread(&(0..take.frames()).collect::<Vec<_>>(), 600);
+    let all_frames: Vec<usize> = crate::clean::spread(&(0..take.frames()).collect::<Vec<_>>(), 300);
     let feet_of = |p: &Plan| {
         [
             *p.chains[2].sensors.last().unwrap_or(&0),
