@@ -159,19 +159,25 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
         let labels_right = labels_right && same_frame;
         let mut engine_err: f64 = 0.0;
         let (mut sq, mut n) = (0.0, 0usize);
+        // Every joint (not only the determined ones), for the record: what a user gets.
+        let (mut sq_all, mut n_all) = (0.0, 0usize);
         for &t in &c.frames {
             let blender = &got[&key][&t];
             let ti = c.truth.joint_frames.iter().position(|x| *x == t).unwrap();
             for (part, p) in f.skeleton.world_joints(|i| poses.at(i, t)) {
                 let b = blender[part.name()] / 100.0;
                 engine_err = engine_err.max(b.distance(p));
+                let truth = |name: &str| c.truth.joints[name][ti];
+                let want = if part == Part::Hips {
+                    (truth("left_hip") + truth("right_hip")) / 2.0
+                } else {
+                    truth(kokkaku_synth::joint_name(part))
+                };
+                if labels_right && same_frame {
+                    sq_all += b.distance_squared(want);
+                    n_all += 1;
+                }
                 if labels_right && same_frame && determined(&f.skeleton, part) {
-                    let truth = |name: &str| c.truth.joints[name][ti];
-                    let want = if part == Part::Hips {
-                        (truth("left_hip") + truth("right_hip")) / 2.0
-                    } else {
-                        truth(kokkaku_synth::joint_name(part))
-                    };
                     sq += b.distance_squared(want);
                     n += 1;
                     if std::env::var_os("KOKKAKU_DEBUG").is_some() {
@@ -186,9 +192,14 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
             f64::NAN
         };
         println!(
-            "{}: Blender vs engine max {:.4} mm; vs truth RMS {} over {n} joint samples{}",
+            "{}: Blender vs engine max {:.4} mm; vs truth RMS over every joint {}, over the {n} determined joint samples {}{}",
             c.name,
             engine_err * 1e3,
+            if n_all > 0 {
+                format!("{:.1} mm", (sq_all / n_all as f64).sqrt() * 1e3)
+            } else {
+                "-".to_owned()
+            },
             if n > 0 {
                 format!("{:.1} mm", rms * 1e3)
             } else {
