@@ -3,7 +3,7 @@
 //! samples, so no record is dropped and every sensor has the same number of frames.
 
 use glam::{DQuat, DVec3};
-use kokkaku_model::{AxisConvention, LengthUnit, Sensor};
+use kokkaku_model::{LengthUnit, Sensor};
 
 /// One record of one station, in the device's native frame and units.
 #[derive(Clone, Copy, Debug)]
@@ -159,9 +159,9 @@ impl Tracks {
             .map(|t| {
                 let mut s = t.sensor;
                 pad(&mut s, frames);
-                let axes = AxisConvention::TRACKER_Z_DOWN;
+                let m = unit.metres();
                 for p in &mut s.positions {
-                    *p = axes.position_to_canonical(*p, unit);
+                    *p = position_to_canonical(*p, m);
                 }
                 s
             })
@@ -198,6 +198,14 @@ fn pad(sensor: &mut Sensor, frames: usize) {
     }
 }
 
+/// A native (x forward, y right, z down) position in units of `metres_per_unit` as a
+/// canonical one: `TRACKER_Z_DOWN.position_to_canonical` written out, since it runs once per
+/// sample (the test below holds them equal).
+fn position_to_canonical(p: DVec3, metres_per_unit: f64) -> DVec3 {
+    // images: x → +z, y → −x, z → −y
+    DVec3::new(-p.y, -p.z, p.x) * metres_per_unit
+}
+
 /// A native (x forward, y right, z down) orientation as a canonical one.
 ///
 /// `TRACKER_Z_DOWN` is a proper rotation, so conjugating by it rotates the quaternion's vector
@@ -216,7 +224,7 @@ pub(crate) fn orientation_from_canonical(q: DQuat) -> DQuat {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use kokkaku_model::{EulerOrder, quat_from_euler_deg};
+    use kokkaku_model::{AxisConvention, EulerOrder, quat_from_euler_deg};
 
     fn sample(station: u8, x: f64) -> Sample {
         Sample {
@@ -248,6 +256,16 @@ mod tests {
         assert_eq!(t.push(&sample(2, 0.0)), Err(TrackLimit::Sensors));
         t.push(&sample(1, 0.0)).unwrap();
         assert_eq!(t.push(&sample(1, 0.0)), Err(TrackLimit::Frames));
+    }
+
+    #[test]
+    fn fast_position_conversion_matches_the_model() {
+        let p = DVec3::new(1.5, -2.25, 3.0);
+        for unit in [LengthUnit::Inches, LengthUnit::Centimetres] {
+            let a = position_to_canonical(p, unit.metres());
+            let b = AxisConvention::TRACKER_Z_DOWN.position_to_canonical(p, unit);
+            assert!((a - b).length() < 1e-15, "{a} vs {b}");
+        }
     }
 
     #[test]

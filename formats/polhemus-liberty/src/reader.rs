@@ -146,6 +146,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         Tracks::new(opts.max_sensors, opts.max_frames).with_hint(input.len() / first_total);
     let mut lists: Vec<(u8, usize, Vec<Item>, Plan)> = Vec::new();
     let fixed_plan = list.as_deref().map(Plan::new);
+    let mut last_list = [u8::MAX; 256];
     let mut first_preamble = None;
     let mut skipped_bytes = 0usize;
     let mut resyncs = 0usize;
@@ -233,9 +234,21 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             }
         };
         let body = &input[at + 8..at + total];
-        let known = lists
-            .iter()
-            .position(|(s, len, _, _)| *s == h.station && *len == body.len());
+        // The station's last list first: a take repeats it record after record.
+        let cached = usize::from(last_list[usize::from(h.station)]);
+        let known = if lists
+            .get(cached)
+            .is_some_and(|(s, len, _, _)| *s == h.station && *len == body.len())
+        {
+            Some(cached)
+        } else {
+            lists
+                .iter()
+                .position(|(s, len, _, _)| *s == h.station && *len == body.len())
+        };
+        if let Some(i) = known {
+            last_list[usize::from(h.station)] = i as u8;
+        }
         let (station_list, plan): (&[Item], Plan) = if let (Some(l), Some(p)) = (&list, fixed_plan)
         {
             (l, p)
