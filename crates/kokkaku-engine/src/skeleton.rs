@@ -27,7 +27,7 @@ use glam::{DMat3, DQuat, DVec3};
 use kokkaku_model::{Labeling, Limb, Part, Recording, Sensor, Skeleton, SkeletonJoint};
 
 use crate::clean::CleanTake;
-use crate::jointfit::{JointFit, fit_joint};
+use crate::jointfit::{JointFit, fit_bone, fit_joint};
 
 /// Why no skeleton could be estimated.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -197,7 +197,20 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
     let legs: Vec<DVec3> = joints
         .iter()
         .filter(|j| j.parent == Part::Hips && matches!(j.part.limb(), Some((Limb::Leg, _))))
-        .map(|j| j.parent_offset)
+        .map(|j| {
+            if j.spans_missing.is_empty() || !oriented {
+                j.parent_offset
+            } else {
+                // A shin on the hips (thigh missing): the single-point fit lands between hip
+                // and knee; the missing-bone fit finds the hip joint itself on the hips.
+                fit_bone(
+                    &recording.sensors[j.parent_sensor],
+                    &recording.sensors[j.sensor],
+                    &frames,
+                )
+                .parent_offset
+            }
+        })
         .collect();
     let root_offset = if oriented && !legs.is_empty() {
         legs.iter().copied().sum::<DVec3>() / legs.len() as f64
