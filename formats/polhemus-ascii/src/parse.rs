@@ -10,7 +10,6 @@ use kokkaku_model::{EulerOrder, quat_from_euler_deg};
 use nom::Parser;
 use nom::bytes::complete::take;
 use nom::character::complete::{anychar, char as chr, satisfy};
-use nom::combinator::map_opt;
 use nom::error::context;
 
 use crate::error::PResult;
@@ -31,8 +30,7 @@ const POW10: [f64; 23] = [
 /// at least one digit; the whole cell must be consumed.
 ///
 /// Hand-written because it runs for nearly every byte of a file; the result is correctly
-/// rounded for up to 18 significant digits (one exact integer divided by an exact power of
-/// ten).
+/// rounded (one exact integer divided by an exact power of ten). At most 19 bytes.
 pub(crate) fn number(cell: &[u8]) -> Option<f64> {
     let n = cell.len();
     let mut i = 0;
@@ -47,29 +45,25 @@ pub(crate) fn number(cell: &[u8]) -> Option<f64> {
             i += 1;
         }
     }
+    // A cell holds at most 18 digits, so the mantissa cannot overflow (longer input is no
+    // cell of this dialect).
+    if n > 19 {
+        return None;
+    }
     let mut mantissa: u64 = 0;
-    let mut significant = 0;
     let mut digits = 0;
     let mut exp: i32 = 0;
     while i < n && cell[i].is_ascii_digit() {
-        if significant < 18 {
-            mantissa = mantissa * 10 + u64::from(cell[i] - b'0');
-            significant += 1;
-        } else {
-            exp += 1;
-        }
+        mantissa = mantissa * 10 + u64::from(cell[i] - b'0');
         digits += 1;
         i += 1;
     }
     if i < n && cell[i] == b'.' {
         i += 1;
         while i < n && cell[i].is_ascii_digit() {
-            if significant < 18 {
-                mantissa = mantissa * 10 + u64::from(cell[i] - b'0');
-                significant += 1;
-                exp -= 1;
-            }
+            mantissa = mantissa * 10 + u64::from(cell[i] - b'0');
             digits += 1;
+            exp -= 1;
             i += 1;
         }
     }
@@ -168,9 +162,28 @@ pub(crate) fn status_record(input: &[u8]) -> PResult<'_, (u8, u16)> {
     Ok((rest, (s as u8, digit(a) << 8 | digit(b) << 4 | digit(c))))
 }
 
-/// A numeric cell of `width` bytes.
+/// `cell := number` over exactly `width` bytes.
+///
+/// Written out rather than as `context("a number", map_opt(take(width), number))`: it runs
+/// for every number of a file, and the combinators do not inline across the crate boundary
+/// (the text dialects' 200 MB/s budget is about 30 ns per number). The unit tests hold it to
+/// the combinator form.
+#[inline]
 fn cell(width: usize) -> impl Fn(&[u8]) -> PResult<'_, f64> {
-    move |input| context("a number", map_opt(take(width), number)).parse(input)
+    move |input: &[u8]| match input.split_at_checked(width) {
+        Some((c, rest)) => {
+            number(c)
+                .map(|v| (rest, v))
+                .ok_or(nom::Err::Error(crate::error::RecordError {
+                    rest: input,
+                    expected: "a number",
+                }))
+        }
+        None => Err(nom::Err::Error(crate::error::RecordError {
+            rest: input,
+            expected: "a number",
+        })),
+    }
 }
 
 /// A station's record layout: its output list without the final CR LF.
@@ -449,6 +462,7 @@ fn fit(toks: &[Token], plan: &[Item]) -> Option<Layout> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nom::combinator::map_opt;
 
     #[test]
     fn numbers_parse_in_every_shape() {
@@ -461,6 +475,25 @@ mod tests {
         assert_eq!(number(b"   "), None);
         assert_eq!(number(b" 1.0x"), None);
         assert_eq!(number(b"1.0E"), None);
+    }
+
+    #[test]
+    fn the_cell_rule_is_the_combinator_form() {
+        let reference = |w: usize, i: &'static [u8]| {
+            context("a number", map_opt(take(w), number))
+                .parse(i)
+                .map_err(|_: nom::Err<crate::error::RecordError<'_>>| ())
+        };
+        for (w, i) in [
+            (7usize, &b"  10.25rest"[..]),
+            (7, b"  10.2"),
+            (7, b"  ab.25"),
+            (13, b" 1.02500E+01 x"),
+            (13, b" 1.02500E+01"),
+        ] {
+            assert_eq!(cell(w)(i).map_err(|_| ()), reference(w, i), "{i:?}");
+        }
+        assert_eq!(number(b"12345678901234567890"), None);
     }
 
     #[test]
