@@ -1,5 +1,5 @@
 //! Prints the accuracy table, paper method against the default, per catalogue fixture:
-//! `cargo run --release -p kokkaku-engine --example accuracy [-- --positions-only] [-- --full]`.
+//! `cargo run --release -p kokkaku-engine --example accuracy [-- --positions-only] [-- --full | --reseed N]`.
 #![allow(clippy::print_stdout)]
 
 #[path = "../tests/common/mod.rs"]
@@ -12,7 +12,15 @@ fn main() {
     println!("| fixture | sensors | paper | robust |");
     println!("|---|---|---|---|");
     let (mut tp, mut tr, mut tn) = (0, 0, 0);
-    let cases = if std::env::args().any(|a| a == "--full") {
+    let args: Vec<String> = std::env::args().collect();
+    let reseed = args
+        .iter()
+        .position(|a| a == "--reseed")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse::<u64>().ok());
+    let cases = if let Some(offset) = reseed {
+        common::reseeded_cases(offset)
+    } else if args.iter().any(|a| a == "--full") {
         common::full_cases()
     } else {
         common::cases()

@@ -8,7 +8,9 @@ use kokkaku_engine::{LabelOptions, label};
 
 fn main() {
     let want = std::env::args().nth(1).unwrap_or_default();
-    let cases = if std::env::var_os("FULL").is_some() {
+    let cases = if let Some(k) = std::env::var("RESEED").ok().and_then(|v| v.parse().ok()) {
+        common::reseeded_cases(k)
+    } else if std::env::var_os("FULL").is_some() {
         common::full_cases()
     } else {
         common::cases()

@@ -75,6 +75,7 @@ fn hinge(s: &Samples, fits: &FitTable, plan: &Plan, chain: &Chain) -> Hinge {
     let len = |k: usize| (s.r(k, hub) * hub_pt + s.p(k, hub)).distance(s.p(k, end));
     let mut omegas: Vec<(DVec3, f64)> = Vec::new();
     let mut scatter = DMat3::ZERO;
+    let (mut lmin, mut lmax) = (f64::INFINITY, 0.0f64);
     for k in 0..s.len().saturating_sub(1) {
         if !(ok(k) && ok(k + 1)) {
             continue;
@@ -85,6 +86,9 @@ fn hinge(s: &Samples, fits: &FitTable, plan: &Plan, chain: &Chain) -> Hinge {
         let dl = len(k + 1) - len(k);
         scatter += DMat3::from_cols(w * w.x, w * w.y, w * w.z);
         omegas.push((w, dl));
+        let l = len(k);
+        lmin = lmin.min(l);
+        lmax = lmax.max(l);
     }
     if omegas.len() < 4 {
         return Hinge {
@@ -106,6 +110,19 @@ fn hinge(s: &Samples, fits: &FitTable, plan: &Plan, chain: &Chain) -> Hinge {
         axis = -axis;
     }
     let corr = sxy.abs() / (sxx * syy).sqrt().max(1e-300);
+    // A hinge that hardly turns (idle standing) proves nothing, however well its few
+    // degrees correlate: weigh by how far it turns over the take, one radian for full weight.
+    let travel: f64 = omegas.iter().map(|(w, _)| w.dot(axis).abs()).sum();
+    let travel = (travel / HINGE_TRAVEL).min(1.0);
+    // Near full extension the limb's length hardly changes and its change says nothing
+    // about the sense of flexion (straight is its maximum either way): the limb must
+    // shorten noticeably somewhere in the take.
+    let shortening = if lmax > 0.0 {
+        (lmax - lmin) / lmax
+    } else {
+        0.0
+    };
+    let travel = travel * (shortening / HINGE_SHORTENING).min(1.0);
     // How much of the relative rotation is about one axis (a hinge: all of it).
     let planar = if vals[0] > 0.0 {
         (vals[0] - vals[1]) / vals[0]
@@ -132,9 +149,15 @@ fn hinge(s: &Samples, fits: &FitTable, plan: &Plan, chain: &Chain) -> Hinge {
     let left = if chain.limb == Limb::Leg { flex } else { -flex };
     Hinge {
         left_in_hips: left,
-        weight: corr * steady * planar.sqrt(),
+        weight: corr * steady * planar.sqrt() * travel,
     }
 }
+
+/// Total turn of a hinge over the sampled frames (radians) for it to count fully.
+const HINGE_TRAVEL: f64 = 1.0;
+
+/// Relative shortening of a limb over the take for its hinge to count fully.
+const HINGE_SHORTENING: f64 = 0.05;
 
 /// Below this hinge strength the feet decide left and right.
 const WEAK_HINGES: f64 = 0.4;

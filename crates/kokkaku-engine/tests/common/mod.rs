@@ -48,6 +48,22 @@ pub fn cases() -> Vec<Case> {
     cases_of(catalogue())
 }
 
+/// [`cases`] with every synthetic spec's seed moved by `offset` (other styles, mountings,
+/// shuffles and artefacts: a check that nothing is tuned to the committed seeds).
+pub fn reseeded_cases(offset: u64) -> Vec<Case> {
+    let specs = catalogue()
+        .into_iter()
+        .filter_map(|mut f| match &mut f.kind {
+            FixtureKind::Synthetic(s) => {
+                s.seed += offset;
+                Some(f)
+            }
+            FixtureKind::Cmu(_) => None,
+        })
+        .collect();
+    cases_of(specs)
+}
+
 /// [`cases`] of the long takes (`full_catalogue`).
 pub fn full_cases() -> Vec<Case> {
     cases_of(kokkaku_synth::full_catalogue())

@@ -28,6 +28,12 @@ pub(crate) fn chains(st: &mut PaperState, hub: usize, ends: &[usize], limb: Limb
                 .push(format!("paper: no path from sensor {hub} to sensor {end}"));
             continue;
         };
+        if path.len() < 2 {
+            st.warnings.push(format!(
+                "paper: sensor {end} is the hub itself; its limb is undecided"
+            ));
+            continue;
+        }
         let inner = &path[1..path.len() - 1];
         match *inner {
             [a, b] => {
