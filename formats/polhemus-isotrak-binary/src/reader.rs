@@ -204,12 +204,13 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         let bad = fault(record.status);
         flagged += usize::from(bad);
         let p = record.position.map(|c| f64::from(c) * per_count);
-        let [w, x, y, z] = record.quaternion.map(|c| f64::from(c) / 32767.0);
+        // Components are counts / 32767; normalising makes the scale moot, so the counts are
+        // normalised directly (the tracker does not normalise, vrpn's 3SPACE driver says). A
+        // quaternion shorter than half a unit (a zero one) is no orientation at all.
+        let [w, x, y, z] = record.quaternion.map(f64::from);
         let q = DQuat::from_xyzw(x, y, z, w);
         let len = q.length();
-        // The tracker does not normalise (vrpn's 3SPACE driver says so); a zero quaternion is
-        // no orientation at all.
-        let (q, sane) = if len > 0.5 {
+        let (q, sane) = if len > 0.5 * 32767.0 {
             (q * len.recip(), true)
         } else {
             (DQuat::IDENTITY, false)
