@@ -180,6 +180,13 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
             cur = alt;
         }
     }
+    if let Some(alt) = upright_tiebreak(take, &result.plans, &best, &all_frames, forced) {
+        warnings.push(format!(
+            "robust: plans within {:.0} % fit alike; the one whose head is highest and feet lowest in upright frames was taken",
+            100.0 * (TIE - 1.0)
+        ));
+        best = alt;
+    }
     let (used_joint, used_skip) = (used_fits.joint_costs(), used_fits.skip_costs());
     warnings.extend(order_short_chains(
         &mut best,
@@ -398,6 +405,48 @@ fn order_rigid_chains(plan: &mut Plan, joint: &[f64], heights: &[f64]) -> Vec<St
         }
     }
     notes
+}
+
+/// Plans whose cost is within this factor of the best are ties for the fits.
+const TIE: f64 = 1.02;
+
+/// Among plans that fit alike (a spine held rigid makes chest and hips interchangeable to the
+/// fits), the paper's cue decides: in upright frames the head is the highest sensor and the
+/// feet the lowest. Returns the plan to take instead of `best`, if one scores better.
+fn upright_tiebreak(
+    take: &CleanTake<'_>,
+    plans: &[Plan],
+    best: &Plan,
+    frames: &[usize],
+    forced: Option<SignedAxis>,
+) -> Option<Plan> {
+    let n = take.sensors();
+    let ties: Vec<&Plan> = plans.iter().filter(|p| p.cost <= best.cost * TIE).collect();
+    if ties.len() < 2 {
+        return None;
+    }
+    let score = |p: &Plan| {
+        let feet = [
+            *p.chains[2].sensors.last().unwrap_or(&0),
+            *p.chains[3].sensors.last().unwrap_or(&0),
+        ];
+        let up = decide_up(take, p.head, feet, frames, forced);
+        if up.reflect || up.upright.is_empty() {
+            return usize::MAX;
+        }
+        let sign = 1.0;
+        let h: Vec<f64> =
+            crate::stats::mean_heights(take, up.axis.unit() * sign, Some(&up.upright));
+        let above = |s: usize| (0..n).filter(|&o| h[o] > h[s]).count();
+        let below = |s: usize| (0..n).filter(|&o| h[o] < h[s]).count();
+        above(p.head) + below(feet[0]) + below(feet[1])
+    };
+    let base = score(best);
+    let (alt, s) = ties
+        .iter()
+        .map(|p| (*p, score(p)))
+        .min_by(|a, b| a.1.cmp(&b.1).then(a.0.cost.total_cmp(&b.0.cost)))?;
+    (s < base).then(|| alt.clone())
 }
 
 /// A plan's mean fit residual per edge, without the geometry share: joint fits on joint
