@@ -296,12 +296,20 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             "{flagged} record(s) carry an error byte: kept as invalid samples"
         ));
     }
-    for (n, l) in layouts.iter().enumerate() {
-        if let Some((l, _)) = l {
-            notes.push(format!(
-                "station {n}: output list {} (detected)",
-                list_text(&l.items)
-            ));
+    let detected: Vec<(usize, String)> = layouts
+        .iter()
+        .enumerate()
+        .filter_map(|(n, l)| l.as_ref().map(|(l, _)| (n, list_text(&l.items))))
+        .collect();
+    match detected.as_slice() {
+        [] => {}
+        [(_, first), rest @ ..] if rest.iter().all(|(_, l)| l == first) => {
+            notes.push(format!("output list {first} (detected, every station)"));
+        }
+        _ => {
+            for (n, l) in &detected {
+                notes.push(format!("station {n}: output list {l} (detected)"));
+            }
         }
     }
     let mut recording = Recording::new(SourceFrame {

@@ -378,11 +378,22 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         ));
     }
     lists.sort_by_key(|(s, len, _, _)| (*s, *len));
-    for (s, _, l, _) in &lists {
-        front.push(format!(
-            "station {s}: output list {} (detected)",
-            list_text(l)
-        ));
+    match lists.as_slice() {
+        [] => {}
+        [(_, _, first, _), rest @ ..] if rest.iter().all(|(_, _, l, _)| l == first) => {
+            front.push(format!(
+                "output list {} (detected, every station)",
+                list_text(first)
+            ));
+        }
+        _ => {
+            for (s, _, l, _) in &lists {
+                front.push(format!(
+                    "station {s}: output list {} (detected)",
+                    list_text(l)
+                ));
+            }
+        }
     }
     front.extend(notes);
     let preamble = first_preamble.unwrap_or(*b"LY");
