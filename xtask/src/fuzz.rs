@@ -4,6 +4,13 @@
 //! cargo-fuzz needs nightly flags (`-Zsanitizer`); `RUSTC_BOOTSTRAP=1` lets the stable
 //! compiler accept them. Crashes land in `xtask/fuzz/artifacts/<id>/`; the working corpus in
 //! `scratch/fuzz/<id>/` (not committed).
+//!
+//! Besides panics (the address sanitizer is on, and so are overflow checks), libFuzzer is told
+//! to fail on a hang (one input running longer than [`TIMEOUT_SECONDS`]) and on a single
+//! allocation of [`MALLOC_LIMIT_MB`] or more: inputs are capped at [`MAX_LEN`] bytes, so the
+//! contract's heap bound is a few MiB and such an allocation can only follow a header's count.
+//! It prints its final statistics (executions, exec/s, peak RSS); the run ends with the
+//! corpus size.
 
 use std::path::Path;
 use std::process::Command;
@@ -11,6 +18,17 @@ use std::process::Command;
 use anyhow::{Context as _, bail};
 
 use crate::codegen::FUZZ_DIR;
+
+/// Longest input tried, in bytes.
+const MAX_LEN: usize = 65_536;
+/// One input running longer than this is a hang.
+const TIMEOUT_SECONDS: u64 = 10;
+/// One allocation this large (MiB) is an out-of-memory: 16 times the contract's bound at
+/// [`MAX_LEN`].
+const MALLOC_LIMIT_MB: usize = 64;
+/// The whole process may not grow beyond this (MiB); the sanitizer's quarantine takes a few
+/// hundred.
+const RSS_LIMIT_MB: usize = 2048;
 
 pub(crate) fn run(root: &Path, id: &str, seconds: u64) -> anyhow::Result<()> {
     let crates = crate::codegen::format_crates(root)?;
@@ -56,8 +74,11 @@ pub(crate) fn run(root: &Path, id: &str, seconds: u64) -> anyhow::Result<()> {
             .args([
                 "--",
                 &format!("-max_total_time={seconds}"),
-                "-max_len=65536",
-                "-rss_limit_mb=2048",
+                &format!("-max_len={MAX_LEN}"),
+                &format!("-timeout={TIMEOUT_SECONDS}"),
+                &format!("-malloc_limit_mb={MALLOC_LIMIT_MB}"),
+                &format!("-rss_limit_mb={RSS_LIMIT_MB}"),
+                "-print_final_stats=1",
             ])
             .env("RUSTC_BOOTSTRAP", "1")
             .current_dir(root)
@@ -69,6 +90,11 @@ pub(crate) fn run(root: &Path, id: &str, seconds: u64) -> anyhow::Result<()> {
                  in {FUZZ_DIR}/artifacts/{id}/"
             );
         }
+        let units = std::fs::read_dir(&corpus)?.filter_map(Result::ok).count();
+        eprintln!(
+            "fuzz {id}: {seconds} s, no finding, corpus {units} inputs in {}",
+            corpus.display()
+        );
     }
     Ok(())
 }
