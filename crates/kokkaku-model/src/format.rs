@@ -65,8 +65,7 @@ impl Default for ReadOptions {
 }
 
 /// Options for a dialect's writer: the frame and units to write in.
-#[derive(Clone, Debug, PartialEq)]
-#[derive(Default)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct WriteOptions {
     /// Length unit to write; `None` for the dialect's own default.
     pub unit: Option<LengthUnit>,
@@ -76,7 +75,6 @@ pub struct WriteOptions {
     /// Dialect-specific settings, as for reading.
     pub params: BTreeMap<String, String>,
 }
-
 
 /// A reader for one historical dialect.
 pub trait FormatReader: Send + Sync + 'static {
