@@ -434,9 +434,7 @@ fn upright_tiebreak(
         if up.reflect || up.upright.is_empty() {
             return usize::MAX;
         }
-        let sign = 1.0;
-        let h: Vec<f64> =
-            crate::stats::mean_heights(take, up.axis.unit() * sign, Some(&up.upright));
+        let h: Vec<f64> = crate::stats::mean_heights(take, up.axis.unit(), Some(&up.upright));
         let above = |s: usize| (0..n).filter(|&o| h[o] > h[s]).count();
         let below = |s: usize| (0..n).filter(|&o| h[o] < h[s]).count();
         above(p.head) + below(feet[0]) + below(feet[1])

@@ -316,16 +316,10 @@ pub(crate) fn decide(
             jb += mean_in_hub(s, hub, end(cb));
         }
         let (ja, jb) = (ja * pos_sign, jb * pos_sign);
-        let joints = same;
         let diff = ja - jb;
         let d = diff.dot(axis);
         let cos = d.abs() / diff.length().max(1e-300);
         let (left, right) = if d > 0.0 { (a, b) } else { (b, a) };
-        if std::env::var_os("KOKKAKU_DEBUG_SIDES").is_some() {
-            notes.push(format!(
-                "pair {a}-{b}: ja {ja:.3} jb {jb:.3} axis {axis:.3} joints {joints}"
-            ));
-        }
         out.push(SideDecision {
             left,
             right,
