@@ -9,10 +9,13 @@
 //! (the hand comes forward); of the two senses of a hinge's axis, flexion is the one whose
 //! rotation shortens the limb. The flexion axis is fixed in the proximal sensor's frame, so
 //! it can be carried into the hips' frame in every frame and averaged (a vote over frames).
-//! The four limbs' estimates are combined; then the chain whose hub-side joint centre lies
-//! further along the left axis (in the hub's frame, where joint centres are fixed) is left.
-//! Across a missing segment the same holds (shoulder and elbow flex the same way; for a leg
-//! only the knee shortens it, which the correlation picks up).
+//! The four limbs' estimates are combined, each weighted by how clearly its sense showed, how
+//! far it turned and how much its limb shortened; then the chain whose sensors lie further
+//! along the left axis in the hub's frame (mean over frames; thighs with thighs, feet with
+//! feet; never hands, which clap and cross) is left. Across a missing segment the same holds
+//! (shoulder and elbow flex the same way; for a leg only the knee shortens it, which the
+//! correlation picks up). Where the hinges hardly bend (idle standing), the feet's forward
+//! reach gives forward frame by frame instead, and left = up × forward decides by vote.
 
 use glam::{DMat3, DQuat, DVec3};
 use kokkaku_model::Limb;
