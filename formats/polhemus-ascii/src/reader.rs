@@ -3,7 +3,6 @@
 
 use std::borrow::Cow;
 
-use glam::DVec3;
 use kokkaku_model::{
     AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
     ReadOptions, Recording, SourceFrame, WriteError, WriteOptions,
@@ -277,7 +276,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         notes.push(format!("units {} from the status record", u.short_name()));
         (u, true)
     } else {
-        let (u, why) = plausible_unit(tracks.valid_positions());
+        let (u, why) = plausible_unit(tracks.reach());
         notes.push(why);
         (u, false)
     };
@@ -424,12 +423,9 @@ fn describe(rest: &[u8]) -> String {
 }
 
 /// Inches unless the positions only make sense in centimetres: a tracker's sensors stay
-/// within about 3 m (118 in) of the source, so values beyond that are centimetres.
-pub(crate) fn plausible_unit(positions: impl Iterator<Item = DVec3>) -> (LengthUnit, String) {
-    let reach = positions
-        .map(|p| p.abs().max_element())
-        .filter(|v| v.is_finite())
-        .fold(0.0f64, f64::max);
+/// within about 3 m (118 in) of the source, so values beyond that are centimetres. `reach` is
+/// the largest coordinate magnitude of a valid sample.
+pub(crate) fn plausible_unit(reach: f64) -> (LengthUnit, String) {
     if reach > 118.0 && reach <= 600.0 {
         (
             LengthUnit::Centimetres,

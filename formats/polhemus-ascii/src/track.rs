@@ -44,6 +44,8 @@ pub(crate) struct Tracks {
     /// How many records the input can hold at most, for reserving once the stations of the
     /// first frame are known (bounded by the input, never by a header).
     records_hint: usize,
+    /// The largest coordinate magnitude of any valid sample, for unit plausibility.
+    reach: f64,
 }
 
 /// Why a sample could not be added.
@@ -66,6 +68,7 @@ impl Tracks {
             max_sensors: max_sensors.min(255),
             max_frames,
             records_hint: 0,
+            reach: 0.0,
         }
     }
 
@@ -120,7 +123,14 @@ impl Tracks {
         pad(&mut track.sensor, frame);
         track.last_frame = frame;
         let sensor = &mut track.sensor;
-        sensor.positions.push(s.position);
+        if s.valid {
+            let r = s.position.abs().max_element();
+            if r > self.reach && r.is_finite() {
+                self.reach = r;
+            }
+        }
+        // Axes are turned now, the unit applied in `finish` once it is known.
+        sensor.positions.push(native_to_canonical_axes(s.position));
         if let Some(o) = sensor.orientations.as_mut() {
             o.push(s.orientation.unwrap_or(DQuat::IDENTITY));
         }
@@ -136,16 +146,9 @@ impl Tracks {
         if self.started { self.frame + 1 } else { 0 }
     }
 
-    /// Every valid raw position, for unit plausibility.
-    pub(crate) fn valid_positions(&self) -> impl Iterator<Item = DVec3> + '_ {
-        self.list.iter().flat_map(|t| {
-            t.sensor
-                .positions
-                .iter()
-                .zip(&t.sensor.valid)
-                .filter(|(_, v)| **v)
-                .map(|(p, _)| *p)
-        })
+    /// The largest coordinate magnitude of any valid sample so far, in file units.
+    pub(crate) fn reach(&self) -> f64 {
+        self.reach
     }
 
     /// The sensors sorted by station, padded to the same length, converted from the native
@@ -160,8 +163,10 @@ impl Tracks {
                 let mut s = t.sensor;
                 pad(&mut s, frames);
                 let m = unit.metres();
-                for p in &mut s.positions {
-                    *p = position_to_canonical(*p, m);
+                if unit != LengthUnit::Metres {
+                    for p in &mut s.positions {
+                        *p *= m;
+                    }
                 }
                 s
             })
@@ -201,9 +206,18 @@ fn pad(sensor: &mut Sensor, frames: usize) {
 /// A native (x forward, y right, z down) position in units of `metres_per_unit` as a
 /// canonical one: `TRACKER_Z_DOWN.position_to_canonical` written out, since it runs once per
 /// sample (the test below holds them equal).
+#[cfg_attr(
+    not(test),
+    allow(dead_code, reason = "the reader applies its two halves apart")
+)]
 fn position_to_canonical(p: DVec3, metres_per_unit: f64) -> DVec3 {
+    native_to_canonical_axes(p) * metres_per_unit
+}
+
+/// The axis turn of [`position_to_canonical`], without the unit.
+fn native_to_canonical_axes(p: DVec3) -> DVec3 {
     // images: x → +z, y → −x, z → −y
-    DVec3::new(-p.y, -p.z, p.x) * metres_per_unit
+    DVec3::new(-p.y, -p.z, p.x)
 }
 
 /// A native (x forward, y right, z down) orientation as a canonical one.

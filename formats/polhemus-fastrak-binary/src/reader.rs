@@ -1,7 +1,6 @@
 //! [`PolhemusFastrakBinaryReader`]: FASTRAK IEEE binary records to a [`Recording`] in the
 //! canonical frame, resynchronising on the record header after damage.
 
-use glam::DVec3;
 use kokkaku_model::{
     AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
     ReadOptions, Recording, SourceFrame, WriteError, WriteOptions,
@@ -266,7 +265,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             u,
             format!("units {} from the reader option", u.short_name()),
         ),
-        None => plausible_unit(tracks.valid_positions()),
+        None => plausible_unit(tracks.reach()),
     };
     let mut front = vec![why];
     if detected {
@@ -323,12 +322,9 @@ pub(crate) fn units_option(value: &str) -> Option<LengthUnit> {
 }
 
 /// Inches unless the positions only make sense in centimetres: a tracker's sensors stay
-/// within about 3 m (118 in) of the source, so values beyond that are centimetres.
-pub(crate) fn plausible_unit(positions: impl Iterator<Item = DVec3>) -> (LengthUnit, String) {
-    let reach = positions
-        .map(|p| p.abs().max_element())
-        .filter(|v| v.is_finite())
-        .fold(0.0f64, f64::max);
+/// within about 3 m (118 in) of the source, so values beyond that are centimetres. `reach` is
+/// the largest coordinate magnitude of a valid sample.
+pub(crate) fn plausible_unit(reach: f64) -> (LengthUnit, String) {
     if reach > 118.0 && reach <= 600.0 {
         (
             LengthUnit::Centimetres,

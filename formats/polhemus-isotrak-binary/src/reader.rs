@@ -113,6 +113,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         }
     };
     let (unit, per_count) = device.scale();
+    let per_metre = per_count * unit.metres();
     let mut tracks = Tracks::new(opts.max_sensors, opts.max_frames).with_hint(input.len() / WIRE);
     let mut notes = Vec::new();
     let mut first_damage: Option<ReadError> = None;
@@ -203,7 +204,9 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         records += 1;
         let bad = fault(record.status);
         flagged += usize::from(bad);
-        let p = record.position.map(|c| f64::from(c) * per_count);
+        // Straight to metres: the unit is fixed by the device, so no pass over the positions
+        // is left for `finish`.
+        let p = record.position.map(|c| f64::from(c) * per_metre);
         // Components are counts / 32767; normalising makes the scale moot, so the counts are
         // normalised directly (the tracker does not normalise, vrpn's 3SPACE driver says). A
         // quaternion shorter than half a unit (a zero one) is no orientation at all.
@@ -282,7 +285,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
                 })?,
         );
     }
-    recording.sensors = tracks.finish(unit);
+    recording.sensors = tracks.finish(LengthUnit::Metres);
     recording.reader_notes = front;
     Ok(recording)
 }
