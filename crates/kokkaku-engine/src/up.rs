@@ -70,9 +70,11 @@ pub fn decide_up(
             reflect,
         };
     }
+    let floors = floor_spreads(take, frames);
     let mut ranked: Vec<(usize, f64, SignedAxis)> = SignedAxis::ALL
         .into_iter()
-        .map(|a| (votes(a), floor_spread(take, frames, a), a))
+        .zip(floors)
+        .map(|(a, f)| (votes(a), f, a))
         .collect();
     // Most votes first; the prior +y wins exact ties, then the steadier floor.
     ranked.sort_by(|x, y| {
@@ -127,25 +129,41 @@ pub fn decide_up(
     }
 }
 
-/// Spread (interquartile range, relative to the body scale) of the lowest valid sensor's
-/// height along `a` over the frames: small for the true up (the floor).
-fn floor_spread(take: &CleanTake<'_>, frames: &[usize], a: SignedAxis) -> f64 {
-    let u = a.unit();
+/// Spread (10th to 90th percentile, relative to the body scale) of the lowest valid sensor's
+/// height along each of [`SignedAxis::ALL`] over the frames: small for the true up (the
+/// floor). One pass: the lowest along −x is minus the highest along +x.
+fn floor_spreads(take: &CleanTake<'_>, frames: &[usize]) -> [f64; 6] {
     let n = take.sensors();
-    let mut lows: Vec<f64> = frames
-        .iter()
-        .filter(|&&t| (0..n).filter(|&i| take.valid(i, t)).count() * 10 >= n * 8)
-        .filter_map(|&t| {
-            (0..take.sensors())
-                .filter(|&i| take.valid(i, t))
-                .map(|i| take.position(i, t).dot(u))
-                .min_by(f64::total_cmp)
-        })
-        .collect();
-    if lows.len() < 4 {
-        return f64::INFINITY;
+    let mut lows: [Vec<f64>; 6] = Default::default();
+    for &t in frames {
+        let (mut lo, mut hi, mut count) = (
+            DVec3::splat(f64::INFINITY),
+            DVec3::splat(f64::NEG_INFINITY),
+            0,
+        );
+        for i in 0..n {
+            if take.valid(i, t) {
+                let p = take.position(i, t);
+                lo = lo.min(p);
+                hi = hi.max(p);
+                count += 1;
+            }
+        }
+        if count * 10 < n * 8 {
+            continue;
+        }
+        for k in 0..3 {
+            lows[2 * k].push(lo[k]);
+            lows[2 * k + 1].push(-hi[k]);
+        }
     }
-    lows.sort_by(f64::total_cmp);
-    let q = |f: f64| lows[((lows.len() - 1) as f64 * f) as usize];
-    (q(0.9) - q(0.1)) / take.scale()
+    let mut out = [f64::INFINITY; 6];
+    for (o, l) in out.iter_mut().zip(lows.iter_mut()) {
+        if l.len() >= 4 {
+            l.sort_by(f64::total_cmp);
+            let q = |f: f64| l[((l.len() - 1) as f64 * f) as usize];
+            *o = (q(0.9) - q(0.1)) / take.scale();
+        }
+    }
+    out
 }
