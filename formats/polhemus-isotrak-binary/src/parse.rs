@@ -55,14 +55,14 @@ pub(crate) fn wire_record(input: &[u8]) -> PResult<'_, &[u8]> {
 /// group's last byte (the sync bit of byte 0 is dropped, it is not data).
 pub(crate) fn unpack(wire: &[u8]) -> [u8; LOGICAL] {
     let mut out = [0u8; LOGICAL];
-    if wire.len() < WIRE {
-        return out;
-    }
-    // Straight-line per group (7 + 1, 7 + 1, 3 + 1): this runs once per record.
-    for (group, (data, len)) in [(0usize, 7usize), (8, 7), (16, 3)].into_iter().enumerate() {
-        let hi = wire[data + len];
-        for j in 0..len {
-            out[group * 7 + j] = (wire[data + j] & 0x7f) | (((hi >> j) & 1) << 7);
+    let mut k = 0;
+    for group in wire.chunks(8) {
+        let (data, hi) = group.split_at(group.len() - 1);
+        for (j, d) in data.iter().enumerate() {
+            if k < LOGICAL {
+                out[k] = (d & 0x7f) | (((hi[0] >> j) & 1) << 7);
+                k += 1;
+            }
         }
     }
     out
