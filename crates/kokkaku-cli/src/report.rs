@@ -20,6 +20,20 @@ pub(crate) fn round(v: f64, decimals: i32) -> f64 {
     if r == 0.0 { 0.0 } else { r }
 }
 
+/// The warning of a take that is upside down along its declared up.
+///
+/// Point-reflecting the positions (a take recorded in the transmitter's other hemisphere: the
+/// device reports −p, orientations untouched) and rotating everything half a turn (a
+/// transmitter mounted upside down, or axes turned by other software) both fit every joint;
+/// they differ by a mirror, so no data can tell them apart. The engine takes the first.
+pub(crate) const UPSIDE_DOWN: &str = "the body is upside down along the file's declared up: \
+taken as recorded in the transmitter's other hemisphere and point-reflected; the data cannot \
+tell this from a transmitter mounted upside down (or axes rotated by other software), which \
+would swap left and right — if so, rerun with `--up -y`";
+
+/// The most confidence a left/right label gets when the take's mirror reading is as good.
+pub(crate) const SIDE_GUESS_CONFIDENCE: f64 = 0.5;
+
 /// One sensor's line of the report.
 #[derive(Serialize)]
 pub(crate) struct SensorLine {
@@ -91,14 +105,27 @@ impl LabelReport {
             .map(|n| format!("reader: {n}"))
             .collect();
         warnings.extend(l.warnings.iter().cloned());
+        if outcome.reflected {
+            warnings.push(UPSIDE_DOWN.to_owned());
+        }
         let sensors: Vec<SensorLine> = l
             .sensors
             .iter()
-            .map(|s| SensorLine {
-                index: s.index,
-                name: s.name.clone(),
-                part: s.part,
-                confidence: round(s.confidence, 3),
+            .map(|s| {
+                // An upside-down take has two readings, mirror images of each other; the
+                // side of a limb part is then a guess, and its confidence says so.
+                let sided = s.part.is_some_and(|p| p.side().is_some());
+                let confidence = if outcome.reflected && sided {
+                    s.confidence.min(SIDE_GUESS_CONFIDENCE)
+                } else {
+                    s.confidence
+                };
+                SensorLine {
+                    index: s.index,
+                    name: s.name.clone(),
+                    part: s.part,
+                    confidence: round(confidence, 3),
+                }
             })
             .collect();
         LabelReport {

@@ -19,6 +19,30 @@ fn every_scene_is_labelled_exactly_right() {
         let y: serde_yaml::Value = serde_yaml::from_str(&stdout(&o)).unwrap();
         let sensors = y["sensors"].as_sequence().unwrap();
         assert_eq!(sensors.len(), truth.parts.len(), "{scene}");
+        // An upside-down take reads two ways, mirror images of each other (hemisphere
+        // reflection or an upside-down transmitter); no data decide. The engine must say so,
+        // and its labels must be the truth or exactly its mirror, with the sides flagged.
+        if y["reflected"].as_bool() == Some(true) {
+            let warned = y["warnings"]
+                .as_sequence()
+                .unwrap()
+                .iter()
+                .any(|w| w.as_str().is_some_and(|w| w.contains("upside down")));
+            let parts: Vec<&str> = sensors
+                .iter()
+                .map(|s| s["part"].as_str().unwrap_or("(none)"))
+                .collect();
+            let mirror: Vec<&str> = truth.parts.iter().map(|p| p.mirrored().name()).collect();
+            let exact: Vec<&str> = truth.parts.iter().map(|p| p.name()).collect();
+            let flagged = sensors
+                .iter()
+                .zip(&truth.parts)
+                .all(|(s, p)| p.side().is_none() || s["confidence"].as_f64().unwrap() <= 0.5);
+            if !(warned && flagged && (parts == mirror || parts == exact)) {
+                misses.push(format!("{scene}: upside-down take not labelled as the truth or its flagged mirror: {parts:?}"));
+            }
+            continue;
+        }
         for (s, want) in sensors.iter().zip(&truth.parts) {
             let got = s["part"].as_str().unwrap_or("(none)");
             if got != want.name() {
