@@ -433,52 +433,67 @@ fn align_hemispheres(take: &mut CleanTake<'_>) {
 /// Masks lone spikes: a valid sample far from both valid neighbours that agree with each
 /// other. Returns the number masked.
 fn mask_spikes(take: &mut CleanTake<'_>, i: usize) -> usize {
-    let len = take.len;
-    let idx: Vec<usize> = (0..len).filter(|&t| take.valid(i, t)).collect();
-    if idx.len() < 5 {
+    let (len, start) = (take.len, take.start);
+    let sensor = &take.rec.sensors[i];
+    let raw = &sensor.positions[start..start + len];
+    let valid = &take.valid[i * len..(i + 1) * len];
+    let neg = &take.negate[i * len..(i + 1) * len];
+    // Flip-repaired positions; the mirror and a whole-take reflection do not change distances.
+    let at = |t: usize| if neg[t] { -raw[t] } else { raw[t] };
+    // The typical step, from every eighth pair of consecutive valid samples.
+    let mut steps = Vec::with_capacity(len / 8 + 1);
+    let mut prev: Option<usize> = None;
+    let mut count = 0usize;
+    for t in (0..len).filter(|&t| valid[t]) {
+        if let Some(u) = prev
+            && count % 8 == 0
+        {
+            steps.push(at(t).distance_squared(at(u)));
+        }
+        prev = Some(t);
+        count += 1;
+    }
+    if count < 5 {
         return 0;
     }
-    let pts: Vec<DVec3> = idx.iter().map(|&t| take.position(i, t)).collect();
-    // The typical step from a strided sample of steps (squared distances, no roots).
-    let mut steps: Vec<f64> = pts
-        .windows(2)
-        .step_by(4)
-        .map(|w| w[1].distance_squared(w[0]))
-        .collect();
     let med = median(&mut steps).sqrt();
     let tau = (0.1 * take.scale).max(8.0 * med);
     let tau2 = tau * tau;
+    let ori = sensor.orientations.as_ref().map(|o| &o[start..start + len]);
+    // |q₁·q₂| = cos(angle / 2): an angle over 0.6 rad is a dot under cos 0.3. Only then is
+    // the angle itself worth an acos.
+    let cos_min = 0.3f64.cos();
+    let ang = |x: DQuat, y: DQuat| 2.0 * x.dot(y).abs().min(1.0).acos();
     let mut masked = Vec::new();
-    for (k, w) in pts.windows(3).enumerate() {
-        let (d1, d2) = (w[0].distance_squared(w[1]), w[1].distance_squared(w[2]));
+    // A sliding window of the last three valid samples: frame, position, orientation.
+    let mut win: [(usize, DVec3, DQuat); 3] = [(0, DVec3::ZERO, DQuat::IDENTITY); 3];
+    let mut filled = 0usize;
+    for t in 0..len {
+        if !valid[t] {
+            continue;
+        }
+        win = [
+            win[1],
+            win[2],
+            (t, at(t), ori.map_or(DQuat::IDENTITY, |o| o[t])),
+        ];
+        filled += 1;
+        if filled < 3 {
+            continue;
+        }
+        let [(_, pa, qa), (b, pb, qb), (_, pc, qc)] = win;
+        let (d1, d2) = (pa.distance_squared(pb), pb.distance_squared(pc));
         let m2 = d1.min(d2);
         // Far from both neighbours (m > τ) that agree with each other (d₀ < m / 2).
-        if m2 > tau2 && w[0].distance_squared(w[2]) < 0.25 * m2 {
-            masked.push(idx[k + 1]);
+        let mut spike = m2 > tau2 && pa.distance_squared(pc) < 0.25 * m2;
+        if !spike && ori.is_some() && qa.dot(qb).abs().max(qb.dot(qc).abs()) < cos_min {
+            let m = ang(qa, qb).min(ang(qb, qc));
+            spike = m > 0.6 && ang(qa, qc) < 0.5 * m;
+        }
+        if spike {
+            masked.push(b);
         }
     }
-    if let Some(ori) = take.rec.sensors[i].orientations.as_ref() {
-        // Orientation spikes: an angle jump out and back.
-        let q = |t: usize| ori[take.start + t];
-        // |q₁·q₂| = cos(angle / 2): an angle over 0.6 rad is a dot under cos 0.3. Only then
-        // is the angle itself worth an acos.
-        let cos_min = 0.3f64.cos();
-        for w in idx.windows(3) {
-            let (a, b, c) = (q(w[0]), q(w[1]), q(w[2]));
-            let (c1, c2) = (a.dot(b).abs(), b.dot(c).abs());
-            if c1.max(c2) >= cos_min {
-                continue;
-            }
-            let ang = |x: DQuat, y: DQuat| 2.0 * x.dot(y).abs().min(1.0).acos();
-            let (d1, d2, d0) = (ang(a, b), ang(b, c), ang(a, c));
-            let m = d1.min(d2);
-            if m > 0.6 && d0 < 0.5 * m {
-                masked.push(w[1]);
-            }
-        }
-    }
-    masked.sort_unstable();
-    masked.dedup();
     for &t in &masked {
         take.valid[i * len + t] = false;
     }
