@@ -446,7 +446,7 @@ fn mask_spikes(take: &mut CleanTake<'_>, i: usize) -> usize {
     let mut count = 0usize;
     for t in (0..len).filter(|&t| valid[t]) {
         if let Some(u) = prev
-            && count % 8 == 0
+            && count.is_multiple_of(8)
         {
             steps.push(at(t).distance_squared(at(u)));
         }
