@@ -15,11 +15,9 @@
 //! options and the choices made where the sources are unconfirmed.
 
 mod error;
-mod items;
 mod parse;
 mod reader;
 mod sniff;
-mod track;
 mod writer;
 
 pub use reader::PolhemusAsciiReader;

@@ -7,13 +7,13 @@
 
 use glam::{DMat3, DQuat, DVec3};
 use kokkaku_model::{EulerOrder, quat_from_euler_deg};
+use kokkaku_readkit::polhemus::{Item, ListItem, lists_for_count};
 use nom::Parser;
 use nom::bytes::complete::take;
 use nom::character::complete::{anychar, char as chr, satisfy};
 use nom::error::context;
 
 use crate::error::PResult;
-use crate::items::{Item, ListItem, lists_for_count};
 
 /// Width of an original-precision number.
 pub(crate) const ORIGINAL: usize = 7;
@@ -517,7 +517,7 @@ mod tests {
     #[test]
     fn touching_numbers_are_cut_by_width() {
         let layout = detect_layout(b"  10.25  -5.00   2.50  45.00-170.25  90.00").unwrap();
-        assert_eq!(crate::items::list_text(&layout.items), "2,4");
+        assert_eq!(kokkaku_readkit::polhemus::list_text(&layout.items), "2,4");
         let (_, v) = layout
             .body(b"  10.25  -5.00   2.50  45.00-170.25  90.00")
             .unwrap();
@@ -527,18 +527,18 @@ mod tests {
     #[test]
     fn layouts_are_detected_from_shapes() {
         let l = detect_layout(b"  10.25  -5.00   2.50 1.0000 0.0000 0.0000 0.0000").unwrap();
-        assert_eq!(crate::items::list_text(&l.items), "2,11");
+        assert_eq!(kokkaku_readkit::polhemus::list_text(&l.items), "2,11");
         let l = detect_layout(b"  10.25  -5.00   2.50   45.00 -10.00  90.00").unwrap();
-        assert_eq!(crate::items::list_text(&l.items), "2,0,4");
+        assert_eq!(kokkaku_readkit::polhemus::list_text(&l.items), "2,0,4");
         let l = detect_layout(b" 1.02500E+01 -5.00000E+00  2.50000E+00 ").unwrap();
-        assert_eq!(crate::items::list_text(&l.items), "52");
+        assert_eq!(kokkaku_readkit::polhemus::list_text(&l.items), "52");
         assert!(detect_layout(b"  10.25  -5.00").is_none());
         assert!(detect_layout(b"  1.0000 0.0000 0.0000").is_none());
     }
 
     #[test]
     fn bodies_fail_where_the_fault_is() {
-        let l = Layout::from_list(&crate::items::parse_list("2").unwrap()).unwrap();
+        let l = Layout::from_list(&kokkaku_readkit::polhemus::parse_list("2").unwrap()).unwrap();
         let e = l.body(b"   1.00  abcde   3.00").unwrap_err();
         let nom::Err::Error(e) = e else { panic!() };
         assert_eq!(e.rest.len(), 14);

@@ -7,12 +7,12 @@ use kokkaku_model::{
     AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
     ReadOptions, Recording, SourceFrame, WriteError, WriteOptions,
 };
+use kokkaku_readkit::polhemus::{list_text, parse_list, plausible_unit};
+use kokkaku_readkit::stations::{Sample, TrackLimit, Tracks, orientation_to_canonical};
 use nom::Finish;
 
 use crate::error::{ID, RecordError};
-use crate::items::{list_text, parse_list};
 use crate::parse::{Layout, detect_layout, record_header, station_number, status_record};
-use crate::track::{Sample, TrackLimit, Tracks, orientation_to_canonical};
 
 /// The Polhemus FASTRAK / ISOTRAK / 3SPACE ASCII reader and writer.
 pub struct PolhemusAsciiReader;
@@ -276,7 +276,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         notes.push(format!("units {} from the status record", u.short_name()));
         (u, true)
     } else {
-        let (u, why) = plausible_unit(tracks.reach());
+        let (u, why) = plausible_unit(tracks.reach(), "the FASTRAK default");
         notes.push(why);
         (u, false)
     };
@@ -345,7 +345,7 @@ fn layout_slack(layout: &Layout) -> usize {
         .items
         .iter()
         .rev()
-        .take_while(|i| matches!(i.item, crate::items::Item::Space))
+        .take_while(|i| matches!(i.item, kokkaku_readkit::polhemus::Item::Space))
         .count();
     let blank = layout.items[..layout.items.len() - spaces]
         .last()
@@ -360,10 +360,7 @@ fn memchr_newline(b: &[u8]) -> Option<usize> {
 
 /// The reader limit that was hit.
 fn limit_error(origin: &str, limit: TrackLimit, opts: &ReadOptions) -> ReadError {
-    let message = match limit {
-        TrackLimit::Sensors => format!("more than {} stations", opts.max_sensors),
-        TrackLimit::Frames => format!("more than {} frames", opts.max_frames),
-    };
+    let message = limit.message(opts);
     ReadError::file(ReadErrorKind::Limit, ID, origin, message)
 }
 
@@ -420,25 +417,4 @@ fn describe(rest: &[u8]) -> String {
     }
     let s: String = String::from_utf8_lossy(&rest[..rest.len().min(12)]).into_owned();
     format!("`{}`", s.trim_end())
-}
-
-/// Inches unless the positions only make sense in centimetres: a tracker's sensors stay
-/// within about 3 m (118 in) of the source, so values beyond that are centimetres. `reach` is
-/// the largest coordinate magnitude of a valid sample.
-pub(crate) fn plausible_unit(reach: f64) -> (LengthUnit, String) {
-    if reach > 118.0 && reach <= 600.0 {
-        (
-            LengthUnit::Centimetres,
-            format!(
-                "no units said: positions reach {reach:.1}, beyond 3 m in inches, so centimetres were assumed (`--reader-opt units=in` to override)"
-            ),
-        )
-    } else {
-        (
-            LengthUnit::Inches,
-            format!(
-                "no units said: inches assumed (the FASTRAK default; positions reach {reach:.1}); `--reader-opt units=cm` to override"
-            ),
-        )
-    }
 }

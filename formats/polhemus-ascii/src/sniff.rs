@@ -2,8 +2,8 @@
 //! `0`, a station, an error byte, then fixed-width numbers of a known output list.
 
 use kokkaku_model::Confidence;
+use kokkaku_readkit::polhemus::lists_for_count;
 
-use crate::items::lists_for_count;
 use crate::parse::{Token, scan, station_number, trim_end};
 
 /// How sure we are that `head` starts an ASCII Polhemus log.

@@ -3,11 +3,11 @@
 
 use glam::{DMat3, DQuat, DVec3};
 use kokkaku_model::{AxisConvention, EulerOrder, LengthUnit, Recording, WriteError, WriteOptions};
+use kokkaku_readkit::polhemus::{Item, ListItem, parse_list};
+use kokkaku_readkit::stations::orientation_from_canonical;
 
 use crate::error::ID;
-use crate::items::{Item, ListItem, parse_list};
 use crate::parse::{EXTENDED, ORIGINAL, station_char};
-use crate::track::orientation_from_canonical;
 
 fn unsupported(what: impl Into<String>) -> WriteError {
     WriteError::Unsupported {

@@ -14,11 +14,9 @@
 //! unconfirmed.
 
 mod error;
-mod items;
 mod parse;
 mod reader;
 mod sniff;
-mod track;
 mod writer;
 
 pub use reader::PolhemusFastrakBinaryReader;

@@ -6,6 +6,7 @@
 
 use glam::{DMat3, DQuat, DVec3};
 use kokkaku_model::{EulerOrder, quat_from_euler_deg};
+use kokkaku_readkit::polhemus::{Item, ListItem, lists_for_count};
 use nom::Parser;
 use nom::bytes::complete::take;
 use nom::combinator::verify;
@@ -13,7 +14,6 @@ use nom::error::context;
 use nom::number::complete::{le_f32, u8 as byte};
 
 use crate::error::PResult;
-use crate::items::{Item, ListItem, lists_for_count};
 
 /// Longest record the detector considers (32 items of at most 16 bytes, with room).
 pub(crate) const MAX_PERIOD: usize = 3 + 120;
@@ -409,7 +409,7 @@ mod tests {
         let (body, (station, error)) = header(&SPEC).unwrap();
         assert_eq!((station, error), (1, b' '));
         let layout = detect_layout(&[body]).unwrap();
-        assert_eq!(crate::items::list_text(&layout.items), "2,4,1");
+        assert_eq!(kokkaku_readkit::polhemus::list_text(&layout.items), "2,4,1");
         let (rest, v) = layout.body(body).unwrap();
         assert!(rest.is_empty());
         assert_eq!(v.position, DVec3::new(10.0, -5.0, 2.5));
@@ -421,7 +421,8 @@ mod tests {
     fn the_plan_decodes_as_the_grammar_does() {
         let mut x = 0x9e37_79b9_7f4a_7c15u64;
         for list in ["2,4,1", "2,11", "2,0,4,1", "2,5,6,7,1", "52,61,16", "2"] {
-            let layout = Layout::from_list(&crate::items::parse_list(list).unwrap()).unwrap();
+            let layout =
+                Layout::from_list(&kokkaku_readkit::polhemus::parse_list(list).unwrap()).unwrap();
             let plan = Plan::new(&layout);
             for _ in 0..200 {
                 let mut body: Vec<u8> = (0..layout.width())
@@ -476,6 +477,9 @@ mod tests {
         rec.extend_from_slice(&SPEC[15..]);
         assert_eq!(period_candidates(&rec), vec![30]);
         let layout = detect_layout(&[&rec[3..]]).unwrap();
-        assert_eq!(crate::items::list_text(&layout.items), "2,0,4,1");
+        assert_eq!(
+            kokkaku_readkit::polhemus::list_text(&layout.items),
+            "2,0,4,1"
+        );
     }
 }

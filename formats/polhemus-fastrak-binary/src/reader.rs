@@ -5,15 +5,15 @@ use kokkaku_model::{
     AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
     ReadOptions, Recording, SourceFrame, WriteError, WriteOptions,
 };
+use kokkaku_readkit::polhemus::{list_text, parse_list, plausible_unit};
+use kokkaku_readkit::stations::{Sample, Tracks, orientation_to_canonical};
 use nom::Finish;
 
 use crate::error::ID;
-use crate::items::{list_text, parse_list};
 use crate::parse::{
     Layout, Plan, detect_layout, header, leading_bodies, period_candidates, quick_header,
     starts_record,
 };
-use crate::track::{Sample, TrackLimit, Tracks, orientation_to_canonical};
 
 /// The Polhemus FASTRAK IEEE binary reader and writer.
 pub struct PolhemusFastrakBinaryReader;
@@ -236,10 +236,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             valid: error == b' ' && values.sane,
         };
         if let Err(limit) = tracks.push(&sample) {
-            let message = match limit {
-                TrackLimit::Sensors => format!("more than {} stations", opts.max_sensors),
-                TrackLimit::Frames => format!("more than {} frames", opts.max_frames),
-            };
+            let message = limit.message(opts);
             return Err(ReadError::binary(
                 ReadErrorKind::Limit,
                 ID,
@@ -265,7 +262,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             u,
             format!("units {} from the reader option", u.short_name()),
         ),
-        None => plausible_unit(tracks.reach()),
+        None => plausible_unit(tracks.reach(), "the FASTRAK default"),
     };
     let mut front = vec![why];
     if detected {
@@ -318,26 +315,5 @@ pub(crate) fn units_option(value: &str) -> Option<LengthUnit> {
             Some(LengthUnit::Centimetres)
         }
         _ => None,
-    }
-}
-
-/// Inches unless the positions only make sense in centimetres: a tracker's sensors stay
-/// within about 3 m (118 in) of the source, so values beyond that are centimetres. `reach` is
-/// the largest coordinate magnitude of a valid sample.
-pub(crate) fn plausible_unit(reach: f64) -> (LengthUnit, String) {
-    if reach > 118.0 && reach <= 600.0 {
-        (
-            LengthUnit::Centimetres,
-            format!(
-                "no units said: positions reach {reach:.1}, beyond 3 m in inches, so centimetres were assumed (`--reader-opt units=in` to override)"
-            ),
-        )
-    } else {
-        (
-            LengthUnit::Inches,
-            format!(
-                "no units said: inches assumed (the FASTRAK default; positions reach {reach:.1}); `--reader-opt units=cm` to override"
-            ),
-        )
     }
 }

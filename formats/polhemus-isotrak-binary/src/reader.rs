@@ -6,11 +6,11 @@ use kokkaku_model::{
     AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
     ReadOptions, Recording, SourceFrame, WriteError, WriteOptions,
 };
+use kokkaku_readkit::stations::{Sample, Tracks, orientation_to_canonical};
 use nom::Finish;
 
 use crate::error::ID;
 use crate::parse::{WIRE, decode, logical_record, unpack, wire_record};
-use crate::track::{Sample, TrackLimit, Tracks, orientation_to_canonical};
 
 /// The Polhemus ISOTRAK / 3SPACE 16-bit binary reader and writer.
 pub struct PolhemusIsotrakBinaryReader;
@@ -226,10 +226,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             valid: !bad && sane,
         };
         if let Err(limit) = tracks.push(&sample) {
-            let message = match limit {
-                TrackLimit::Sensors => format!("more than {} stations", opts.max_sensors),
-                TrackLimit::Frames => format!("more than {} frames", opts.max_frames),
-            };
+            let message = limit.message(opts);
             return Err(ReadError::binary(
                 ReadErrorKind::Limit,
                 ID,

@@ -3,11 +3,11 @@
 
 use glam::{DQuat, DVec3};
 use kokkaku_model::{AxisConvention, LengthUnit, Recording, WriteError, WriteOptions};
+use kokkaku_readkit::stations::orientation_from_canonical;
 
 use crate::error::ID;
 use crate::parse::{LOGICAL, pack, station_char};
 use crate::reader::Device;
-use crate::track::orientation_from_canonical;
 
 fn unsupported(what: impl Into<String>) -> WriteError {
     WriteError::Unsupported {

@@ -20,7 +20,6 @@ mod error;
 mod parse;
 mod reader;
 mod sniff;
-mod track;
 mod writer;
 
 pub use reader::PolhemusLibertyReader;

@@ -5,13 +5,14 @@ use kokkaku_model::{
     AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
     ReadOptions, Recording, SourceFrame, WriteError, WriteOptions,
 };
+use kokkaku_readkit::polhemus::plausible_unit;
+use kokkaku_readkit::stations::{Sample, Tracks, orientation_to_canonical};
 use nom::Finish;
 
 use crate::error::ID;
 use crate::parse::{
     Header, Item, Plan, detect_list, header, list_text, list_width, parse_list, quick_header,
 };
-use crate::track::{Sample, TrackLimit, Tracks, orientation_to_canonical};
 
 /// The Polhemus LIBERTY / PATRIOT binary reader and writer.
 pub struct PolhemusLibertyReader;
@@ -327,10 +328,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             valid: ok_error && p.sane,
         };
         if let Err(limit) = tracks.push(&sample) {
-            let message = match limit {
-                TrackLimit::Sensors => format!("more than {} stations", opts.max_sensors),
-                TrackLimit::Frames => format!("more than {} frames", opts.max_frames),
-            };
+            let message = limit.message(opts);
             return Err(ReadError::binary(
                 ReadErrorKind::Limit,
                 ID,
@@ -357,7 +355,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             u,
             format!("units {} from the reader option", u.short_name()),
         ),
-        None => plausible_unit(tracks.reach()),
+        None => plausible_unit(tracks.reach(), "the Polhemus default"),
     };
     let mut front = vec![why];
     if size == SizeMeaning::Record {
@@ -448,27 +446,6 @@ pub(crate) fn units_option(value: &str) -> Option<LengthUnit> {
             Some(LengthUnit::Centimetres)
         }
         _ => None,
-    }
-}
-
-/// Inches unless the positions only make sense in centimetres: a tracker's sensors stay
-/// within about 3 m (118 in) of the source, so values beyond that are centimetres. `reach` is
-/// the largest coordinate magnitude of a valid sample.
-pub(crate) fn plausible_unit(reach: f64) -> (LengthUnit, String) {
-    if reach > 118.0 && reach <= 600.0 {
-        (
-            LengthUnit::Centimetres,
-            format!(
-                "no units said: positions reach {reach:.1}, beyond 3 m in inches, so centimetres were assumed (`--reader-opt units=in` to override)"
-            ),
-        )
-    } else {
-        (
-            LengthUnit::Inches,
-            format!(
-                "no units said: inches assumed (the Polhemus default; positions reach {reach:.1}); `--reader-opt units=cm` to override"
-            ),
-        )
     }
 }
 

@@ -3,10 +3,10 @@
 
 use glam::{DQuat, DVec3};
 use kokkaku_model::{AxisConvention, EulerOrder, LengthUnit, Recording, WriteError, WriteOptions};
+use kokkaku_readkit::stations::orientation_from_canonical;
 
 use crate::error::ID;
 use crate::parse::{Item, MAX_STATION, PREAMBLES, list_width, parse_list};
-use crate::track::orientation_from_canonical;
 
 fn unsupported(what: impl Into<String>) -> WriteError {
     WriteError::Unsupported {
