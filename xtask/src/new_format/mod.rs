@@ -134,7 +134,16 @@ pub(crate) fn check_scaffold(root: &Path) -> anyhow::Result<()> {
             &[envs[0], ("INSTA_UPDATE", "no")],
         )?;
         let out = std::process::Command::new(&cargo)
-            .args(["run", "--quiet", "-p", "kokkaku-cli", "--", "formats"])
+            .args([
+                "run",
+                "--quiet",
+                "--profile",
+                "test",
+                "-p",
+                "kokkaku-cli",
+                "--",
+                "formats",
+            ])
             .env("CARGO_TARGET_DIR", &target)
             .current_dir(&copy)
             .output()?;
