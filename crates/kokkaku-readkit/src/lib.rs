@@ -5,7 +5,15 @@
 //!
 //! - [`stations`]: frame assembly for interleaved multi-station streams (records arrive station
 //!   after station, a repeated station starts a frame), with the tracker z-down axis turns;
-//! - [`polhemus`]: the FASTRAK output-list item table (`O station,item,item,…`).
+//! - [`polhemus`]: the FASTRAK output-list item table (`O station,item,item,…`) and the
+//!   inches-or-centimetres guess;
+//! - [`contract`]: the contract every reader keeps on any input, checked by the fuzz targets
+//!   and the property tests;
+//! - `testing` (feature `testing`, dev-dependencies only): the fixture-snapshot and robustness
+//!   test kit.
 
+pub mod contract;
 pub mod polhemus;
 pub mod stations;
+#[cfg(feature = "testing")]
+pub mod testing;

@@ -1,0 +1,234 @@
+//! The test kit of the reader crates (feature `testing`, for dev-dependencies only): fixture
+//! snapshots, the robustness properties and random takes, so that every crate's
+//! `tests/fixtures.rs` and `tests/robustness.rs` is just the calls.
+//!
+//! A fixture lives at `fixtures/<id>/{ok,err}/<name>`; its reader options come from its name
+//! ([`fixture_options`]). The `insta::glob!` call stays in each test file (its path is relative
+//! to the file), and so do the `assert_*snapshot!` calls (the snapshot records the file that
+//! asserts it); this kit gives what they assert and the [`snapshot_settings`] they run under.
+//!
+//! ```ignore
+//! insta::glob!("../../../fixtures/bva", "ok/*", |path| {
+//!     let rec = read_ok_fixture(&BvaReader, path, &fixture_options(path));
+//!     snapshot_settings(path).bind(|| insta::assert_yaml_snapshot!(rec.summary()));
+//! });
+//! ```
+
+#![allow(
+    clippy::missing_panics_doc,
+    reason = "the kit's functions are assertions: a panic is how a test fails"
+)]
+
+use std::path::Path;
+
+use glam::{DQuat, DVec3};
+use kokkaku_model::{FormatReader, ReadError, ReadOptions, Recording, Sensor, SourceFrame};
+use proptest::prelude::*;
+use proptest::sample::Index;
+
+use crate::contract::{HeapBound, check_contract};
+
+/// A fixture's file name.
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .unwrap_or_default()
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// The origin a fixture is read under, as diagnostics show it: `fixtures/<id>/<name>`, where
+/// `<id>` is the folder above `ok/` or `err/`.
+///
+/// ```
+/// use kokkaku_readkit::testing::fixture_origin;
+///
+/// let p = std::path::Path::new("/w/fixtures/bva/err/0001_x.bva");
+/// assert_eq!(fixture_origin(p), "fixtures/bva/0001_x.bva");
+/// ```
+pub fn fixture_origin(path: &Path) -> String {
+    let id = path
+        .parent()
+        .and_then(Path::parent)
+        .and_then(Path::file_name)
+        .unwrap_or_default()
+        .to_string_lossy();
+    format!("fixtures/{id}/{}", file_name(path))
+}
+
+/// The reader options a fixture's name asks for: strict when the name contains `strict`
+/// (`0004_damaged_record_strict.txt`, `0004_damaged_record.strict.fob`), and a parameter for
+/// each dot-separated `key=value` word between the stem and the ending
+/// (`0005_angles.mode=angles.fob`).
+///
+/// ```
+/// use kokkaku_readkit::testing::fixture_options;
+///
+/// let o = fixture_options(std::path::Path::new("err/0002_cut.mode=angles.strict.fob"));
+/// assert!(o.strict);
+/// assert_eq!(o.params["mode"], "angles");
+/// assert!(!fixture_options(std::path::Path::new("ok/0001_plain.txt")).strict);
+/// ```
+pub fn fixture_options(path: &Path) -> ReadOptions {
+    let name = file_name(path);
+    let mut opts = ReadOptions {
+        strict: name.contains("strict"),
+        ..ReadOptions::default()
+    };
+    let parts: Vec<&str> = name.split('.').collect();
+    for word in &parts[1..parts.len().saturating_sub(1)] {
+        if let Some((k, v)) = word.split_once('=') {
+            opts.params.insert(k.to_owned(), v.to_owned());
+        }
+    }
+    opts
+}
+
+/// The settings a fixture's snapshot is asserted under: no module prefix, no expression, the
+/// fixture's file name as the suffix (`fixtures__ok_fixtures_read@<name>.snap`). Call it
+/// inside the `insta::glob!` closure, whose settings it extends.
+pub fn snapshot_settings(path: &Path) -> insta::Settings {
+    let mut settings = insta::Settings::clone_current();
+    settings.set_prepend_module_to_snapshot(false);
+    settings.set_omit_expression(true);
+    settings.set_snapshot_suffix(file_name(path));
+    settings
+}
+
+/// Reads an `ok/` fixture with `opts` under its [`fixture_origin`]; panics with the
+/// diagnostic when it fails and when the recording breaks the model's invariants.
+pub fn read_ok_fixture(reader: &dyn FormatReader, path: &Path, opts: &ReadOptions) -> Recording {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let rec = reader
+        .read(&bytes, &fixture_origin(path), opts)
+        .unwrap_or_else(|e| panic!("{e}"));
+    if let Err(e) = rec.check_invariants() {
+        panic!("{}: {e}", path.display());
+    }
+    rec
+}
+
+/// Reads an `err/` fixture with `opts` under its [`fixture_origin`], which must fail, and
+/// gives the text its snapshot pins ([`render_error`]).
+pub fn render_err_fixture(reader: &dyn FormatReader, path: &Path, opts: &ReadOptions) -> String {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let err = reader
+        .read(&bytes, &fixture_origin(path), opts)
+        .expect_err("an err/ fixture must fail");
+    render_error(&err)
+}
+
+/// A read error as the snapshots pin it: its message, a blank line, then the diagnostic as
+/// miette renders it (unicode, no colour, 100 columns).
+pub fn render_error(err: &ReadError) -> String {
+    let mut rendered = String::new();
+    miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
+        .with_width(100)
+        .render_report(&mut rendered, err)
+        .unwrap_or_else(|e| panic!("rendering failed: {e}"));
+    format!("{err}\n\n{rendered}")
+}
+
+/// Reads `bytes` with `opts` and panics unless the reader keeps the contract
+/// ([`check_contract`]) within `bound`: a clean error, or a recording within the invariants
+/// whose heap use is bounded by the input.
+pub fn check_read(reader: &dyn FormatReader, bytes: &[u8], opts: &ReadOptions, bound: HeapBound) {
+    if let Err(violation) = check_contract(reader, bytes, opts, bound) {
+        panic!("{violation}");
+    }
+}
+
+/// Random inputs of up to 2 KiB.
+pub fn random_bytes() -> impl Strategy<Value = Vec<u8>> {
+    proptest::collection::vec(any::<u8>(), 0..2048)
+}
+
+/// Damage to a real file: 1 to 15 bytes overwritten, then the end cut off (keeping at least
+/// half).
+#[derive(Clone, Debug)]
+pub struct Mutation {
+    /// Where to write which byte.
+    pub edits: Vec<(Index, u8)>,
+    /// Where to cut.
+    pub cut: Index,
+}
+
+impl Mutation {
+    /// The damaged copy of `real`.
+    pub fn apply(&self, real: &[u8]) -> Vec<u8> {
+        let mut bytes = real.to_vec();
+        for (at, b) in &self.edits {
+            let i = at.index(bytes.len());
+            bytes[i] = *b;
+        }
+        let keep = self.cut.index(bytes.len() + 1);
+        bytes.truncate(keep.max(bytes.len() / 2));
+        bytes
+    }
+}
+
+/// Random [`Mutation`]s.
+pub fn mutation() -> impl Strategy<Value = Mutation> {
+    (
+        proptest::collection::vec((any::<Index>(), any::<u8>()), 1..16),
+        any::<Index>(),
+    )
+        .prop_map(|(edits, cut)| Mutation { edits, cut })
+}
+
+/// The xorshift generator of the random takes: deterministic from a seed.
+#[derive(Clone, Debug)]
+pub struct Xorshift(u64);
+
+impl Xorshift {
+    /// A generator from `seed` (any value, zero included).
+    pub fn new(seed: u64) -> Self {
+        Xorshift(seed | 1)
+    }
+
+    /// The next number in [-1, 1), in steps of 10⁻⁴.
+    ///
+    /// ```
+    /// use kokkaku_readkit::testing::Xorshift;
+    ///
+    /// let mut r = Xorshift::new(7);
+    /// assert!((0..100).map(|_| r.next_signed()).all(|x| (-1.0..1.0).contains(&x)));
+    /// ```
+    pub fn next_signed(&mut self) -> f64 {
+        let x = &mut self.0;
+        *x ^= *x << 13;
+        *x ^= *x >> 7;
+        *x ^= *x << 17;
+        (*x % 20_000) as f64 / 10_000.0 - 1.0
+    }
+}
+
+/// A random oriented take of `sensors` × `frames` in the canonical frame: sensor `s` named
+/// `name(s)`, each sample's position drawn by `position`, then a random rotation of up to
+/// 3 rad about a random axis.
+pub fn random_take(
+    sensors: usize,
+    frames: usize,
+    seed: u64,
+    name: impl Fn(usize) -> String,
+    position: impl Fn(&mut Xorshift) -> DVec3,
+) -> Recording {
+    let mut rec = Recording::new(SourceFrame::canonical());
+    let mut rng = Xorshift::new(seed);
+    for s in 0..sensors {
+        let mut sensor = Sensor::new(name(s), frames, true);
+        let mut orientations = vec![DQuat::IDENTITY; frames];
+        for (f, q) in orientations.iter_mut().enumerate() {
+            sensor.positions[f] = position(&mut rng);
+            let axis = DVec3::new(
+                rng.next_signed(),
+                rng.next_signed(),
+                rng.next_signed() + 0.01,
+            )
+            .normalize();
+            *q = DQuat::from_axis_angle(axis, rng.next_signed() * 3.0);
+        }
+        sensor.orientations = Some(orientations);
+        rec.sensors.push(sensor);
+    }
+    rec
+}
