@@ -155,6 +155,8 @@ pub(crate) fn check_scaffold(root: &Path) -> anyhow::Result<()> {
             .args([
                 "run",
                 "--quiet",
+                "--profile",
+                "test",
                 "-p",
                 "kokkaku-cli",
                 "--",
