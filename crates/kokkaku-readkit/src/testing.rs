@@ -203,14 +203,24 @@ impl Xorshift {
 }
 
 /// A random oriented take of `sensors` × `frames` in the canonical frame: sensor `s` named
-/// `name(s)`, each sample's position drawn by `position`, then a random rotation of up to
+/// `name(s)`, each sample at a random point of the box `offset ± scale`, then turned by up to
 /// 3 rad about a random axis.
+///
+/// ```
+/// use glam::DVec3;
+/// use kokkaku_readkit::testing::random_take;
+///
+/// let rec = random_take(2, 5, 42, |s| format!("S{s}"), DVec3::ONE, DVec3::Y);
+/// assert_eq!((rec.sensors.len(), rec.frame_count()), (2, 5));
+/// assert!(rec.sensors[1].positions.iter().all(|p| p.y >= 0.0));
+/// ```
 pub fn random_take(
     sensors: usize,
     frames: usize,
     seed: u64,
     name: impl Fn(usize) -> String,
-    position: impl Fn(&mut Xorshift) -> DVec3,
+    scale: DVec3,
+    offset: DVec3,
 ) -> Recording {
     let mut rec = Recording::new(SourceFrame::canonical());
     let mut rng = Xorshift::new(seed);
@@ -218,7 +228,8 @@ pub fn random_take(
         let mut sensor = Sensor::new(name(s), frames, true);
         let mut orientations = vec![DQuat::IDENTITY; frames];
         for (f, q) in orientations.iter_mut().enumerate() {
-            sensor.positions[f] = position(&mut rng);
+            let unit = DVec3::new(rng.next_signed(), rng.next_signed(), rng.next_signed());
+            sensor.positions[f] = unit * scale + offset;
             let axis = DVec3::new(
                 rng.next_signed(),
                 rng.next_signed(),
