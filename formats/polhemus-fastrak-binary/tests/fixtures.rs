@@ -4,20 +4,9 @@
 
 use kokkaku_format_polhemus_fastrak_binary::PolhemusFastrakBinaryReader;
 use kokkaku_model::{FormatReader, ReadOptions, WriteOptions};
-
-fn origin(path: &std::path::Path) -> String {
-    format!(
-        "fixtures/polhemus-fastrak-binary/{}",
-        path.file_name().unwrap_or_default().to_string_lossy()
-    )
-}
-
-fn options(path: &std::path::Path) -> ReadOptions {
-    ReadOptions {
-        strict: path.to_string_lossy().contains("strict"),
-        ..ReadOptions::default()
-    }
-}
+use kokkaku_readkit::testing::{
+    fixture_options, read_ok_fixture, render_err_fixture, snapshot_settings,
+};
 
 #[test]
 fn ok_fixtures_read() {
@@ -25,15 +14,8 @@ fn ok_fixtures_read() {
         "../../../fixtures/polhemus-fastrak-binary",
         "ok/*",
         |path| {
-            let bytes = std::fs::read(path).unwrap();
-            let rec = PolhemusFastrakBinaryReader
-                .read(&bytes, &origin(path), &options(path))
-                .unwrap_or_else(|e| panic!("{e}"));
-            rec.check_invariants().unwrap();
-            let suffix = path.file_name().unwrap().to_string_lossy().into_owned();
-            insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true, snapshot_suffix => suffix }, {
-                insta::assert_yaml_snapshot!(rec.summary());
-            });
+            let rec = read_ok_fixture(&PolhemusFastrakBinaryReader, path, &fixture_options(path));
+            snapshot_settings(path).bind(|| insta::assert_yaml_snapshot!(rec.summary()));
         }
     );
 }
@@ -90,19 +72,9 @@ fn err_fixtures_fail_with_a_located_diagnostic() {
         "../../../fixtures/polhemus-fastrak-binary",
         "err/*",
         |path| {
-            let bytes = std::fs::read(path).unwrap();
-            let err = PolhemusFastrakBinaryReader
-                .read(&bytes, &origin(path), &options(path))
-                .expect_err("an err/ fixture must fail");
-            let mut rendered = String::new();
-            miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
-                .with_width(100)
-                .render_report(&mut rendered, &err)
-                .unwrap();
-            let suffix = path.file_name().unwrap().to_string_lossy().into_owned();
-            insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true, snapshot_suffix => suffix }, {
-                insta::assert_snapshot!(format!("{err}\n\n{rendered}"));
-            });
+            let text =
+                render_err_fixture(&PolhemusFastrakBinaryReader, path, &fixture_options(path));
+            snapshot_settings(path).bind(|| insta::assert_snapshot!(text));
         }
     );
 }
