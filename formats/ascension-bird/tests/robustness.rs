@@ -1,9 +1,11 @@
 //! No input panics the Bird protocol reader, and memory stays bounded by the input size: random
 //! bytes, mutated fixtures, and random takes that must round-trip through the writer.
 
-use glam::{DQuat, DVec3};
+use glam::DVec3;
 use kokkaku_format_ascension_bird::AscensionBirdReader;
-use kokkaku_model::{FormatReader, ReadOptions, Recording, Sensor, SourceFrame, WriteOptions};
+use kokkaku_model::{FormatReader, ReadOptions, Recording, WriteOptions};
+use kokkaku_readkit::contract::HeapBound;
+use kokkaku_readkit::testing::{check_read, mutation, random_bytes, random_take};
 use proptest::prelude::*;
 
 const FIXTURES: &[&[u8]] = &[
@@ -20,46 +22,25 @@ fn check(bytes: &[u8], strict: bool) {
         strict,
         ..ReadOptions::default()
     };
-    match AscensionBirdReader.read(bytes, "fuzz", &opts) {
-        Ok(rec) => {
-            assert!(
-                rec.check_invariants().is_ok(),
-                "{:?}",
-                rec.check_invariants()
-            );
-            assert!(
-                rec.heap_bytes() <= 64 * bytes.len() + 65_536,
-                "{} bytes from {}",
-                rec.heap_bytes(),
-                bytes.len()
-            );
-        }
-        Err(e) => assert!(!e.to_string().is_empty()),
-    }
+    let bound = HeapBound {
+        per_input_byte: 64,
+        slack: 65_536,
+    };
+    check_read(&AscensionBirdReader, bytes, &opts, bound);
 }
 
 /// A take of `sensors` × `frames` with positions within a metre or so of the transmitter and
 /// random orientations; names `1`, `2`, … as the dialect numbers them.
 fn take(sensors: usize, frames: usize, seed: u64) -> Recording {
-    let mut rec = Recording::new(SourceFrame::canonical());
+    let mut rec = random_take(
+        sensors,
+        frames,
+        seed,
+        |s| (s + 1).to_string(),
+        DVec3::new(1.0, 0.9, 0.9),
+        DVec3::new(0.0, 0.0, 0.1),
+    );
     rec.frame_rate = Some(100.0);
-    let mut x = seed | 1;
-    let mut next = move || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        (x % 20_000) as f64 / 10_000.0 - 1.0
-    };
-    for s in 0..sensors {
-        let mut sensor = Sensor::new((s + 1).to_string(), frames, true);
-        for f in 0..frames {
-            sensor.positions[f] = DVec3::new(next(), next() * 0.9, next() * 0.9 + 0.1);
-            let axis = DVec3::new(next(), next(), next() + 0.01).normalize();
-            sensor.orientations.as_mut().expect("oriented")[f] =
-                DQuat::from_axis_angle(axis, next() * 3.0);
-        }
-        rec.sensors.push(sensor);
-    }
     rec
 }
 
@@ -67,25 +48,13 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
     #[test]
-    fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..2048), strict in any::<bool>()) {
+    fn random_bytes_never_panic(bytes in random_bytes(), strict in any::<bool>()) {
         check(&bytes, strict);
     }
 
     #[test]
-    fn mutated_fixtures_never_panic(
-        which in any::<prop::sample::Index>(),
-        edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..16),
-        cut in any::<prop::sample::Index>(),
-        strict in any::<bool>(),
-    ) {
-        let mut bytes = FIXTURES[which.index(FIXTURES.len())].to_vec();
-        for (at, b) in &edits {
-            let i = at.index(bytes.len());
-            bytes[i] = *b;
-        }
-        let keep = cut.index(bytes.len() + 1);
-        bytes.truncate(keep.max(bytes.len() / 2));
-        check(&bytes, strict);
+    fn mutated_fixtures_never_panic(which in any::<prop::sample::Index>(), damage in mutation(), strict in any::<bool>()) {
+        check(&damage.apply(FIXTURES[which.index(FIXTURES.len())]), strict);
     }
 
     #[test]

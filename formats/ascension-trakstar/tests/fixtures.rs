@@ -6,45 +6,16 @@
 
 use kokkaku_format_ascension_trakstar::AscensionTrakstarReader;
 use kokkaku_model::{FormatReader, ReadOptions, WriteOptions};
-
-fn origin(path: &std::path::Path) -> String {
-    format!(
-        "fixtures/ascension-trakstar/{}",
-        path.file_name().unwrap_or_default().to_string_lossy()
-    )
-}
-
-/// The options a fixture's name asks for.
-fn options(path: &std::path::Path) -> ReadOptions {
-    let name = path
-        .file_name()
-        .unwrap_or_default()
-        .to_string_lossy()
-        .into_owned();
-    let parts: Vec<&str> = name.split('.').collect();
-    let mut opts = ReadOptions::default();
-    for word in &parts[1..parts.len().saturating_sub(1)] {
-        if *word == "strict" {
-            opts.strict = true;
-        } else if let Some((k, v)) = word.split_once('=') {
-            opts.params.insert(k.to_owned(), v.to_owned());
-        }
-    }
-    opts
-}
+use kokkaku_readkit::testing::{
+    fixture_options, read_ok_fixture, render_err_fixture, snapshot_settings,
+};
 
 #[test]
 fn ok_fixtures_read() {
     insta::glob!("../../../fixtures/ascension-trakstar", "ok/*", |path| {
-        let bytes = std::fs::read(path).unwrap();
-        let rec = AscensionTrakstarReader
-            .read(&bytes, &origin(path), &options(path))
-            .unwrap_or_else(|e| panic!("{e}"));
-        rec.check_invariants().unwrap();
-        let suffix = path.file_name().unwrap().to_string_lossy().into_owned();
-        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true, snapshot_suffix => suffix }, {
-            insta::assert_yaml_snapshot!((rec.summary(), &rec.metadata));
-        });
+        let rec = read_ok_fixture(&AscensionTrakstarReader, path, &fixture_options(path));
+        snapshot_settings(path)
+            .bind(|| insta::assert_yaml_snapshot!((rec.summary(), &rec.metadata)));
     });
 }
 
@@ -53,7 +24,7 @@ fn ok_fixtures_round_trip_through_the_writer() {
     insta::glob!("../../../fixtures/ascension-trakstar", "ok/*", |path| {
         let bytes = std::fs::read(path).unwrap();
         let rec = AscensionTrakstarReader
-            .read(&bytes, "a", &options(path))
+            .read(&bytes, "a", &fixture_options(path))
             .unwrap();
         let wopts = WriteOptions {
             unit: Some(rec.source.unit),
@@ -92,19 +63,8 @@ fn ok_fixtures_round_trip_through_the_writer() {
 #[test]
 fn err_fixtures_fail_with_a_located_diagnostic() {
     insta::glob!("../../../fixtures/ascension-trakstar", "err/*", |path| {
-        let bytes = std::fs::read(path).unwrap();
-        let err = AscensionTrakstarReader
-            .read(&bytes, &origin(path), &options(path))
-            .expect_err("an err/ fixture must fail");
-        let mut rendered = String::new();
-        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
-            .with_width(100)
-            .render_report(&mut rendered, &err)
-            .unwrap();
-        let suffix = path.file_name().unwrap().to_string_lossy().into_owned();
-        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true, snapshot_suffix => suffix }, {
-            insta::assert_snapshot!(format!("{err}\n\n{rendered}"));
-        });
+        let text = render_err_fixture(&AscensionTrakstarReader, path, &fixture_options(path));
+        snapshot_settings(path).bind(|| insta::assert_snapshot!(text));
     });
 }
 
