@@ -47,7 +47,7 @@ pub(crate) fn run(root: &Path, scaffold: bool) -> anyhow::Result<()> {
     run_in(
         root,
         &cargo,
-        &["test", "--workspace", "--locked"],
+        &["test", "--workspace", "--locked", "--no-fail-fast"],
         &[("INSTA_UPDATE", "no"), ("INSTA_FORCE_PASS", "0")],
     )?;
     run_in(
