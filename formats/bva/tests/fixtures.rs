@@ -3,26 +3,13 @@
 
 use kokkaku_format_bva::BvaReader;
 use kokkaku_model::{FormatReader, ReadOptions, WriteOptions};
-
-fn origin(path: &std::path::Path) -> String {
-    format!(
-        "fixtures/bva/{}",
-        path.file_name().unwrap_or_default().to_string_lossy()
-    )
-}
+use kokkaku_readkit::testing::{read_ok_fixture, render_err_fixture, snapshot_settings};
 
 #[test]
 fn ok_fixtures_read() {
     insta::glob!("../../../fixtures/bva", "ok/*", |path| {
-        let bytes = std::fs::read(path).unwrap();
-        let rec = BvaReader
-            .read(&bytes, &origin(path), &ReadOptions::default())
-            .unwrap_or_else(|e| panic!("{e}"));
-        rec.check_invariants().unwrap();
-        let suffix = path.file_name().unwrap().to_string_lossy().into_owned();
-        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true, snapshot_suffix => suffix }, {
-            insta::assert_yaml_snapshot!(rec.summary());
-        });
+        let rec = read_ok_fixture(&BvaReader, path, &ReadOptions::default());
+        snapshot_settings(path).bind(|| insta::assert_yaml_snapshot!(rec.summary()));
     });
 }
 
@@ -65,19 +52,7 @@ fn ok_fixtures_round_trip_through_the_writer() {
 #[test]
 fn err_fixtures_fail_with_a_located_diagnostic() {
     insta::glob!("../../../fixtures/bva", "err/*", |path| {
-        let bytes = std::fs::read(path).unwrap();
-        let err = BvaReader
-            .read(&bytes, &origin(path), &ReadOptions::default())
-            .expect_err("an err/ fixture must fail");
-        let mut rendered = String::new();
-        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
-            .with_width(100)
-            .render_report(&mut rendered, &err)
-            .unwrap();
-        let text = format!("{err}\n\n{rendered}");
-        let suffix = path.file_name().unwrap().to_string_lossy().into_owned();
-        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true, snapshot_suffix => suffix }, {
-            insta::assert_snapshot!(text);
-        });
+        let text = render_err_fixture(&BvaReader, path, &ReadOptions::default());
+        snapshot_settings(path).bind(|| insta::assert_snapshot!(text));
     });
 }

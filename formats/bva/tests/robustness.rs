@@ -4,6 +4,8 @@
 use glam::{DQuat, DVec3};
 use kokkaku_format_bva::BvaReader;
 use kokkaku_model::{FormatReader, ReadOptions, Recording, Sensor, SourceFrame, WriteOptions};
+use kokkaku_readkit::contract::HeapBound;
+use kokkaku_readkit::testing::{check_read, mutation, random_bytes};
 use proptest::prelude::*;
 
 const REAL: &[u8] = include_bytes!("../../../fixtures/bva/ok/0003_spec_two_segments.bva");
@@ -14,25 +16,18 @@ const REAL_BIG: &[u8] =
 /// every frame needs at least one row of at least 2 bytes per number, so the heap use cannot
 /// exceed a small multiple of the input length.
 fn check(bytes: &[u8]) {
-    match BvaReader.read(bytes, "fuzz", &ReadOptions::default()) {
-        Ok(rec) => {
-            assert!(rec.check_invariants().is_ok());
-            assert!(
-                rec.heap_bytes() <= 64 * bytes.len() + 4096,
-                "{} bytes from {}",
-                rec.heap_bytes(),
-                bytes.len()
-            );
-        }
-        Err(e) => assert!(!e.to_string().is_empty()),
-    }
+    let bound = HeapBound {
+        per_input_byte: 64,
+        slack: 4096,
+    };
+    check_read(&BvaReader, bytes, &ReadOptions::default(), bound);
 }
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(400))]
 
     #[test]
-    fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..2048)) {
+    fn random_bytes_never_panic(bytes in random_bytes()) {
         check(&bytes);
     }
 
@@ -44,19 +39,8 @@ proptest! {
     }
 
     #[test]
-    fn mutated_real_files_never_panic(
-        edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..16),
-        cut in any::<prop::sample::Index>(),
-        big in any::<bool>(),
-    ) {
-        let mut bytes = if big { REAL_BIG[..20_000].to_vec() } else { REAL.to_vec() };
-        for (at, b) in &edits {
-            let i = at.index(bytes.len());
-            bytes[i] = *b;
-        }
-        let keep = cut.index(bytes.len() + 1);
-        bytes.truncate(keep.max(bytes.len() / 2));
-        check(&bytes);
+    fn mutated_real_files_never_panic(damage in mutation(), big in any::<bool>()) {
+        check(&damage.apply(if big { &REAL_BIG[..20_000] } else { REAL }));
     }
 
     #[test]

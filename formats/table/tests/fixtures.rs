@@ -7,19 +7,13 @@ use std::path::Path;
 
 use kokkaku_format_table::TableReader;
 use kokkaku_model::{FormatReader, ReadOptions, WriteOptions};
+use kokkaku_readkit::testing::{
+    fixture_options, read_ok_fixture, render_err_fixture, render_error, snapshot_settings,
+};
 
-fn origin(path: &Path) -> String {
-    format!(
-        "fixtures/table/{}",
-        path.file_name().unwrap_or_default().to_string_lossy()
-    )
-}
-
+/// The options a fixture's name asks for, with its dialect if it has one.
 fn options(path: &Path) -> ReadOptions {
-    let mut opts = ReadOptions {
-        strict: path.to_string_lossy().contains("strict"),
-        ..ReadOptions::default()
-    };
+    let mut opts = fixture_options(path);
     let stem = path
         .file_stem()
         .unwrap_or_default()
@@ -41,27 +35,11 @@ fn options(path: &Path) -> ReadOptions {
     opts
 }
 
-fn render(err: &kokkaku_model::ReadError) -> String {
-    let mut rendered = String::new();
-    miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
-        .with_width(100)
-        .render_report(&mut rendered, err)
-        .expect("rendering into a string cannot fail");
-    format!("{err}\n\n{rendered}")
-}
-
 #[test]
 fn ok_fixtures_read() {
     insta::glob!("../../../fixtures/table", "ok/*", |path| {
-        let bytes = std::fs::read(path).unwrap();
-        let rec = TableReader
-            .read(&bytes, &origin(path), &options(path))
-            .unwrap_or_else(|e| panic!("{}", render(&e)));
-        rec.check_invariants().unwrap();
-        let suffix = path.file_name().unwrap().to_string_lossy().into_owned();
-        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true, snapshot_suffix => suffix }, {
-            insta::assert_yaml_snapshot!(rec.summary());
-        });
+        let rec = read_ok_fixture(&TableReader, path, &options(path));
+        snapshot_settings(path).bind(|| insta::assert_yaml_snapshot!(rec.summary()));
     });
 }
 
@@ -78,7 +56,7 @@ fn ok_fixtures_round_trip_through_the_writer() {
         let written = TableReader.write(&rec, &opts).unwrap();
         let back = TableReader
             .read(&written, "b", &ReadOptions::default())
-            .unwrap_or_else(|e| panic!("{}", render(&e)));
+            .unwrap_or_else(|e| panic!("{}", render_error(&e)));
         assert_eq!(back.sensors.len(), rec.sensors.len());
         assert_eq!(back.frame_count(), rec.frame_count());
         assert_eq!(back.source.unit, rec.source.unit);
@@ -101,14 +79,8 @@ fn ok_fixtures_round_trip_through_the_writer() {
 #[test]
 fn err_fixtures_fail_with_a_located_diagnostic() {
     insta::glob!("../../../fixtures/table", "err/*", |path| {
-        let bytes = std::fs::read(path).unwrap();
-        let err = TableReader
-            .read(&bytes, &origin(path), &options(path))
-            .expect_err("an err/ fixture must fail");
-        let suffix = path.file_name().unwrap().to_string_lossy().into_owned();
-        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true, snapshot_suffix => suffix }, {
-            insta::assert_snapshot!(render(&err));
-        });
+        let text = render_err_fixture(&TableReader, path, &options(path));
+        snapshot_settings(path).bind(|| insta::assert_snapshot!(text));
     });
 }
 
@@ -122,7 +94,7 @@ fn read_with(text: &str, params: &[(&str, &str)]) -> kokkaku_model::Recording {
     };
     TableReader
         .read(text.as_bytes(), "t.csv", &opts)
-        .unwrap_or_else(|e| panic!("{}", render(&e)))
+        .unwrap_or_else(|e| panic!("{}", render_error(&e)))
 }
 
 #[test]

@@ -6,6 +6,8 @@ use kokkaku_format_table::TableReader;
 use kokkaku_model::{
     FormatReader, LengthUnit, ReadOptions, Recording, Sensor, SourceFrame, WriteOptions,
 };
+use kokkaku_readkit::contract::HeapBound;
+use kokkaku_readkit::testing::{check_read, mutation, random_bytes};
 use proptest::prelude::*;
 use std::fmt::Write as _;
 
@@ -18,18 +20,11 @@ const DIALECT: &str =
 
 /// A read either fails cleanly or gives a recording bounded by the input size.
 fn check(bytes: &[u8], opts: &ReadOptions) {
-    match TableReader.read(bytes, "fuzz", opts) {
-        Ok(rec) => {
-            assert!(rec.check_invariants().is_ok());
-            assert!(
-                rec.heap_bytes() <= 128 * bytes.len() + (1 << 18),
-                "{} bytes from {}",
-                rec.heap_bytes(),
-                bytes.len()
-            );
-        }
-        Err(e) => assert!(!e.to_string().is_empty()),
-    }
+    let bound = HeapBound {
+        per_input_byte: 128,
+        slack: 1 << 18,
+    };
+    check_read(&TableReader, bytes, opts, bound);
 }
 
 fn lenient_or_strict(strict: bool) -> ReadOptions {
@@ -68,7 +63,7 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
     #[test]
-    fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..2048), strict in any::<bool>()) {
+    fn random_bytes_never_panic(bytes in random_bytes(), strict in any::<bool>()) {
         check(&bytes, &lenient_or_strict(strict));
     }
 
@@ -84,20 +79,8 @@ proptest! {
     }
 
     #[test]
-    fn mutated_fixtures_never_panic(
-        edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..16),
-        cut in any::<prop::sample::Index>(),
-        long in any::<bool>(),
-        strict in any::<bool>(),
-    ) {
-        let mut bytes = if long { LONG.to_vec() } else { WIDE.to_vec() };
-        for (at, b) in &edits {
-            let i = at.index(bytes.len());
-            bytes[i] = *b;
-        }
-        let keep = cut.index(bytes.len() + 1);
-        bytes.truncate(keep.max(bytes.len() / 2));
-        check(&bytes, &lenient_or_strict(strict));
+    fn mutated_fixtures_never_panic(damage in mutation(), long in any::<bool>(), strict in any::<bool>()) {
+        check(&damage.apply(if long { LONG } else { WIDE }), &lenient_or_strict(strict));
     }
 
     #[test]

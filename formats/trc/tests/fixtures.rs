@@ -4,34 +4,15 @@
 
 use kokkaku_format_trc::TrcReader;
 use kokkaku_model::{FormatReader, ReadOptions, WriteOptions};
-
-fn origin(path: &std::path::Path) -> String {
-    format!(
-        "fixtures/trc/{}",
-        path.file_name().unwrap_or_default().to_string_lossy()
-    )
-}
-
-fn options(path: &std::path::Path) -> ReadOptions {
-    ReadOptions {
-        strict: path.to_string_lossy().contains("strict"),
-        ..ReadOptions::default()
-    }
-}
+use kokkaku_readkit::testing::{
+    fixture_options, read_ok_fixture, render_err_fixture, snapshot_settings,
+};
 
 #[test]
 fn ok_fixtures_read() {
     insta::glob!("../../../fixtures/trc", "ok/*", |path| {
-        let bytes = std::fs::read(path).unwrap();
-        let rec = TrcReader
-            .read(&bytes, &origin(path), &options(path))
-            .unwrap_or_else(|e| panic!("{e}"));
-        rec.check_invariants().unwrap();
-        assert!(!rec.has_orientations());
-        let suffix = path.file_name().unwrap().to_string_lossy().into_owned();
-        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true, snapshot_suffix => suffix }, {
-            insta::assert_yaml_snapshot!(rec.summary());
-        });
+        let rec = read_ok_fixture(&TrcReader, path, &fixture_options(path));
+        snapshot_settings(path).bind(|| insta::assert_yaml_snapshot!(rec.summary()));
     });
 }
 
@@ -39,7 +20,7 @@ fn ok_fixtures_read() {
 fn ok_fixtures_round_trip_through_the_writer() {
     insta::glob!("../../../fixtures/trc", "ok/*", |path| {
         let bytes = std::fs::read(path).unwrap();
-        let rec = TrcReader.read(&bytes, "a", &options(path)).unwrap();
+        let rec = TrcReader.read(&bytes, "a", &fixture_options(path)).unwrap();
         let opts = WriteOptions {
             unit: Some(rec.source.unit),
             params: [("precision".to_owned(), "6".to_owned())].into(),
@@ -64,19 +45,8 @@ fn ok_fixtures_round_trip_through_the_writer() {
 #[test]
 fn err_fixtures_fail_with_a_located_diagnostic() {
     insta::glob!("../../../fixtures/trc", "err/*", |path| {
-        let bytes = std::fs::read(path).unwrap();
-        let err = TrcReader
-            .read(&bytes, &origin(path), &options(path))
-            .expect_err("an err/ fixture must fail");
-        let mut rendered = String::new();
-        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
-            .with_width(100)
-            .render_report(&mut rendered, &err)
-            .unwrap();
-        let suffix = path.file_name().unwrap().to_string_lossy().into_owned();
-        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true, snapshot_suffix => suffix }, {
-            insta::assert_snapshot!(format!("{err}\n\n{rendered}"));
-        });
+        let text = render_err_fixture(&TrcReader, path, &fixture_options(path));
+        snapshot_settings(path).bind(|| insta::assert_snapshot!(text));
     });
 }
 

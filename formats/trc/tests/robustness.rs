@@ -6,6 +6,8 @@ use kokkaku_format_trc::TrcReader;
 use kokkaku_model::{
     FormatReader, LengthUnit, ReadOptions, Recording, Sensor, SourceFrame, WriteOptions,
 };
+use kokkaku_readkit::contract::HeapBound;
+use kokkaku_readkit::testing::{check_read, mutation, random_bytes};
 use proptest::prelude::*;
 use std::fmt::Write as _;
 
@@ -19,18 +21,11 @@ fn check(bytes: &[u8], strict: bool) {
         strict,
         ..ReadOptions::default()
     };
-    match TrcReader.read(bytes, "fuzz", &opts) {
-        Ok(rec) => {
-            assert!(rec.check_invariants().is_ok());
-            assert!(
-                rec.heap_bytes() <= 64 * bytes.len() + 4096,
-                "{} bytes from {}",
-                rec.heap_bytes(),
-                bytes.len()
-            );
-        }
-        Err(e) => assert!(!e.to_string().is_empty()),
-    }
+    let bound = HeapBound {
+        per_input_byte: 64,
+        slack: 4096,
+    };
+    check_read(&TrcReader, bytes, &opts, bound);
 }
 
 fn take(markers: usize, frames: usize, seed: u64) -> Recording {
@@ -61,7 +56,7 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
     #[test]
-    fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..2048), strict in any::<bool>()) {
+    fn random_bytes_never_panic(bytes in random_bytes(), strict in any::<bool>()) {
         check(&bytes, strict);
     }
 
@@ -73,20 +68,8 @@ proptest! {
     }
 
     #[test]
-    fn mutated_fixtures_never_panic(
-        edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..16),
-        cut in any::<prop::sample::Index>(),
-        crlf in any::<bool>(),
-        strict in any::<bool>(),
-    ) {
-        let mut bytes = if crlf { CRLF.to_vec() } else { REAL.to_vec() };
-        for (at, b) in &edits {
-            let i = at.index(bytes.len());
-            bytes[i] = *b;
-        }
-        let keep = cut.index(bytes.len() + 1);
-        bytes.truncate(keep.max(bytes.len() / 2));
-        check(&bytes, strict);
+    fn mutated_fixtures_never_panic(damage in mutation(), crlf in any::<bool>(), strict in any::<bool>()) {
+        check(&damage.apply(if crlf { CRLF } else { REAL }), strict);
     }
 
     #[test]
