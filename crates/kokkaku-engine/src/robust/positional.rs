@@ -2,7 +2,9 @@
 //!
 //! Input: a [`CleanTake`] without orientations, 11 to 15 sensors. Output: the best body plan
 //! under distance rigidity (cost of an edge: the standard deviation of the two sensors'
-//! distance), the middle sensor of a one-middle chain placed by rigidity (an upper arm keeps
+//! distance), chosen among the near-cheapest by the paper's height cues in upright frames (head
+//! highest, feet lowest, chest above hips), the end of a two-sensor chain the one farther from
+//! its hub, the middle sensor of a one-middle chain placed by rigidity (an upper arm keeps
 //! its distance to the chest better than to the hand, a forearm the other way), left and right
 //! by a per-frame vote of the paper's step 7 in the performer's facing frame (forward: where
 //! the hands and feet are, on average, from the hips in that frame). All weaker than the
@@ -12,9 +14,9 @@ use glam::DVec3;
 use kokkaku_model::{Axis, Part, SignedAxis};
 
 use super::plan::{self, Plan};
-use super::{KEEP_PLANS, apply_sides, confidence, undecided};
+use super::{apply_sides, confidence, undecided};
 use crate::clean::{CleanTake, spread};
-use crate::stats::pair_stats;
+use crate::stats::{mean_heights, pair_stats};
 use crate::trace::step;
 use crate::up::decide_up;
 use crate::{LabelOptions, MethodResult, UpChoice};
@@ -41,18 +43,30 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
             }
         }
     }
-    let result = plan::search(n, &cost, &cost, KEEP_PLANS);
-    let Some(mut best) = result.plans.first().cloned() else {
+    let result = plan::search(n, &cost, &cost, POS_PLANS);
+    let Some(first) = result.plans.first() else {
         warnings.push("positions only: no body plan fits".into());
         return undecided(n, warnings, Vec::new());
     };
-    // Place the middle of one-middle chains by rigidity.
+    let forced = match opts.up {
+        UpChoice::Auto => None,
+        UpChoice::Axis(a) => Some(a),
+    };
+    let frames = spread(&(0..take.frames()).collect::<Vec<_>>(), 600);
+    let mut best = upright_choice(take, &result.plans, first.cost, &frames, forced);
     for ci in 0..best.chains.len() {
-        let c = best.chains[ci].clone();
-        if let [x, k] = c.sensors[..] {
-            let hub = if ci < 2 { best.chest } else { best.hips };
-            let place = usize::from(cost[hub * n + x] > cost[x * n + k]);
-            best.chains[ci].places[0] = place;
+        let hub = if ci < 2 { best.chest } else { best.hips };
+        // A two-sensor chain's end is the hand or foot: the one farther from the hub. Rigidity
+        // cannot tell the ends apart (the chain's two edges cost the same either way round).
+        if let [x, k] = best.chains[ci].sensors[..]
+            && stats.get(hub, x).median > stats.get(hub, k).median
+        {
+            best.chains[ci].sensors.swap(0, 1);
+        }
+        // Place the middle by rigidity: an upper arm (thigh) keeps its distance to the hub
+        // better than to the hand (foot), a forearm (shin) the other way.
+        if let [x, k] = best.chains[ci].sensors[..] {
+            best.chains[ci].places[0] = usize::from(cost[hub * n + x] > cost[x * n + k]);
         }
     }
     let mut parts = vec![None; n];
@@ -69,11 +83,6 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         *best.chains[2].sensors.last().unwrap_or(&0),
         *best.chains[3].sensors.last().unwrap_or(&0),
     ];
-    let forced = match opts.up {
-        UpChoice::Auto => None,
-        UpChoice::Axis(a) => Some(a),
-    };
-    let frames = spread(&(0..take.frames()).collect::<Vec<_>>(), 600);
     let up = decide_up(take, best.head, feet, &frames, forced);
     if up.reflect {
         warnings.push(
@@ -107,6 +116,49 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         up_margin: up.margin,
         reflected: up.reflect,
     }
+}
+
+/// Plans kept from the rigidity search: distance rigidity alone often ranks the true plan a
+/// few places down (a body held still is rigid everywhere), so heights choose among more.
+const POS_PLANS: usize = 24;
+/// Plans whose cost is within this factor of the best compete on heights.
+const POS_TIE: f64 = 1.25;
+
+/// Among the plans that fit rigidity alike, the one whose head is highest and feet lowest in
+/// its own upright frames (the paper's height cues, steps 2 and 6, from upright frames only);
+/// cost breaks ties.
+fn upright_choice(
+    take: &CleanTake<'_>,
+    plans: &[Plan],
+    best_cost: f64,
+    frames: &[usize],
+    forced: Option<SignedAxis>,
+) -> Plan {
+    let n = take.sensors();
+    let score = |p: &Plan| {
+        let feet = [
+            *p.chains[2].sensors.last().unwrap_or(&0),
+            *p.chains[3].sensors.last().unwrap_or(&0),
+        ];
+        let up = decide_up(take, p.head, feet, frames, forced);
+        if up.upright.is_empty() {
+            return usize::MAX;
+        }
+        let h = mean_heights(
+            take,
+            up.axis.unit() * if up.reflect { -1.0 } else { 1.0 },
+            Some(&up.upright),
+        );
+        let above = |s: usize| (0..n).filter(|&o| h[o] > h[s]).count();
+        let below = |s: usize| (0..n).filter(|&o| h[o] < h[s]).count();
+        above(p.head) + below(feet[0]) + below(feet[1]) + usize::from(h[p.chest] < h[p.hips])
+    };
+    plans
+        .iter()
+        .filter(|p| p.cost <= best_cost * POS_TIE)
+        .map(|p| (p, score(p)))
+        .min_by(|a, b| a.1.cmp(&b.1).then(a.0.cost.total_cmp(&b.0.cost)))
+        .map_or_else(|| plans[0].clone(), |(p, _)| p.clone())
 }
 
 /// Per frame, in the facing frame: forward from the hips to the mean of the extremities
