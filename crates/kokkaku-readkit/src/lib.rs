@@ -7,12 +7,15 @@
 //!   after station, a repeated station starts a frame), with the tracker z-down axis turns;
 //! - [`polhemus`]: the FASTRAK output-list item table (`O station,item,item,…`) and the
 //!   inches-or-centimetres guess;
+//! - [`grammar`]: the nom error type of the reader grammars (where a rule failed, what it
+//!   expected);
 //! - [`contract`]: the contract every reader keeps on any input, checked by the fuzz targets
 //!   and the property tests;
 //! - `testing` (feature `testing`, dev-dependencies only): the fixture-snapshot and robustness
 //!   test kit.
 
 pub mod contract;
+pub mod grammar;
 pub mod polhemus;
 pub mod stations;
 #[cfg(feature = "testing")]

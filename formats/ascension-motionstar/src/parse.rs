@@ -11,10 +11,9 @@
 //! word    := i16 big-endian                              ; no phasing bits
 //! ```
 
+use nom::Parser;
 use nom::bytes::complete::take;
-use nom::error::{ErrorKind, ParseError};
 use nom::number::complete::{be_u8, be_u16, be_u32};
-use nom::{IResult, Parser};
 
 /// Header length.
 pub(crate) const HEADER_LEN: usize = 16;
@@ -28,29 +27,10 @@ pub(crate) const DATA_SINGLE: u8 = 212;
 pub(crate) const MAX_WORDS: usize = 12;
 
 /// A grammar failure: the input where it failed and what was expected there.
-#[derive(Debug, PartialEq)]
-pub(crate) struct NetError<'a> {
-    /// Input from the fault on.
-    pub(crate) rest: &'a [u8],
-    /// What was expected.
-    pub(crate) expected: &'static str,
-}
-
-impl<'a> ParseError<&'a [u8]> for NetError<'a> {
-    fn from_error_kind(input: &'a [u8], _kind: ErrorKind) -> Self {
-        NetError {
-            rest: input,
-            expected: "",
-        }
-    }
-
-    fn append(_input: &'a [u8], _kind: ErrorKind, other: Self) -> Self {
-        other
-    }
-}
+pub(crate) type NetError<'a> = kokkaku_readkit::grammar::GrammarError<&'a [u8]>;
 
 /// A grammar rule's result.
-pub(crate) type PResult<'a, T> = IResult<&'a [u8], T, NetError<'a>>;
+pub(crate) type PResult<'a, T> = kokkaku_readkit::grammar::PResult<&'a [u8], T>;
 
 fn fail<'a, T>(rest: &'a [u8], expected: &'static str) -> PResult<'a, T> {
     Err(nom::Err::Error(NetError { rest, expected }))

@@ -1,44 +1,16 @@
 //! The nom error type of the table header and dialect rules, and helpers that build [`ReadError`]s.
 
 use kokkaku_model::{ReadError, ReadErrorKind};
-use nom::error::{ContextError, ErrorKind, ParseError};
+use kokkaku_readkit::grammar::GrammarError;
 
 /// The reader id, used in diagnostic codes.
 pub(crate) const ID: &str = "table";
 
 /// A grammar failure: the input where it failed and what the rule expected there.
-#[derive(Debug, PartialEq)]
-pub(crate) struct TableError<'a> {
-    pub(crate) rest: &'a str,
-    pub(crate) expected: &'static str,
-}
-
-impl<'a> ParseError<&'a str> for TableError<'a> {
-    fn from_error_kind(input: &'a str, _kind: ErrorKind) -> Self {
-        TableError {
-            rest: input,
-            expected: "",
-        }
-    }
-
-    fn append(_input: &'a str, _kind: ErrorKind, other: Self) -> Self {
-        other
-    }
-}
-
-impl<'a> ContextError<&'a str> for TableError<'a> {
-    fn add_context(input: &'a str, ctx: &'static str, mut other: Self) -> Self {
-        // Keep the innermost context: it names the thing closest to the fault.
-        if other.expected.is_empty() {
-            other.expected = ctx;
-            other.rest = input;
-        }
-        other
-    }
-}
+pub(crate) type TableError<'a> = GrammarError<&'a str>;
 
 /// Result of a grammar rule.
-pub(crate) type PResult<'a, T> = nom::IResult<&'a str, T, TableError<'a>>;
+pub(crate) type PResult<'a, T> = kokkaku_readkit::grammar::PResult<&'a str, T>;
 
 /// An error of `kind` at `offset` of `text`, `len` bytes long.
 pub(crate) fn at(

@@ -1,44 +1,13 @@
-//! The nom error type of the TRC header rules, and helpers that build [`ReadError`]s.
+//! The result type of the TRC header rules (its error is the shared `GrammarError`), and
+//! helpers that build [`ReadError`]s.
 
 use kokkaku_model::{ReadError, ReadErrorKind};
-use nom::error::{ContextError, ErrorKind, ParseError};
 
 /// The reader id, used in diagnostic codes.
 pub(crate) const ID: &str = "trc";
 
-/// A grammar failure: the input where it failed and what the rule expected there.
-#[derive(Debug, PartialEq)]
-pub(crate) struct TrcError<'a> {
-    pub(crate) rest: &'a str,
-    pub(crate) expected: &'static str,
-}
-
-impl<'a> ParseError<&'a str> for TrcError<'a> {
-    fn from_error_kind(input: &'a str, _kind: ErrorKind) -> Self {
-        TrcError {
-            rest: input,
-            expected: "",
-        }
-    }
-
-    fn append(_input: &'a str, _kind: ErrorKind, other: Self) -> Self {
-        other
-    }
-}
-
-impl<'a> ContextError<&'a str> for TrcError<'a> {
-    fn add_context(input: &'a str, ctx: &'static str, mut other: Self) -> Self {
-        // Keep the innermost context: it names the thing closest to the fault.
-        if other.expected.is_empty() {
-            other.expected = ctx;
-            other.rest = input;
-        }
-        other
-    }
-}
-
 /// Result of a grammar rule.
-pub(crate) type PResult<'a, T> = nom::IResult<&'a str, T, TrcError<'a>>;
+pub(crate) type PResult<'a, T> = kokkaku_readkit::grammar::PResult<&'a str, T>;
 
 /// An error of `kind` at `offset` of `text`, `len` bytes long.
 pub(crate) fn at(
