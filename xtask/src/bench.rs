@@ -17,7 +17,8 @@ use kokkaku_synth::{Motion, TakeSpec, generate};
 /// Writes the collection unless it is there already; returns its folder and total bytes.
 fn collection(root: &Path, takes: usize) -> anyhow::Result<(PathBuf, u64)> {
     let dir = root.join(format!("scratch/bulk-{takes}"));
-    let done = dir.join(".complete");
+    // Beside the collection, not in it: the converter would list it as unclaimed.
+    let done = root.join(format!("scratch/bulk-{takes}.complete"));
     if !done.exists() {
         let _ = std::fs::remove_dir_all(&dir);
         let writers: Vec<_> = kokkaku_formats::registry()
