@@ -9,6 +9,8 @@
 //!   inches-or-centimetres guess;
 //! - [`grammar`]: the nom error type of the reader grammars (where a rule failed, what it
 //!   expected);
+//! - [`numbers`]: fast plain-decimal cutting for the text dialects, and cells shortened for
+//!   messages;
 //! - [`contract`]: the contract every reader keeps on any input, checked by the fuzz targets
 //!   and the property tests;
 //! - `testing` (feature `testing`, dev-dependencies only): the fixture-snapshot and robustness
@@ -16,6 +18,7 @@
 
 pub mod contract;
 pub mod grammar;
+pub mod numbers;
 pub mod polhemus;
 pub mod stations;
 #[cfg(feature = "testing")]

@@ -4,6 +4,7 @@
 //! rows with a tight tokeniser because they are nearly all of the bytes.
 
 use kokkaku_model::{LengthUnit, ReadError, ReadErrorKind, ReadOptions};
+use kokkaku_readkit::numbers::shorten;
 use nom::Parser;
 use nom::branch::alt;
 use nom::bytes::complete::{tag_no_case, take_till1};
@@ -302,15 +303,6 @@ fn rule_error(
         format!("expected {what}, found `{}`", shorten(found))
     };
     syntax(origin, text, line.offset + column, found.len(), message)
-}
-
-fn shorten(s: &str) -> String {
-    if s.chars().count() > 24 {
-        let head: String = s.chars().take(24).collect();
-        format!("{head}…")
-    } else {
-        s.to_owned()
-    }
 }
 
 /// The next header line, or a truncation error naming what was expected.

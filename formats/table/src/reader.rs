@@ -16,10 +16,11 @@ use kokkaku_model::{
     ReadError, ReadErrorKind, ReadOptions, Recording, Sensor, SourceFrame, WriteError,
     WriteOptions, quat_from_euler_deg,
 };
+use kokkaku_readkit::numbers::shorten;
 
 use crate::columns::{self, Channel, Column, Role, TimeUnit};
 use crate::dialect::{self, Delimiter, Dialect};
-use crate::error::{ID, at, shorten, syntax};
+use crate::error::{ID, at, syntax};
 use crate::parse::{self, Line, Lines, Value};
 
 /// The plain delimited table reader and writer.

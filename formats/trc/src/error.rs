@@ -31,13 +31,3 @@ pub(crate) fn syntax(
 ) -> ReadError {
     at(ReadErrorKind::Syntax, origin, text, offset, len, message)
 }
-
-/// A cell shortened for a message, so a runaway cell does not flood the diagnostic.
-pub(crate) fn shorten(s: &str) -> String {
-    if s.chars().count() > 24 {
-        let head: String = s.chars().take(24).collect();
-        format!("{head}…")
-    } else {
-        s.to_owned()
-    }
-}

@@ -5,8 +5,9 @@ use kokkaku_model::{
     ReadErrorKind, ReadOptions, Recording, Sensor, SignedAxis, SourceFrame, WriteError,
     WriteOptions,
 };
+use kokkaku_readkit::numbers::shorten;
 
-use crate::error::{ID, at, shorten, syntax};
+use crate::error::{ID, at, syntax};
 use crate::parse::{self, Body, Field, Header, Lines};
 
 /// The Motion Analysis TRC reader and writer.
