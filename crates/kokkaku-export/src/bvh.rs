@@ -27,7 +27,7 @@ use std::fmt::Write as _;
 use glam::{DQuat, DVec3};
 use kokkaku_model::{EulerOrder, Part, Recording, SignedAxis, Skeleton};
 
-use crate::motion::{Poses, fmt_num};
+use crate::motion::{Poses, fmt_num, push_num};
 
 /// Length unit of a BVH file.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -134,16 +134,18 @@ pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) 
     let _ = writeln!(out, "Frame Time: {}", fmt_num(frame_time, 8));
 
     let mut previous: Vec<[f64; 3]> = vec![[0.0; 3]; order.len()];
+    // About ten bytes a channel: one allocation for the whole motion section.
+    out.reserve(poses.frames * (3 + 3 * order.len()) * 10);
     for t in 0..poses.frames {
         let w = rots(t);
         let pose = |i: usize| poses.at(i, t);
         let joints = skeleton.world_joints(pose);
         let root = joints.first().map_or(DVec3::ZERO, |j| j.1) * scale;
-        let mut fields: Vec<String> = vec![
-            fmt_num(root.x, DECIMALS),
-            fmt_num(root.y, DECIMALS),
-            fmt_num(root.z, DECIMALS),
-        ];
+        push_num(&mut out, root.x, DECIMALS);
+        for v in [root.y, root.z] {
+            out.push(' ');
+            push_num(&mut out, v, DECIMALS);
+        }
         for (k, &part) in order.iter().enumerate() {
             let local = match skeleton.parent_of(part) {
                 None => w[part.index()],
@@ -157,9 +159,11 @@ pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) 
                 cont[c] = unwrap_deg(angles[c], previous[k][c], t > 0);
             }
             previous[k] = cont;
-            fields.extend(cont.iter().map(|a| fmt_num(*a, DECIMALS)));
+            for a in cont {
+                out.push(' ');
+                push_num(&mut out, a, DECIMALS);
+            }
         }
-        out.push_str(&fields.join(" "));
         out.push('\n');
     }
     out

@@ -70,10 +70,28 @@ impl Poses {
 /// assert_eq!(kokkaku_export::fmt_num(1.23456, 2), "1.23");
 /// ```
 pub fn fmt_num(x: f64, decimals: usize) -> String {
-    let s = format!("{x:.decimals$}");
-    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
-        s[1..].to_owned()
-    } else {
-        s
+    let mut s = String::new();
+    push_num(&mut s, x, decimals);
+    s
+}
+
+/// Appends `x` with `decimals` decimals to `out`, never `-0`, without allocating: the motion
+/// sections of BVH and CSV are millions of numbers.
+///
+/// ```
+/// let mut s = String::from("x=");
+/// kokkaku_export::push_num(&mut s, -0.00001, 3);
+/// assert_eq!(s, "x=0.000");
+/// ```
+pub fn push_num(out: &mut String, x: f64, decimals: usize) {
+    use std::fmt::Write as _;
+    let start = out.len();
+    let _ = write!(out, "{x:.decimals$}");
+    if out.as_bytes().get(start) == Some(&b'-')
+        && out.as_bytes()[start + 1..]
+            .iter()
+            .all(|b| *b == b'0' || *b == b'.')
+    {
+        out.remove(start);
     }
 }
