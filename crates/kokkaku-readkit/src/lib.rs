@@ -4,9 +4,11 @@
 //! in its `formats/<id>` crate. The modules:
 //!
 //! - [`stations`]: frame assembly for interleaved multi-station streams (records arrive station
-//!   after station, a repeated station starts a frame), with the tracker z-down axis turns;
+//!   after station, a repeated station starts a frame), with the tracker z-down axis turns
+//!   and [`stations::rotate_quat`];
 //! - [`polhemus`]: the FASTRAK output-list item table (`O station,item,item,…`) and the
 //!   inches-or-centimetres guess;
+//! - [`ascension`]: the orientation words of the Ascension binary records;
 //! - [`grammar`]: the nom error type of the reader grammars (where a rule failed, what it
 //!   expected);
 //! - [`numbers`]: fast plain-decimal cutting for the text dialects, and cells shortened for
@@ -16,6 +18,7 @@
 //! - `testing` (feature `testing`, dev-dependencies only): the fixture-snapshot and robustness
 //!   test kit.
 
+pub mod ascension;
 pub mod contract;
 pub mod grammar;
 pub mod numbers;

@@ -25,7 +25,7 @@
 //! assert_eq!(sensors[0].positions[1], DVec3::new(0.0, 0.0, 3.0));
 //! ```
 
-use glam::{DQuat, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 use kokkaku_model::{LengthUnit, ReadOptions, Sensor};
 
 /// One record of one station, in the device's native frame and units.
@@ -278,6 +278,23 @@ pub fn orientation_to_canonical(q: DQuat) -> DQuat {
 /// The inverse of [`orientation_to_canonical`].
 pub fn orientation_from_canonical(q: DQuat) -> DQuat {
     DQuat::from_xyzw(q.z, -q.x, -q.y, q.w)
+}
+
+/// `M·R·Mᵀ` as a quaternion for a proper signed permutation `M` (a right-handed tracker
+/// frame): the vector part turns with `M`, the scalar stays. The same as
+/// [`AxisConvention::rotation_to_canonical`](kokkaku_model::AxisConvention::rotation_to_canonical)
+/// with `M = convention.matrix()`, without the matrix round trip.
+///
+/// ```
+/// use glam::{DMat3, DQuat};
+/// use kokkaku_readkit::stations::rotate_quat;
+///
+/// let q = DQuat::from_rotation_x(0.5);
+/// assert!(rotate_quat(DMat3::IDENTITY, q).abs_diff_eq(q, 1e-15));
+/// ```
+pub fn rotate_quat(m: DMat3, q: DQuat) -> DQuat {
+    let v = m * DVec3::new(q.x, q.y, q.z);
+    DQuat::from_xyzw(v.x, v.y, v.z, q.w)
 }
 
 #[cfg(test)]

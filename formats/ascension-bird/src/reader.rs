@@ -2,12 +2,13 @@
 
 use std::fmt::Write as _;
 
-use glam::{DMat3, DQuat, DVec3};
+use glam::{DQuat, DVec3};
 use kokkaku_model::{
-    AxisConvention, Confidence, EulerOrder, FormatInfo, FormatReader, LengthUnit, ReadError,
-    ReadErrorKind, ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
-    quat_from_euler_deg,
+    AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
+    ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
 };
+use kokkaku_readkit::ascension::{OrientationWords, orientation};
+use kokkaku_readkit::stations::rotate_quat;
 
 use crate::error::{ID, at, file};
 use crate::parse::{self, DetectError, Forced, Layout, Mode, RawRecord};
@@ -344,53 +345,19 @@ fn decode(r: &RawRecord, mode: Mode, inverse: bool) -> (DVec3, Option<DQuat>, bo
     } else {
         (DVec3::ZERO, 0)
     };
-    let unit = |i: usize| c(i) / 32768.0;
     let mut valid = !zero;
-    let rot = match mode {
+    let kind = match mode {
         Mode::Position => None,
-        Mode::Angles | Mode::PositionAngles => {
-            let deg = |i: usize| c(i) * 180.0 / 32768.0;
-            Some(quat_from_euler_deg(
-                EulerOrder::Zyx,
-                deg(o),
-                deg(o + 1),
-                deg(o + 2),
-            ))
-        }
-        Mode::Matrix | Mode::PositionMatrix => {
-            let col =
-                |j: usize| DVec3::new(unit(o + 3 * j), unit(o + 3 * j + 1), unit(o + 3 * j + 2));
-            let a = DMat3::from_cols(col(0), col(1), col(2));
-            let r = if inverse { a.transpose() } else { a };
-            let q = DQuat::from_mat3(&r);
-            if q.length() > 0.5 && q.is_finite() {
-                Some(q.normalize())
-            } else {
-                valid = false;
-                Some(DQuat::IDENTITY)
-            }
-        }
-        Mode::Quaternion | Mode::PositionQuaternion => {
-            let q = DQuat::from_xyzw(unit(o + 1), unit(o + 2), unit(o + 3), unit(o));
-            if q.length() > 0.5 {
-                let q = q.normalize();
-                Some(if inverse { q.conjugate() } else { q })
-            } else {
-                valid = false;
-                Some(DQuat::IDENTITY)
-            }
-        }
+        Mode::Angles | Mode::PositionAngles => Some(OrientationWords::Angles),
+        Mode::Matrix | Mode::PositionMatrix => Some(OrientationWords::Matrix),
+        Mode::Quaternion | Mode::PositionQuaternion => Some(OrientationWords::Quaternion),
     };
+    let rot = kind.map(|kind| {
+        let (q, usable) = orientation(kind, w, o, inverse);
+        valid &= usable;
+        q
+    });
     (pos, rot, valid)
-}
-
-/// `M·R·Mᵀ` as a quaternion for a proper signed permutation `M` (the tracker frame is
-/// right-handed): the vector part turns with `M`, the scalar stays. The same as
-/// [`AxisConvention::rotation_to_canonical`], without the matrix round trip.
-#[inline]
-pub(crate) fn rotate_quat(m: DMat3, q: DQuat) -> DQuat {
-    let v = m * DVec3::new(q.x, q.y, q.z);
-    DQuat::from_xyzw(v.x, v.y, v.z, q.w)
 }
 
 /// Where the full scale came from.
@@ -517,6 +484,8 @@ fn notes(recording: &mut Recording, det: &parse::Detection, stream: &parse::Stre
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::DMat3;
+    use kokkaku_model::{EulerOrder, quat_from_euler_deg};
 
     #[test]
     fn fast_quaternion_axis_change_matches_the_model() {

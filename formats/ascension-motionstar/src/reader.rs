@@ -1,12 +1,13 @@
 //! [`AscensionMotionstarReader`]: BirdNet data packets to a [`Recording`] in the canonical
 //! frame, one frame per data packet, one sensor per FBB address.
 
-use glam::{DMat3, DQuat, DVec3};
+use glam::{DQuat, DVec3};
 use kokkaku_model::{
-    AxisConvention, Confidence, EulerOrder, FormatInfo, FormatReader, LengthUnit, ReadError,
-    ReadErrorKind, ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
-    quat_from_euler_deg,
+    AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
+    ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
 };
+use kokkaku_readkit::ascension::{OrientationWords, orientation};
+use kokkaku_readkit::stations::rotate_quat;
 
 use crate::error::{ID, at, file};
 use crate::parse::{self, Block, Format, HEADER_LEN, Nibbles};
@@ -437,54 +438,24 @@ fn decode(b: &Block, inverse: bool) -> (DVec3, Option<DQuat>, bool) {
     let w = &b.words;
     let n = b.format.words();
     let c = |i: usize| f64::from(w[i]);
-    let unit = |i: usize| c(i) / 32768.0;
     let (pos, o) = if b.format.has_position() {
         (DVec3::new(c(0), c(1), c(2)), 3)
     } else {
         (DVec3::ZERO, 0)
     };
     let mut valid = n > 0 && w[..n].iter().any(|v| *v != 0);
-    let rot = match b.format {
+    let kind = match b.format {
         Format::None | Format::Position => None,
-        Format::Angles | Format::PositionAngles => {
-            let deg = |i: usize| c(i) * 180.0 / 32768.0;
-            Some(quat_from_euler_deg(
-                EulerOrder::Zyx,
-                deg(o),
-                deg(o + 1),
-                deg(o + 2),
-            ))
-        }
-        Format::Matrix | Format::PositionMatrix => {
-            let col =
-                |j: usize| DVec3::new(unit(o + 3 * j), unit(o + 3 * j + 1), unit(o + 3 * j + 2));
-            let a = DMat3::from_cols(col(0), col(1), col(2));
-            let q = DQuat::from_mat3(&if inverse { a.transpose() } else { a });
-            if q.is_finite() && q.length() > 0.5 {
-                Some(q.normalize())
-            } else {
-                valid = false;
-                Some(DQuat::IDENTITY)
-            }
-        }
-        Format::Quaternion | Format::PositionQuaternion => {
-            let q = DQuat::from_xyzw(unit(o + 1), unit(o + 2), unit(o + 3), unit(o));
-            if q.length() > 0.5 {
-                let q = q.normalize();
-                Some(if inverse { q.conjugate() } else { q })
-            } else {
-                valid = false;
-                Some(DQuat::IDENTITY)
-            }
-        }
+        Format::Angles | Format::PositionAngles => Some(OrientationWords::Angles),
+        Format::Matrix | Format::PositionMatrix => Some(OrientationWords::Matrix),
+        Format::Quaternion | Format::PositionQuaternion => Some(OrientationWords::Quaternion),
     };
+    let rot = kind.map(|kind| {
+        let (q, usable) = orientation(kind, w, o, inverse);
+        valid &= usable;
+        q
+    });
     (pos, rot, valid)
-}
-
-/// `M·R·Mᵀ` as a quaternion for a proper signed permutation `M`: the vector part turns.
-fn rotate_quat(m: DMat3, q: DQuat) -> DQuat {
-    let v = m * DVec3::new(q.x, q.y, q.z);
-    DQuat::from_xyzw(v.x, v.y, v.z, q.w)
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -545,6 +516,7 @@ fn choose_scale(s: &Scan) -> (f64, Chosen) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use kokkaku_model::{EulerOrder, quat_from_euler_deg};
 
     #[test]
     fn fast_quaternion_axis_change_matches_the_model() {

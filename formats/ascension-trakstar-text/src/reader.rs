@@ -1,12 +1,13 @@
 //! [`AscensionTrakstarTextReader`]: `PyTrak` log rows to a [`Recording`] in the canonical frame,
 //! one frame per round of sensors.
 
-use glam::{DMat3, DQuat, DVec3};
+use glam::DVec3;
 use kokkaku_model::{
     AxisConvention, Confidence, EulerOrder, FormatInfo, FormatReader, LengthUnit, ReadError,
     ReadErrorKind, ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
     quat_from_euler_deg,
 };
+use kokkaku_readkit::stations::rotate_quat;
 
 use crate::error::{ID, at, file};
 use crate::parse::{self, Layout, Row};
@@ -384,12 +385,6 @@ fn choose_unit(
             (LengthUnit::Inches, false)
         }
     }
-}
-
-/// `M·R·Mᵀ` as a quaternion for a proper signed permutation `M`: the vector part turns.
-fn rotate_quat(m: DMat3, q: DQuat) -> DQuat {
-    let v = m * DVec3::new(q.x, q.y, q.z);
-    DQuat::from_xyzw(v.x, v.y, v.z, q.w)
 }
 
 /// Frames per second from the frame times, and whether they are milliseconds (given, else

@@ -6,6 +6,7 @@ use kokkaku_model::{
     ReadErrorKind, ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
     quat_from_euler_deg,
 };
+use kokkaku_readkit::stations::rotate_quat;
 
 use crate::error::{ID, at, file};
 use crate::parse::{self, PACKED, PADDED, Record};
@@ -374,14 +375,6 @@ fn notes(
             s.tail
         ));
     }
-}
-
-/// `M·R·Mᵀ` as a quaternion for a proper signed permutation `M` (the tracker frame is
-/// right-handed): the vector part turns, the scalar stays; the same as
-/// [`AxisConvention::rotation_to_canonical`] without the matrix round trip.
-fn rotate_quat(m: glam::DMat3, q: glam::DQuat) -> glam::DQuat {
-    let v = m * glam::DVec3::new(q.x, q.y, q.z);
-    glam::DQuat::from_xyzw(v.x, v.y, v.z, q.w)
 }
 
 /// The number of sensors (given, or the run of records sharing the first time stamp) and
