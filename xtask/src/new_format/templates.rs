@@ -44,7 +44,7 @@ nom.workspace = true
 
 [dev-dependencies]
 insta.workspace = true
-miette = { workspace = true, features = ["fancy-no-backtrace"] }
+kokkaku-readkit = { workspace = true, features = ["testing"] }
 
 [lints]
 workspace = true
@@ -266,42 +266,25 @@ pub(crate) const ID: &str = "{{id}}";
 "#;
 
 const FIXTURES_RS: &str = r#"//! Every fixture: `ok/` files read and their summaries are pinned; `err/` files fail and
-//! their rendered diagnostics are pinned.
+//! their rendered diagnostics are pinned. Reader options come from the fixture's name
+//! (`kokkaku_readkit::testing::fixture_options`).
 
-use kokkaku_model::{FormatReader, ReadOptions};
+use kokkaku_readkit::testing::{fixture_options, read_ok_fixture, render_err_fixture, snapshot_settings};
 use {{crate}}::{{Type}};
-
-fn origin(path: &std::path::Path) -> String {
-    format!("fixtures/{{id}}/{}", path.file_name().unwrap_or_default().to_string_lossy())
-}
 
 #[test]
 fn ok_fixtures_read() {
     insta::glob!("../../../fixtures/{{id}}", "ok/*", |path| {
-        let bytes = std::fs::read(path).unwrap();
-        let rec = {{Type}}.read(&bytes, &origin(path), &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
-        rec.check_invariants().unwrap();
-        let suffix = path.file_name().unwrap().to_string_lossy().into_owned();
-        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true, snapshot_suffix => suffix }, {
-            insta::assert_yaml_snapshot!(rec.summary());
-        });
+        let rec = read_ok_fixture(&{{Type}}, path, &fixture_options(path));
+        snapshot_settings(path).bind(|| insta::assert_yaml_snapshot!(rec.summary()));
     });
 }
 
 #[test]
 fn err_fixtures_fail_with_a_located_diagnostic() {
     insta::glob!("../../../fixtures/{{id}}", "err/*", |path| {
-        let bytes = std::fs::read(path).unwrap();
-        let err = {{Type}}.read(&bytes, &origin(path), &ReadOptions::default()).expect_err("must fail");
-        let mut rendered = String::new();
-        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
-            .with_width(100)
-            .render_report(&mut rendered, &err)
-            .unwrap();
-        let suffix = path.file_name().unwrap().to_string_lossy().into_owned();
-        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true, snapshot_suffix => suffix }, {
-            insta::assert_snapshot!(format!("{err}\n\n{rendered}"));
-        });
+        let text = render_err_fixture(&{{Type}}, path, &fixture_options(path));
+        snapshot_settings(path).bind(|| insta::assert_snapshot!(text));
     });
 }
 "#;
