@@ -190,6 +190,15 @@ fn finite_quat(q: DQuat) -> bool {
 
 /// Cleans a recording over `frames` (clamped; all frames when `None`), mirroring x for a
 /// left-handed source.
+///
+/// Why one pass per sensor: a take's samples (15 sensors × 4,576 frames of position and
+/// orientation, about 4 MB) do not stay in cache between whole-take passes, while one
+/// sensor's do. So the body scale comes first from a few spread frames (with the validity
+/// rules applied locally there), then each sensor is cleaned start to finish: dropouts, flips
+/// and the step sample in one sweep, lone spikes in a second sweep over the same, still cached
+/// samples. Exact repeats are found first (equality only, cheap), since whether a repeat is a
+/// dropout depends on the other sensors; the hemisphere alignment looks at a few frames at
+/// the end.
 pub fn clean(
     recording: &Recording,
     frames: Option<Range<usize>>,
@@ -208,43 +217,38 @@ pub fn clean(
         mirror: handedness == Handedness::Left,
         reflected: false,
         oriented: recording.has_orientations(),
-        scale: 1.0,
+        scale: body_scale(recording, start, len),
         counts: vec![CleaningCounts::default(); n],
         warnings: Vec::new(),
     };
-    let mut frozen = vec![false; n * len];
-    for (i, s) in recording.sensors.iter().enumerate() {
-        let c = mask_dropouts(
-            s,
-            start,
-            len,
-            &mut take.valid[i * len..(i + 1) * len],
-            &mut frozen[i * len..(i + 1) * len],
-        );
-        take.counts[i] = c;
+    // Exact repeats of the previous record first (a cheap pass: equality only). Sensors that
+    // repeat at the same frame, three or more at once, are a body held still in noise-free
+    // data, not dropouts (a tracker drops one sensor at a time, and real data always jitter):
+    // those repeats stay valid.
+    let repeats: Vec<Vec<usize>> = recording
+        .sensors
+        .iter()
+        .map(|s| repeated_samples(s, start, len))
+        .collect();
+    let mut at_once = vec![0u8; len];
+    for r in &repeats {
+        for &t in r {
+            at_once[t] = at_once[t].saturating_add(1);
+        }
     }
-    unfreeze_still_body(&mut take, &frozen);
-    take.scale = body_scale(&take);
-    let jump = 0.2 * take.scale;
+    let mut spikes: Vec<Vec<usize>> = vec![Vec::new(); n];
     for i in 0..n {
-        let (valid, negate) = (
-            &take.valid[i * len..(i + 1) * len],
-            &mut take.negate[i * len..(i + 1) * len],
-        );
-        repair_flips(
-            &recording.sensors[i].positions[start..start + len],
-            valid,
-            negate,
-            jump,
-        );
+        sweep(&mut take, i, &repeats[i], &at_once, &mut spikes[i]);
     }
-    align_hemispheres(&mut take);
-    for i in 0..n {
-        take.counts[i].outliers_masked = mask_spikes(&mut take, i);
-        take.counts[i].flips_repaired = (0..len)
-            .filter(|&t| take.negate[i * len + t] && take.valid[i * len + t])
-            .count();
-        take.counts[i].valid = take.valid_count(i);
+    // The alignment looks at the samples as they were before spike masking.
+    set_samples(&mut take, &spikes, true);
+    let turned = align_hemispheres(&mut take);
+    set_samples(&mut take, &spikes, false);
+    for (c, turned) in take.counts.iter_mut().zip(turned) {
+        if turned {
+            // Every valid sample changed its sign: the repaired ones are now the others.
+            c.flips_repaired = c.valid - c.flips_repaired;
+        }
     }
     for (i, s) in recording.sensors.iter().enumerate() {
         let v = take.counts[i].valid;
@@ -258,83 +262,236 @@ pub fn clean(
     take
 }
 
-/// Marks reader-invalid, non-finite, zero and frozen samples invalid; returns the counts.
-fn mask_dropouts(
-    s: &Sensor,
-    start: usize,
-    len: usize,
-    valid: &mut [bool],
-    frozen: &mut [bool],
-) -> CleaningCounts {
-    let mut c = CleaningCounts::default();
-    let pos = &s.positions[start..start + len];
-    let ori = s.orientations.as_ref().map(|o| &o[start..start + len]);
-    let mut prev: Option<usize> = None;
-    for t in 0..len {
-        let p = pos[t];
-        let q = ori.map(|o| o[t]);
-        let ok = if !s.valid[start + t] {
-            c.reader_invalid += 1;
-            false
-        } else if !p.is_finite() || q.is_some_and(|q| !finite_quat(q)) {
-            c.nan += 1;
-            false
-        } else if p == DVec3::ZERO {
-            c.zero_records += 1;
-            false
-        } else if let Some(u) = prev.filter(|&u| u + 1 == t)
-            && pos[u] == p
-            && ori.is_none_or(|o| o[u] == o[t])
-        {
-            // An exact repeat of the previous record: the tracker re-sent stale data. The
-            // first sample of the run is genuine and stays.
-            c.frozen += 1;
-            // Keep comparing against the genuine sample, so the whole run goes.
-            prev = Some(t);
-            valid[t] = false;
-            frozen[t] = true;
-            continue;
-        } else {
-            true
-        };
-        valid[t] = ok;
-        prev = Some(t);
-    }
-    c
-}
-
-/// Sensors that repeat exactly at the same frame, three or more at once, are a body held
-/// still in noise-free data, not dropouts (a tracker drops one sensor at a time, and real
-/// data always jitter): their samples are valid again.
-fn unfreeze_still_body(take: &mut CleanTake<'_>, frozen: &[bool]) {
-    let (n, len) = (take.sensors(), take.len);
-    for t in 0..len {
-        let count = (0..n).filter(|&i| frozen[i * len + t]).count();
-        if count >= 3 {
-            for i in 0..n {
-                if frozen[i * len + t] {
-                    take.valid[i * len + t] = true;
-                    take.counts[i].frozen -= 1;
-                }
-            }
+/// Sets the validity of the listed samples of every sensor.
+fn set_samples(take: &mut CleanTake<'_>, lists: &[Vec<usize>], valid: bool) {
+    let len = take.len;
+    for (i, l) in lists.iter().enumerate() {
+        for &t in l {
+            take.valid[i * len + t] = valid;
         }
     }
 }
 
+/// Whether a sample passes the reader's mark, finiteness and the zero-record test; counts the
+/// reason when it does not.
+#[inline]
+fn plain(s: &Sensor, t: usize, c: Option<&mut CleaningCounts>) -> bool {
+    let p = s.positions[t];
+    let (bad, what) = if !s.valid[t] {
+        (true, 0)
+    } else if !p.is_finite() || s.orientations.as_ref().is_some_and(|o| !finite_quat(o[t])) {
+        (true, 1)
+    } else if p == DVec3::ZERO {
+        (true, 2)
+    } else {
+        (false, 3)
+    };
+    if let Some(c) = c {
+        match what {
+            0 => c.reader_invalid += 1,
+            1 => c.nan += 1,
+            2 => c.zero_records += 1,
+            _ => {}
+        }
+    }
+    !bad
+}
+
+/// The view frames of a sensor's plain samples that exactly repeat the previous record: the
+/// tracker re-sent stale data. The first sample of a run is genuine and stays; the whole run
+/// goes, each repeat equalling its predecessor.
+fn repeated_samples(s: &Sensor, start: usize, len: usize) -> Vec<usize> {
+    let pos = &s.positions[start..start + len];
+    let mut out = Vec::new();
+    for t in 1..len {
+        if pos[t - 1] == pos[t] && repeats(s, start, start + t) && plain(s, start + t, None) {
+            out.push(t);
+        }
+    }
+    out
+}
+
+/// Whether sample `t` (recording index, view starting at `start`) exactly repeats the previous
+/// record: the tracker re-sent stale data. The first sample of a run is genuine and stays, and
+/// the whole run goes, since each repeat equals its predecessor.
+#[inline]
+fn repeats(s: &Sensor, start: usize, t: usize) -> bool {
+    t > start
+        && s.positions[t - 1] == s.positions[t]
+        && s.orientations.as_ref().is_none_or(|o| o[t - 1] == o[t])
+}
+
+/// Cleans sensor `i` start to finish, given its exact repeats (`repeats`, sorted) and how
+/// many sensors repeat at each frame: marks reader-invalid, non-finite, zero and frozen
+/// samples invalid, repairs hemisphere flips, then masks lone spikes (listed in `spikes`);
+/// writes the sensor's counts.
+fn sweep(
+    take: &mut CleanTake<'_>,
+    i: usize,
+    repeats: &[usize],
+    at_once: &[u8],
+    spikes: &mut Vec<usize>,
+) {
+    let (len, start) = (take.len, take.start);
+    let sensor = &take.rec.sensors[i];
+    let raw = &sensor.positions[start..start + len];
+    let valid = &mut take.valid[i * len..(i + 1) * len];
+    let negate = &mut take.negate[i * len..(i + 1) * len];
+    let mut c = CleaningCounts::default();
+    let jump2 = (0.2 * take.scale).powi(2);
+    let read_ok = &sensor.valid[start..start + len];
+    let ori = sensor.orientations.as_ref().map(|o| &o[start..start + len]);
+    let mut repeats = repeats.iter().copied().peekable();
+    // Flip repair: a sign jump (all three coordinates negated about the transmitter, a jump
+    // longer than `jump`) between consecutive valid samples; the samples after each odd jump
+    // are negated, so the sensor stays in the hemisphere it started in.
+    let mut flipped = false;
+    // The previous valid sample: its raw position and whether it was negated.
+    let mut prev: Option<(DVec3, bool)> = None;
+    // The typical step, from every eighth pair of consecutive valid samples (flip-repaired).
+    let mut steps = Vec::with_capacity(len / 8 + 1);
+    let mut count = 0usize;
+    for t in 0..len {
+        let p = raw[t];
+        if !read_ok[t] {
+            c.reader_invalid += 1;
+            continue;
+        }
+        if !p.is_finite() || ori.is_some_and(|o| !finite_quat(o[t])) {
+            c.nan += 1;
+            continue;
+        }
+        if p == DVec3::ZERO {
+            c.zero_records += 1;
+            continue;
+        }
+        if repeats.peek() == Some(&t) {
+            repeats.next();
+            if at_once[t] < 3 {
+                c.frozen += 1;
+                continue;
+            }
+        }
+        valid[t] = true;
+        if let Some((s, was_flipped)) = prev {
+            let step2 = p.distance_squared(s);
+            // p ≈ −s: the sum is short compared with the jump. A sensor that really moves
+            // fast near the transmitter also makes a short sum, hence the jump threshold.
+            // (Squared: no root per sample.)
+            if step2 > jump2 && (p + s).length_squared() < 0.35 * 0.35 * step2 {
+                flipped = !flipped;
+            }
+            if count.is_multiple_of(8) {
+                // The step between the flip-repaired positions.
+                steps.push(if was_flipped == flipped {
+                    step2
+                } else {
+                    (p + s).length_squared()
+                });
+            }
+        }
+        negate[t] = flipped;
+        prev = Some((p, flipped));
+        count += 1;
+    }
+    let mut kept = count;
+    if count >= 5 {
+        let med = median(&mut steps).sqrt();
+        let tau = (0.1 * take.scale).max(8.0 * med);
+        let masked = mask_spikes(raw, sensor, start, valid, negate, tau, spikes);
+        kept -= masked;
+        c.outliers_masked = masked;
+    }
+    c.valid = kept;
+    c.flips_repaired = (0..len).filter(|&t| negate[t] && valid[t]).count();
+    take.counts[i] = c;
+}
+
+/// Masks lone spikes: a valid sample far (over `tau`) from both valid neighbours that agree
+/// with each other, or turned far from both in orientation. Returns the number masked.
+fn mask_spikes(
+    raw: &[DVec3],
+    sensor: &Sensor,
+    start: usize,
+    valid: &mut [bool],
+    negate: &[bool],
+    tau: f64,
+    spikes: &mut Vec<usize>,
+) -> usize {
+    let len = raw.len();
+    let tau2 = tau * tau;
+    let ori = sensor.orientations.as_ref().map(|o| &o[start..start + len]);
+    // |q₁·q₂| = cos(angle / 2): an angle over 0.6 rad is a dot under cos 0.3. Only then is
+    // the angle itself worth an acos.
+    let cos_min = 0.3f64.cos();
+    let ang = |x: DQuat, y: DQuat| 2.0 * x.dot(y).abs().min(1.0).acos();
+    let before = spikes.len();
+    // The last three valid samples: frame, flip-repaired position, orientation. A masked
+    // sample stays in the window (the decision is on the samples as they came).
+    // Carried from the previous step: a-b distance² and |qa·qb|, so each sample costs one
+    // distance and one dot until both neighbours are far (rare).
+    let (mut pa, mut qa) = (DVec3::ZERO, DQuat::IDENTITY);
+    let (mut b, mut pb, mut qb) = (0usize, DVec3::ZERO, DQuat::IDENTITY);
+    let (mut d1, mut c1) = (0.0f64, 1.0f64);
+    let mut filled = 0usize;
+    for t in 0..len {
+        if !valid[t] {
+            continue;
+        }
+        let pc = if negate[t] { -raw[t] } else { raw[t] };
+        let qc = ori.map_or(DQuat::IDENTITY, |o| o[t]);
+        let d2 = pb.distance_squared(pc);
+        let c2 = qb.dot(qc).abs();
+        filled += 1;
+        if filled >= 3 {
+            let m2 = d1.min(d2);
+            // Far from both neighbours (m > τ) that agree with each other (d₀ < m / 2).
+            let mut spike = m2 > tau2 && pa.distance_squared(pc) < 0.25 * m2;
+            if !spike && ori.is_some() && c1.max(c2) < cos_min {
+                let m = ang(qa, qb).min(ang(qb, qc));
+                spike = m > 0.6 && ang(qa, qc) < 0.5 * m;
+            }
+            if spike {
+                spikes.push(b);
+            }
+        }
+        (pa, qa) = (pb, qb);
+        (b, pb, qb) = (t, pc, qc);
+        (d1, c1) = (d2, c2);
+    }
+    for &t in &spikes[before..] {
+        valid[t] = false;
+    }
+    spikes.len() - before
+}
+
 /// Median distance of a valid sensor from the coordinate-wise median of the valid sensors,
-/// over a few spread frames: robust to flipped and dropped samples.
-fn body_scale(take: &CleanTake<'_>) -> f64 {
-    let n = take.sensors();
-    let frames = spread(&(0..take.len).collect::<Vec<_>>(), 64);
+/// over a few spread frames: robust to flipped and dropped samples. Validity is decided
+/// locally at those frames by the same rules as the sweep (a repeat of the previous record is
+/// a dropout unless three or more sensors repeat at once), so the scale is known before any
+/// sensor is cleaned.
+fn body_scale(rec: &Recording, start: usize, len: usize) -> f64 {
+    let n = rec.sensors.len();
+    let frames = spread(&(0..len).collect::<Vec<_>>(), 64);
     let mut dists = Vec::with_capacity(frames.len() * n);
     let mut buf: Vec<f64> = Vec::with_capacity(n);
     let mut pts: Vec<DVec3> = Vec::with_capacity(n);
+    let mut state: Vec<(bool, bool)> = Vec::with_capacity(n);
     for t in frames {
+        let t = start + t;
+        state.clear();
+        state.extend(rec.sensors.iter().map(|s| {
+            let ok = plain(s, t, None);
+            (ok, ok && repeats(s, start, t))
+        }));
+        let still = state.iter().filter(|s| s.1).count() >= 3;
         pts.clear();
         pts.extend(
-            (0..n)
-                .filter(|&i| take.valid(i, t))
-                .map(|i| take.rec.sensors[i].positions[take.start + t]),
+            rec.sensors
+                .iter()
+                .zip(&state)
+                .filter(|(_, (ok, rep))| *ok && (!rep || still))
+                .map(|(s, _)| s.positions[t]),
         );
         if pts.len() < 3 {
             continue;
@@ -361,37 +518,15 @@ pub(crate) fn median(v: &mut [f64]) -> f64 {
     *m
 }
 
-/// Finds sign jumps (all three coordinates negated about the transmitter, a jump longer than
-/// `jump`) between consecutive valid samples and negates the samples after each odd jump, so
-/// the sensor stays in the hemisphere it started in.
-fn repair_flips(pos: &[DVec3], valid: &[bool], negate: &mut [bool], jump: f64) {
-    let mut flipped = false;
-    let mut prev: Option<DVec3> = None;
-    for t in 0..pos.len() {
-        if !valid[t] {
-            continue;
-        }
-        let p = pos[t];
-        if let Some(s) = prev {
-            let step = p.distance(s);
-            // p ≈ −s: the sum is short compared with the jump. A sensor that really moves
-            // fast near the transmitter also makes a short sum, hence the jump threshold.
-            if step > jump && (p + s).length() < 0.35 * step {
-                flipped = !flipped;
-            }
-        }
-        negate[t] = flipped;
-        prev = Some(p);
-    }
-}
-
 /// Puts every sensor in the hemisphere of the body as a whole: a sensor that started in the
 /// other hemisphere (and so was repaired to the wrong one) is nearer the others negated.
-fn align_hemispheres(take: &mut CleanTake<'_>) {
+/// Returns, per sensor, whether it was turned.
+fn align_hemispheres(take: &mut CleanTake<'_>) -> Vec<bool> {
     let n = take.sensors();
+    let mut turned = vec![false; n];
     let frames = spread(&(0..take.len).collect::<Vec<_>>(), 60);
     let mut others: Vec<DVec3> = Vec::with_capacity(n);
-    for i in 0..n {
+    for (i, turned) in turned.iter_mut().enumerate() {
         let (mut keep, mut flip) = (0usize, 0usize);
         for &t in &frames {
             if !take.valid(i, t) {
@@ -426,78 +561,10 @@ fn align_hemispheres(take: &mut CleanTake<'_>) {
             for v in &mut take.negate[i * len..(i + 1) * len] {
                 *v = !*v;
             }
+            *turned = true;
         }
     }
-}
-
-/// Masks lone spikes: a valid sample far from both valid neighbours that agree with each
-/// other. Returns the number masked.
-fn mask_spikes(take: &mut CleanTake<'_>, i: usize) -> usize {
-    let (len, start) = (take.len, take.start);
-    let sensor = &take.rec.sensors[i];
-    let raw = &sensor.positions[start..start + len];
-    let valid = &take.valid[i * len..(i + 1) * len];
-    let neg = &take.negate[i * len..(i + 1) * len];
-    // Flip-repaired positions; the mirror and a whole-take reflection do not change distances.
-    let at = |t: usize| if neg[t] { -raw[t] } else { raw[t] };
-    // The typical step, from every eighth pair of consecutive valid samples.
-    let mut steps = Vec::with_capacity(len / 8 + 1);
-    let mut prev: Option<usize> = None;
-    let mut count = 0usize;
-    for t in (0..len).filter(|&t| valid[t]) {
-        if let Some(u) = prev
-            && count.is_multiple_of(8)
-        {
-            steps.push(at(t).distance_squared(at(u)));
-        }
-        prev = Some(t);
-        count += 1;
-    }
-    if count < 5 {
-        return 0;
-    }
-    let med = median(&mut steps).sqrt();
-    let tau = (0.1 * take.scale).max(8.0 * med);
-    let tau2 = tau * tau;
-    let ori = sensor.orientations.as_ref().map(|o| &o[start..start + len]);
-    // |q₁·q₂| = cos(angle / 2): an angle over 0.6 rad is a dot under cos 0.3. Only then is
-    // the angle itself worth an acos.
-    let cos_min = 0.3f64.cos();
-    let ang = |x: DQuat, y: DQuat| 2.0 * x.dot(y).abs().min(1.0).acos();
-    let mut masked = Vec::new();
-    // A sliding window of the last three valid samples: frame, position, orientation.
-    let mut win: [(usize, DVec3, DQuat); 3] = [(0, DVec3::ZERO, DQuat::IDENTITY); 3];
-    let mut filled = 0usize;
-    for t in 0..len {
-        if !valid[t] {
-            continue;
-        }
-        win = [
-            win[1],
-            win[2],
-            (t, at(t), ori.map_or(DQuat::IDENTITY, |o| o[t])),
-        ];
-        filled += 1;
-        if filled < 3 {
-            continue;
-        }
-        let [(_, pa, qa), (b, pb, qb), (_, pc, qc)] = win;
-        let (d1, d2) = (pa.distance_squared(pb), pb.distance_squared(pc));
-        let m2 = d1.min(d2);
-        // Far from both neighbours (m > τ) that agree with each other (d₀ < m / 2).
-        let mut spike = m2 > tau2 && pa.distance_squared(pc) < 0.25 * m2;
-        if !spike && ori.is_some() && qa.dot(qb).abs().max(qb.dot(qc).abs()) < cos_min {
-            let m = ang(qa, qb).min(ang(qb, qc));
-            spike = m > 0.6 && ang(qa, qc) < 0.5 * m;
-        }
-        if spike {
-            masked.push(b);
-        }
-    }
-    for &t in &masked {
-        take.valid[i * len + t] = false;
-    }
-    masked.len()
+    turned
 }
 
 #[cfg(test)]
