@@ -131,6 +131,26 @@ pub fn lists_for_count(n: usize) -> &'static [&'static [Item]] {
     }
 }
 
+/// The length unit a `units` reader option names (`in`, `inch`, `cm`, `centimetres`, …, any
+/// case), or `None`.
+///
+/// ```
+/// use kokkaku_model::LengthUnit;
+/// use kokkaku_readkit::polhemus::units_option;
+///
+/// assert_eq!(units_option(" CM "), Some(LengthUnit::Centimetres));
+/// assert_eq!(units_option("mm"), None);
+/// ```
+pub fn units_option(value: &str) -> Option<LengthUnit> {
+    match value.trim().to_ascii_lowercase().as_str() {
+        "in" | "inch" | "inches" => Some(LengthUnit::Inches),
+        "cm" | "centimetre" | "centimetres" | "centimeter" | "centimeters" => {
+            Some(LengthUnit::Centimetres)
+        }
+        _ => None,
+    }
+}
+
 /// The length unit of a take whose positions reach `reach` (the largest coordinate magnitude,
 /// in file units) when neither the file nor an option says it, and the note saying why:
 /// inches, the Polhemus default, unless the take then spans more than 3 m and fits in

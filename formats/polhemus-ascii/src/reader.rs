@@ -7,7 +7,7 @@ use kokkaku_model::{
     AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
     ReadOptions, Recording, SourceFrame, WriteError, WriteOptions,
 };
-use kokkaku_readkit::polhemus::{list_text, parse_list, plausible_unit};
+use kokkaku_readkit::polhemus::{list_text, parse_list, plausible_unit, units_option};
 use kokkaku_readkit::stations::{Sample, TrackLimit, Tracks, orientation_to_canonical};
 use nom::Finish;
 
@@ -51,17 +51,6 @@ impl FormatReader for PolhemusAsciiReader {
 fn bad_option(origin: &str, message: String) -> ReadError {
     ReadError::file(ReadErrorKind::Unsupported, ID, origin, message)
         .with_help("see the reader options in formats/polhemus-ascii/README.md")
-}
-
-/// The `units` option.
-pub(crate) fn units_option(value: &str) -> Option<LengthUnit> {
-    match value.trim().to_ascii_lowercase().as_str() {
-        "in" | "inch" | "inches" => Some(LengthUnit::Inches),
-        "cm" | "centimetre" | "centimetres" | "centimeter" | "centimeters" => {
-            Some(LengthUnit::Centimetres)
-        }
-        _ => None,
-    }
 }
 
 /// The first damaged record, and how many there were.

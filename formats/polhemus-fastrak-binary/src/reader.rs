@@ -2,10 +2,10 @@
 //! canonical frame, resynchronising on the record header after damage.
 
 use kokkaku_model::{
-    AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
-    ReadOptions, Recording, SourceFrame, WriteError, WriteOptions,
+    AxisConvention, Confidence, FormatInfo, FormatReader, ReadError, ReadErrorKind, ReadOptions,
+    Recording, SourceFrame, WriteError, WriteOptions,
 };
-use kokkaku_readkit::polhemus::{list_text, parse_list, plausible_unit};
+use kokkaku_readkit::polhemus::{list_text, parse_list, plausible_unit, units_option};
 use kokkaku_readkit::stations::{Sample, Tracks, orientation_to_canonical};
 use nom::Finish;
 
@@ -305,15 +305,4 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
     recording.sensors = tracks.finish(unit);
     recording.reader_notes = front;
     Ok(recording)
-}
-
-/// The `units` option.
-pub(crate) fn units_option(value: &str) -> Option<LengthUnit> {
-    match value.trim().to_ascii_lowercase().as_str() {
-        "in" | "inch" | "inches" => Some(LengthUnit::Inches),
-        "cm" | "centimetre" | "centimetres" | "centimeter" | "centimeters" => {
-            Some(LengthUnit::Centimetres)
-        }
-        _ => None,
-    }
 }

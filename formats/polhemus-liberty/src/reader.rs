@@ -2,10 +2,10 @@
 //! canonical frame, resynchronising on the preamble after damage.
 
 use kokkaku_model::{
-    AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
-    ReadOptions, Recording, SourceFrame, WriteError, WriteOptions,
+    AxisConvention, Confidence, FormatInfo, FormatReader, ReadError, ReadErrorKind, ReadOptions,
+    Recording, SourceFrame, WriteError, WriteOptions,
 };
-use kokkaku_readkit::polhemus::plausible_unit;
+use kokkaku_readkit::polhemus::{plausible_unit, units_option};
 use kokkaku_readkit::stations::{Sample, Tracks, orientation_to_canonical};
 use nom::Finish;
 
@@ -436,17 +436,6 @@ fn rate_from_stamps(stamps: &[u32]) -> Option<f64> {
     } else {
         rate
     })
-}
-
-/// The `units` option.
-pub(crate) fn units_option(value: &str) -> Option<LengthUnit> {
-    match value.trim().to_ascii_lowercase().as_str() {
-        "in" | "inch" | "inches" => Some(LengthUnit::Inches),
-        "cm" | "centimetre" | "centimetres" | "centimeter" | "centimeters" => {
-            Some(LengthUnit::Centimetres)
-        }
-        _ => None,
-    }
 }
 
 #[cfg(test)]
