@@ -9,9 +9,10 @@ mod common;
 
 use kokkaku_engine::Method;
 
-/// Share of sensors labelled exactly right over the catalogue, orientations stripped (79.3 %
-/// when written, up from 68.8 %; not yet 100 %: held-still and drifting takes remain).
-const FLOOR: f64 = 0.79;
+/// Share of sensors labelled exactly right over the catalogue, orientations stripped (87.8 %
+/// when written, up from 68.8 %; not yet 100 %: a still body facing away, field drift and
+/// arms behind the back remain).
+const FLOOR: f64 = 0.875;
 
 #[test]
 fn positions_only_catalogue_accuracy_holds() {

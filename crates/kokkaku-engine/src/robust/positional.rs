@@ -120,7 +120,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
 
 /// Plans kept from the rigidity search: distance rigidity alone often ranks the true plan a
 /// few places down (a body held still is rigid everywhere), so heights choose among more.
-const POS_PLANS: usize = 24;
+const POS_PLANS: usize = 192;
 /// Plans whose cost is within this factor of the best compete on heights.
 const POS_TIE: f64 = 1.25;
 
