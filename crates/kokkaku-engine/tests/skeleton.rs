@@ -155,11 +155,13 @@ fn a_spanning_joint_is_marked_and_warned() {
     let _ = DVec3::ZERO;
 }
 
-/// The spread over seeds and motions (run with `--ignored --nocapture`): the worst
-/// determined joint per take, noise-free and with 2 mm noise.
+/// The spread over seeds and motions: the worst determined joint per take, noise-free and
+/// with 2 mm noise (`--nocapture` prints the table). Noise-free takes stay within 5 mm. With
+/// noise the committed seeds above stay within 15 mm, but over this sweep the worst case
+/// reaches about 16 mm, so the sweep guards 20 mm: a regression net, not the bar.
 #[test]
-#[ignore = "a survey for people, not a check"]
-fn survey() {
+fn survey_over_seeds_and_motions() {
+    let mut worst_noisy: f64 = 0.0;
     for motion in [
         Motion::Kata,
         Motion::BonOdori,
@@ -176,7 +178,21 @@ fn survey() {
                     errors.len(),
                     worst * 1e3
                 );
+                if noise == 0.0 {
+                    assert!(
+                        worst < 0.005,
+                        "{motion:?} seed {seed}: {:.1} mm noise-free",
+                        worst * 1e3
+                    );
+                } else {
+                    worst_noisy = worst_noisy.max(worst);
+                }
             }
         }
     }
+    assert!(
+        worst_noisy < 0.020,
+        "worst with 2 mm noise {:.1} mm",
+        worst_noisy * 1e3
+    );
 }

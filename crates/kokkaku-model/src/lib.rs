@@ -43,9 +43,35 @@ pub mod __private {
 /// The argument is a `static`-promotable value of a type implementing [`FormatReader`],
 /// usually a unit struct:
 ///
-/// ```ignore
-/// pub struct BvaReader;
-/// kokkaku_model::register_format!(BvaReader);
+/// ```
+/// use kokkaku_model::{Confidence, FormatInfo, FormatReader, ReadError, ReadOptions, Recording};
+///
+/// pub struct ExampleReader;
+///
+/// static INFO: FormatInfo = FormatInfo {
+///     id: "example",
+///     name: "Example",
+///     description: "an example dialect",
+///     extensions: &["ex"],
+///     orientations: false,
+/// };
+///
+/// impl FormatReader for ExampleReader {
+///     fn info(&self) -> &'static FormatInfo {
+///         &INFO
+///     }
+///     fn sniff(&self, head: &[u8]) -> Option<Confidence> {
+///         head.starts_with(b"EXAMPLE").then_some(Confidence::CERTAIN)
+///     }
+///     fn read(&self, _: &[u8], origin: &str, _: &ReadOptions) -> Result<Recording, ReadError> {
+///         Err(ReadError::file(kokkaku_model::ReadErrorKind::Unsupported, "example", origin, "an example"))
+///     }
+/// }
+///
+/// kokkaku_model::register_format!(ExampleReader);
+///
+/// let ids: Vec<_> = kokkaku_model::Registry::global().iter().map(|r| r.info().id).collect();
+/// assert_eq!(ids, ["example"]);
 /// ```
 ///
 /// A crate that registers a reader must still be *named* by the binary (see

@@ -215,7 +215,7 @@ impl Recording {
 /// assert_eq!(rate_from_period_text("0.008333"), Some(120.0));
 /// assert_eq!(rate_from_period_text("0.00833333"), Some(120.0));
 /// assert_eq!(rate_from_period_text("0.0125"), Some(80.0));
-/// assert_eq!(rate_from_period_text("0.0123"), Some(1.0 / 0.0123));
+/// assert_eq!(rate_from_period_text("0.0123456"), Some(1.0 / 0.0123456));
 /// assert_eq!(rate_from_period_text("0"), None);
 /// ```
 pub fn rate_from_period_text(period: &str) -> Option<f64> {

@@ -7,7 +7,7 @@
 //! to the file), and so do the `assert_*snapshot!` calls (the snapshot records the file that
 //! asserts it); this kit gives what they assert and the [`snapshot_settings`] they run under.
 //!
-//! ```ignore
+//! ```text
 //! insta::glob!("../../../fixtures/bva", "ok/*", |path| {
 //!     let rec = read_ok_fixture(&BvaReader, path, &fixture_options(path));
 //!     snapshot_settings(path).bind(|| insta::assert_yaml_snapshot!(rec.summary()));
