@@ -10,7 +10,7 @@
 //!    statistics ([`stats`]), or the default [`Method::Robust`] (module `robust`): joint-fit
 //!    residuals per pair ([`jointfit`]), an exact search over body plans, left and right from
 //!    the sense of the hinges, the up axis from the labelled head and feet ([`up`]).
-//! 3. A [`LabelOutcome`]: the [`Labeling`](kokkaku_model::Labeling) with a confidence per label
+//! 3. A [`LabelOutcome`]: the [`Labeling`] with a confidence per label
 //!    and every warning, the cleaning counts, and (on request) a per-step trace.
 
 pub mod clean;
