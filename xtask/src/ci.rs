@@ -56,13 +56,8 @@ pub(crate) fn run(root: &Path, scaffold: bool) -> anyhow::Result<()> {
         &["doc", "--workspace", "--no-deps", "--locked"],
         &[("RUSTDOCFLAGS", "-D warnings")],
     )?;
-    // Benchmarks must at least compile; their numbers are taken by hand (`cargo bench`).
-    run_in(
-        root,
-        &cargo,
-        &["bench", "--workspace", "--no-run", "--locked"],
-        &[],
-    )?;
+    // Benchmarks are type-checked and linted by clippy's `--all-targets` above; building them
+    // in release too would double CI's build time. Their numbers come from `cargo bench`.
     if scaffold {
         crate::new_format::check_scaffold(root)?;
     }
