@@ -297,6 +297,53 @@ pub fn rotate_quat(m: DMat3, q: DQuat) -> DQuat {
     DQuat::from_xyzw(v.x, v.y, v.z, q.w)
 }
 
+/// The station number a writer gives each sensor: its name when the names are stations
+/// `1..=max` in ascending order, otherwise `1, 2, …` in order. Kept only in ascending order
+/// because readers sort by station, and the sensors must come back in the order written.
+/// `who` names what numbers the stations in the error (`a record`, `LIBERTY`).
+///
+/// ```
+/// use kokkaku_model::{Recording, Sensor, SourceFrame};
+/// use kokkaku_readkit::stations::station_numbers;
+///
+/// let mut rec = Recording::new(SourceFrame::canonical());
+/// for name in ["2", "5"] {
+///     rec.sensors.push(Sensor::new(name, 1, false));
+/// }
+/// assert_eq!(station_numbers(&rec, 15, "a record").unwrap(), [2, 5]);
+/// rec.sensors.swap(0, 1);
+/// assert_eq!(station_numbers(&rec, 15, "a record").unwrap(), [1, 2]);
+/// ```
+pub fn station_numbers(
+    recording: &kokkaku_model::Recording,
+    max: u8,
+    who: &str,
+) -> Result<Vec<u8>, String> {
+    let n = recording.sensors.len();
+    if n > usize::from(max) {
+        return Err(format!("{n} sensors; {who} numbers at most {max} stations"));
+    }
+    let named: Vec<Option<u8>> = recording
+        .sensors
+        .iter()
+        .map(|s| {
+            s.name
+                .trim()
+                .parse::<u8>()
+                .ok()
+                .filter(|s| (1..=max).contains(s))
+        })
+        .collect();
+    let ascending = named
+        .windows(2)
+        .all(|w| matches!(w, [Some(a), Some(b)] if a < b));
+    Ok(if ascending && named.iter().all(Option::is_some) {
+        named.into_iter().flatten().collect()
+    } else {
+        (1..=n as u8).collect()
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

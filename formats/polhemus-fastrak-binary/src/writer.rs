@@ -5,6 +5,7 @@ use glam::{DMat3, DQuat, DVec3};
 use kokkaku_model::{AxisConvention, EulerOrder, LengthUnit, Recording, WriteError, WriteOptions};
 use kokkaku_readkit::polhemus::{Item, parse_list};
 use kokkaku_readkit::stations::orientation_from_canonical;
+use kokkaku_readkit::stations::station_numbers;
 
 use crate::error::ID;
 use crate::parse::station_char;
@@ -16,39 +17,6 @@ fn unsupported(what: impl Into<String>) -> WriteError {
     }
 }
 
-/// The station number of each sensor: its name when the names are stations 1–15 in
-/// ascending order, otherwise 1, 2, … in order.
-fn stations(recording: &Recording) -> Result<Vec<u8>, WriteError> {
-    let n = recording.sensors.len();
-    if n > 15 {
-        return Err(unsupported(format!(
-            "{n} sensors; a record numbers at most 15 stations"
-        )));
-    }
-    let named: Vec<Option<u8>> = recording
-        .sensors
-        .iter()
-        .map(|s| {
-            s.name
-                .trim()
-                .parse::<u8>()
-                .ok()
-                .filter(|s| (1..=15).contains(s))
-        })
-        .collect();
-    // Kept only in ascending order: the reader sorts by station, and the sensors must come
-    // back in the order they were written.
-    let ascending = named
-        .windows(2)
-        .all(|w| matches!(w, [Some(a), Some(b)] if a < b));
-    let all = named.iter().all(Option::is_some);
-    Ok(if all && ascending {
-        named.into_iter().flatten().collect()
-    } else {
-        (1..=n as u8).collect()
-    })
-}
-
 /// Writes every frame as one record per station, stations in order.
 ///
 /// Options: `unit` inches (default) or centimetres, `axes` (default the tracker frame),
@@ -58,7 +26,7 @@ pub(crate) fn write(recording: &Recording, opts: &WriteOptions) -> Result<Vec<u8
     let axes = opts.axes.unwrap_or(AxisConvention::TRACKER_Z_DOWN);
     let list =
         parse_list(opts.params.get("list").map_or("2,4,1", String::as_str)).map_err(unsupported)?;
-    let stations = stations(recording)?;
+    let stations = station_numbers(recording, 15, "a record").map_err(unsupported)?;
     let frames = recording.frame_count();
     let mut out = Vec::with_capacity(frames * recording.sensors.len() * 32);
     for f in 0..frames {

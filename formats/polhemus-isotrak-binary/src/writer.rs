@@ -4,6 +4,7 @@
 use glam::{DQuat, DVec3};
 use kokkaku_model::{AxisConvention, LengthUnit, Recording, WriteError, WriteOptions};
 use kokkaku_readkit::stations::orientation_from_canonical;
+use kokkaku_readkit::stations::station_numbers;
 
 use crate::error::ID;
 use crate::parse::{LOGICAL, pack, station_char};
@@ -14,39 +15,6 @@ fn unsupported(what: impl Into<String>) -> WriteError {
         format: ID,
         what: what.into(),
     }
-}
-
-/// The station number of each sensor: its name when the names are stations 1–15 in
-/// ascending order, otherwise 1, 2, … in order.
-fn stations(recording: &Recording) -> Result<Vec<u8>, WriteError> {
-    let n = recording.sensors.len();
-    if n > 15 {
-        return Err(unsupported(format!(
-            "{n} sensors; a record numbers at most 15 stations"
-        )));
-    }
-    let named: Vec<Option<u8>> = recording
-        .sensors
-        .iter()
-        .map(|s| {
-            s.name
-                .trim()
-                .parse::<u8>()
-                .ok()
-                .filter(|s| (1..=15).contains(s))
-        })
-        .collect();
-    // Kept only in ascending order: the reader sorts by station, and the sensors must come
-    // back in the order they were written.
-    let ascending = named
-        .windows(2)
-        .all(|w| matches!(w, [Some(a), Some(b)] if a < b));
-    let all = named.iter().all(Option::is_some);
-    Ok(if all && ascending {
-        named.into_iter().flatten().collect()
-    } else {
-        (1..=n as u8).collect()
-    })
 }
 
 /// A count of a value, or `None` beyond the 16-bit range.
@@ -72,7 +40,7 @@ pub(crate) fn write(recording: &Recording, opts: &WriteOptions) -> Result<Vec<u8
     };
     let (unit, per_count) = device.scale();
     let axes = opts.axes.unwrap_or(AxisConvention::TRACKER_Z_DOWN);
-    let stations = stations(recording)?;
+    let stations = station_numbers(recording, 15, "a record").map_err(unsupported)?;
     let frames = recording.frame_count();
     let mut out = Vec::with_capacity(frames * recording.sensors.len() * 20);
     for f in 0..frames {

@@ -4,6 +4,7 @@
 use glam::{DQuat, DVec3};
 use kokkaku_model::{AxisConvention, EulerOrder, LengthUnit, Recording, WriteError, WriteOptions};
 use kokkaku_readkit::stations::orientation_from_canonical;
+use kokkaku_readkit::stations::station_numbers;
 
 use crate::error::ID;
 use crate::parse::{Item, MAX_STATION, PREAMBLES, list_width, parse_list};
@@ -13,39 +14,6 @@ fn unsupported(what: impl Into<String>) -> WriteError {
         format: ID,
         what: what.into(),
     }
-}
-
-/// The station number of each sensor: its name when the names are stations 1–16 in
-/// ascending order, otherwise 1, 2, … in order.
-fn stations(recording: &Recording) -> Result<Vec<u8>, WriteError> {
-    let n = recording.sensors.len();
-    if n > usize::from(MAX_STATION) {
-        return Err(unsupported(format!(
-            "{n} sensors; LIBERTY numbers at most 16 stations"
-        )));
-    }
-    let named: Vec<Option<u8>> = recording
-        .sensors
-        .iter()
-        .map(|s| {
-            s.name
-                .trim()
-                .parse::<u8>()
-                .ok()
-                .filter(|s| (1..=MAX_STATION).contains(s))
-        })
-        .collect();
-    // Kept only in ascending order: the reader sorts by station, and the sensors must come
-    // back in the order they were written.
-    let ascending = named
-        .windows(2)
-        .all(|w| matches!(w, [Some(a), Some(b)] if a < b));
-    let all = named.iter().all(Option::is_some);
-    Ok(if all && ascending {
-        named.into_iter().flatten().collect()
-    } else {
-        (1..=n as u8).collect()
-    })
 }
 
 /// Writes every frame as one record per station, stations in order.
@@ -77,7 +45,7 @@ pub(crate) fn write(recording: &Recording, opts: &WriteOptions) -> Result<Vec<u8
             )));
         }
     };
-    let stations = stations(recording)?;
+    let stations = station_numbers(recording, MAX_STATION, "LIBERTY").map_err(unsupported)?;
     let width = list_width(&list);
     let size = u16::try_from(width + if whole { 8 } else { 0 })
         .map_err(|_| unsupported("record too long"))?;
