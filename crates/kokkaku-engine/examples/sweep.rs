@@ -1,0 +1,107 @@
+//! Generalisation sweep over unseen seeds: one synthetic take per seed (the motion, sensor
+//! count 15/13/11, missing segments, height, rate, heading all drawn from the seed; 600
+//! frames, shuffled), labelled by the default method and scored against the truth.
+//!
+//! `cargo run --release -p kokkaku-engine --example sweep -- FIRST..END [--positions-only]
+//! [--frames N] [--verbose]` prints one line per take that is not exact and the totals. The
+//! committed catalogue uses seeds 101–115 and 9xx; sweep elsewhere (e.g. `5000..5120`).
+#![allow(clippy::print_stdout, clippy::unwrap_used)]
+
+use kokkaku_engine::{LabelOptions, label};
+use kokkaku_model::Part;
+use kokkaku_synth::{Motion, Rng, TakeSpec, generate};
+
+/// The take of one seed: every choice drawn from the seed alone, so a seed names a take.
+fn spec(seed: u64, frames: usize) -> TakeSpec {
+    let mut rng = Rng::new(seed).fork("sweep");
+    let motion = Motion::ALL[(seed % Motion::ALL.len() as u64) as usize];
+    let sensors = [15, 13, 11][((seed / Motion::ALL.len() as u64) % 3) as usize];
+    let mut s = TakeSpec::new(motion, seed);
+    s.frames = frames;
+    s.shuffle = true;
+    s.height_m = rng.range(1.45, 1.90);
+    s.rate_hz = [30.0, 40.0, 60.0, 100.0][rng.below(4)];
+    s.heading_deg = rng.range(0.0, 360.0);
+    // 13 sensors: one arm and one leg lose a segment; 11: every limb does.
+    let limbs: &[[Part; 2]] = &[
+        [Part::LeftUpperArm, Part::LeftForearm],
+        [Part::RightUpperArm, Part::RightForearm],
+        [Part::LeftThigh, Part::LeftShin],
+        [Part::RightThigh, Part::RightShin],
+    ];
+    let chosen: Vec<usize> = match sensors {
+        15 => vec![],
+        13 => vec![rng.below(2), 2 + rng.below(2)],
+        _ => vec![0, 1, 2, 3],
+    };
+    for l in chosen {
+        s.missing.push(limbs[l][rng.below(2)]);
+    }
+    s
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let range = args
+        .iter()
+        .find_map(|a| {
+            let (a, b) = a.split_once("..")?;
+            Some(a.parse::<u64>().ok()?..b.parse::<u64>().ok()?)
+        })
+        .unwrap_or(5000..5120);
+    let positions = args.iter().any(|a| a == "--positions-only");
+    let verbose = args.iter().any(|a| a == "--verbose");
+    let frames = args
+        .iter()
+        .position(|a| a == "--frames")
+        .and_then(|i| args.get(i + 1)?.parse().ok())
+        .unwrap_or(600);
+    let (mut right, mut total, mut exact, mut takes) = (0, 0, 0, 0);
+    // Lowest confidence among wrong labels, highest... the review threshold's view.
+    let (mut wrong_conf_max, mut wrong_over) = (0.0f64, 0usize);
+    for seed in range {
+        let s = spec(seed, frames);
+        let mut take = generate(&s);
+        if positions {
+            for sensor in &mut take.recording.sensors {
+                sensor.orientations = None;
+            }
+        }
+        let o = label(&take.recording, &LabelOptions::default()).unwrap();
+        let mut r = 0;
+        let mut wrong = Vec::new();
+        for (l, t) in o.labeling.sensors.iter().zip(&take.truth.parts) {
+            if l.part == Some(*t) {
+                r += 1;
+            } else {
+                wrong_conf_max = wrong_conf_max.max(l.confidence);
+                wrong_over += usize::from(l.confidence >= 0.1);
+                wrong.push(format!(
+                    "{}→{} ({:.2})",
+                    t.name(),
+                    l.part.map_or("-", |p| p.name()),
+                    l.confidence
+                ));
+            }
+        }
+        let n = take.truth.parts.len();
+        right += r;
+        total += n;
+        takes += 1;
+        exact += usize::from(r == n);
+        if r != n || verbose {
+            println!(
+                "seed {seed} {:?} n{n} missing {:?} rate {} heading {:.0}: {r}/{n} {}",
+                s.motion,
+                s.missing.iter().map(|p| p.name()).collect::<Vec<_>>(),
+                s.rate_hz,
+                s.heading_deg,
+                wrong.join(" ")
+            );
+        }
+    }
+    println!(
+        "sensors {right}/{total} ({:.1} %), takes exact {exact}/{takes}; wrong labels with confidence ≥ 0.1: {wrong_over} (highest {wrong_conf_max:.2})",
+        100.0 * right as f64 / total.max(1) as f64
+    );
+}
