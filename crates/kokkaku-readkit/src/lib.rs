@@ -9,6 +9,7 @@
 //! - [`polhemus`]: the FASTRAK output-list item table (`O station,item,item,…`) and the
 //!   inches-or-centimetres guess;
 //! - [`ascension`]: the orientation words of the Ascension binary records;
+//! - [`rotation`]: fast Euler-angle → quaternion conversion (one sample or a whole take);
 //! - [`grammar`]: the nom error type of the reader grammars (where a rule failed, what it
 //!   expected);
 //! - [`numbers`]: fast plain-decimal cutting for the text dialects, and cells shortened for
@@ -23,6 +24,7 @@ pub mod contract;
 pub mod grammar;
 pub mod numbers;
 pub mod polhemus;
+pub mod rotation;
 pub mod stations;
 #[cfg(feature = "testing")]
 pub mod testing;
