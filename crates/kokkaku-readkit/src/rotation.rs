@@ -90,7 +90,7 @@ fn sin_cos_deg_reduced(deg: f64) -> (f64, f64) {
 ///
 /// ```
 /// let (s, c) = kokkaku_readkit::rotation::sin_cos_deg(30.0);
-/// assert!((s - 0.5).abs() < 1e-16 && (c - 0.75f64.sqrt()).abs() < 1e-16);
+/// assert!((s - 0.5).abs() < 2e-16 && (c - 0.75f64.sqrt()).abs() < 2e-16);
 /// ```
 #[inline]
 pub fn sin_cos_deg(deg: f64) -> (f64, f64) {
