@@ -1,12 +1,13 @@
 //! [`AscensionTrakstarTextReader`]: `PyTrak` log rows to a [`Recording`] in the canonical frame,
 //! one frame per round of sensors.
 
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 use kokkaku_model::{
-    AxisConvention, Confidence, EulerOrder, FormatInfo, FormatReader, LengthUnit, ReadError,
-    ReadErrorKind, ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
-    quat_from_euler_deg,
+    AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
+    ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
 };
+use kokkaku_readkit::numbers::find_byte;
+use kokkaku_readkit::rotation::euler_zyx_deg_to_quats;
 use kokkaku_readkit::stations::rotate_quat;
 
 use crate::error::{ID, at, file};
@@ -125,9 +126,8 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
     let p = params(opts, origin)?;
     let text = as_text(input, origin)?;
     let mut comments = Comments::default();
-    let mut lines = parse::lines(text);
     let mut header = None;
-    for (off, line) in lines.by_ref() {
+    for (off, line) in parse::lines(text) {
         let t = line.trim_start_matches('\u{feff}').trim();
         if t.is_empty() {
             continue;
@@ -156,10 +156,26 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             format!("header row: expected {expected} (time,sensor,x,y,z[,a,e,r][,quality])"),
         )
     })?;
-    let mut rows: Vec<Row> = Vec::with_capacity(text.len() / 24);
+    let bytes = text.as_bytes();
+    // Data start after the header's line ending.
+    let mut pos = find_byte(b'\n', &bytes[hoff..]).map_or(bytes.len(), |i| hoff + i + 1);
+    // Rows are about as long as the first one; the bound is the input, never a declared count.
+    let first_row = find_byte(b'\n', &bytes[pos..]).map_or(bytes.len() - pos, |i| i + 1);
+    let mut rows: Vec<Row> = Vec::with_capacity((bytes.len() - pos) / first_row.max(8) + 16);
     let mut skipped = 0;
     let mut last_bad = None;
-    for (off, line) in lines {
+    while pos < bytes.len() {
+        if let Some((r, used)) = parse::fast_row(&text[pos..], &layout) {
+            rows.push(r);
+            pos += used;
+            continue;
+        }
+        // Anything the fast path does not take goes through the grammar, line by line.
+        let off = pos;
+        let end = find_byte(b'\n', &bytes[pos..]).map_or(bytes.len(), |i| pos + i);
+        pos = end + 1;
+        let line = &text[off..end];
+        let line = line.strip_suffix('\r').unwrap_or(line);
         if line.trim().is_empty() || line.trim_start().starts_with('#') {
             continue;
         }
@@ -218,6 +234,13 @@ fn comment(c: &mut Comments, line: &str) {
     }
 }
 
+/// Two sensor names are the same: a byte loop, because names are a few bytes and a call to
+/// `memcmp` per row cost more than the comparison.
+#[inline]
+fn same(a: &str, b: &str) -> bool {
+    a.len() == b.len() && a.bytes().zip(b.bytes()).all(|(x, y)| x == y)
+}
+
 /// Frame and sensor of every row: a frame is complete when a sensor repeats.
 fn place<'a>(rows: &[Row<'a>]) -> (Vec<(usize, usize)>, Vec<&'a str>) {
     let mut names: Vec<&str> = Vec::new();
@@ -227,9 +250,9 @@ fn place<'a>(rows: &[Row<'a>]) -> (Vec<(usize, usize)>, Vec<&'a str>) {
     let mut guess = 0;
     for r in rows {
         // Rows cycle through the sensors, so the next name is usually the guess.
-        let i = if names.get(guess) == Some(&r.sensor) {
+        let i = if names.get(guess).is_some_and(|n| same(n, r.sensor)) {
             guess
-        } else if let Some(i) = names.iter().position(|n| *n == r.sensor) {
+        } else if let Some(i) = names.iter().position(|n| same(n, r.sensor)) {
             i
         } else {
             names.push(r.sensor);
@@ -307,33 +330,15 @@ fn assemble(
         }
         recording.sensors.push(s);
     }
-    let m = axes.matrix();
-    let scale = unit.metres();
-    let mut times = vec![f64::NAN; frames];
-    for (r, (f, i)) in rows.iter().zip(&placed) {
-        let s = &mut recording.sensors[slot[*i]];
-        let [x, y, z, a, e, roll] = r.values;
-        let pos = DVec3::new(x, y, z);
-        s.positions[*f] = m * pos * scale;
-        let mut valid = pos.is_finite();
-        if let Some(o) = s.orientations.as_mut() {
-            let q = quat_from_euler_deg(EulerOrder::Zyx, a, e, roll);
-            if q.is_finite() {
-                o[*f] = rotate_quat(m, q);
-            } else {
-                valid = false;
-            }
-        }
-        // All zeros: the tracker's "no data".
-        valid &= r.values.iter().any(|v| *v != 0.0);
-        s.valid[*f] = valid;
-        if let Some(st) = s.status.as_mut() {
-            st[*f] = r.quality.min(255) as u8;
-        }
-        if times[*f].is_nan() {
-            times[*f] = r.time;
-        }
-    }
+    let times = fill(
+        &mut recording.sensors,
+        rows,
+        &placed,
+        &slot,
+        axes.matrix(),
+        unit.metres(),
+        frames,
+    );
     let (rate, millis) = rate(&times, p.millis.or(comments.expyriment.then_some(true)));
     recording.frame_rate = p.rate.or(rate);
     if layout.time {
@@ -353,6 +358,63 @@ fn assemble(
     }
     recording.reader_notes = notes;
     Ok(recording)
+}
+
+/// Puts every row's sample into its sensor's frame, in the canonical frame (`m`, `scale`);
+/// returns the time of each frame (its first row's).
+fn fill(
+    sensors: &mut [Sensor],
+    rows: &[Row],
+    placed: &[(usize, usize)],
+    slot: &[usize],
+    m: DMat3,
+    scale: f64,
+    frames: usize,
+) -> Vec<f64> {
+    // The angles go through the batch conversion a block at a time (no buffer the size of the
+    // take); the rest of a row is placed as it comes.
+    const BLOCK: usize = 256;
+    let mut times = vec![f64::NAN; frames];
+    let mut angles: Vec<[f64; 3]> = Vec::with_capacity(BLOCK);
+    let mut quats = Vec::with_capacity(BLOCK);
+    let oriented = sensors.first().is_some_and(|s| s.orientations.is_some());
+    for (block, places) in rows.chunks(BLOCK).zip(placed.chunks(BLOCK)) {
+        if oriented {
+            angles.clear();
+            angles.extend(
+                block
+                    .iter()
+                    .map(|r| [r.values[3], r.values[4], r.values[5]]),
+            );
+            quats.clear();
+            euler_zyx_deg_to_quats(&angles, &mut quats);
+        }
+        for (k, (r, (f, i))) in block.iter().zip(places).enumerate() {
+            let s = &mut sensors[slot[*i]];
+            let [x, y, z, ..] = r.values;
+            let pos = DVec3::new(x, y, z);
+            s.positions[*f] = m * pos * scale;
+            let mut valid = pos.is_finite();
+            if let Some(o) = s.orientations.as_mut() {
+                let q = quats[k];
+                if q.is_finite() {
+                    o[*f] = rotate_quat(m, q);
+                } else {
+                    valid = false;
+                }
+            }
+            // All zeros: the tracker's "no data".
+            valid &= r.values.iter().any(|v| *v != 0.0);
+            s.valid[*f] = valid;
+            if let Some(st) = s.status.as_mut() {
+                st[*f] = r.quality.min(255) as u8;
+            }
+            if times[*f].is_nan() {
+                times[*f] = r.time;
+            }
+        }
+    }
+    times
 }
 
 /// The length unit: given (option or `# units:` comment), else millimetres when positions
