@@ -1,8 +1,8 @@
 //! What the Ascension binary dialects (the RS-232 Bird protocol, BirdNet packets) share: the
 //! orientation words of a record and what they mean.
 
+use crate::rotation::CountAngles;
 use glam::{DMat3, DQuat, DVec3};
-use kokkaku_model::{EulerOrder, quat_from_euler_deg};
 
 /// How a record carries its orientation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -39,8 +39,8 @@ pub fn orientation(
     let unit = |i: usize| c(i) / 32768.0;
     match kind {
         OrientationWords::Angles => {
-            let deg = |i: usize| c(i) * 180.0 / 32768.0;
-            let q = quat_from_euler_deg(EulerOrder::Zyx, deg(at), deg(at + 1), deg(at + 2));
+            // A table lookup, bit for bit the model's conversion of the words' degrees.
+            let q = CountAngles::get().quat_zyx(words[at], words[at + 1], words[at + 2]);
             (q, true)
         }
         OrientationWords::Matrix => {

@@ -10,6 +10,11 @@
 //! units of 1e-16 — the devices resolve 180°/2¹⁵ ≈ 1e-4 rad, twelve orders coarser — and the
 //! loop has no calls or data-dependent branches, so it runs several times faster.
 //!
+//! Angles that arrive as 16-bit words of 180° full scale (Ascension's Bird protocol and
+//! BirdNet) take only 65,536 values, so [`CountAngles`] looks their half-angle sines and
+//! cosines up in a table built once with libm: the quaternion is then bit for bit the one
+//! `quat_from_euler_deg` gives, at the cost of six loads.
+//!
 //! ```
 //! use kokkaku_model::{EulerOrder, quat_from_euler_deg};
 //! use kokkaku_readkit::rotation::{euler_zyx_deg_to_quats, quat_from_euler_zyx_deg};
@@ -25,6 +30,8 @@
     clippy::excessive_precision,
     reason = "the fdlibm kernel coefficients as published, so they can be checked against the source"
 )]
+
+use std::sync::OnceLock;
 
 use glam::DQuat;
 use kokkaku_model::{EulerOrder, quat_from_euler_deg};
@@ -75,13 +82,15 @@ fn sin_cos_deg_reduced(deg: f64) -> (f64, f64) {
     let w = 1.0 - hz;
     let c0 = w + (((1.0 - w) - hz) + z * cr);
     // Quadrant k: (sin, cos) = (s0, c0), (c0, −s0), (−s0, −c0), (−c0, s0).
-    let odd = quadrant & 1 == 1;
-    let (s, c) = if odd { (c0, s0) } else { (s0, c0) };
+    // Selected with bit masks, not a branch: the quadrant of real angles is unpredictable.
+    let odd = 0u64.wrapping_sub(quadrant & 1);
+    let (s0, c0) = (s0.to_bits(), c0.to_bits());
+    let swap = (s0 ^ c0) & odd;
     let sign_s = (quadrant & 2) << 62;
     let sign_c = (quadrant.wrapping_add(1) & 2) << 62;
     (
-        f64::from_bits(s.to_bits() ^ sign_s),
-        f64::from_bits(c.to_bits() ^ sign_c),
+        f64::from_bits(s0 ^ swap ^ sign_s),
+        f64::from_bits(c0 ^ swap ^ sign_c),
     )
 }
 
@@ -159,6 +168,54 @@ pub fn euler_zyx_deg_to_quats(angles: &[[f64; 3]], out: &mut Vec<DQuat>) {
                 .take(block.len())
                 .map(|(s, c)| compose(s[0], c[0], s[1], c[1], s[2], c[2])),
         );
+    }
+}
+
+/// Half-angle sines and cosines of every 16-bit angle word (180° full scale, two's
+/// complement: count · 180 / 32768 degrees), for [`CountAngles::quat_zyx`].
+pub struct CountAngles {
+    /// `[sin, cos]` of half the angle, indexed by the word's bits as `u16`.
+    half: Box<[[f64; 2]]>,
+}
+
+impl CountAngles {
+    /// The table, built on first use (65,536 libm calls, about a millisecond) and shared.
+    pub fn get() -> &'static CountAngles {
+        static TABLE: OnceLock<CountAngles> = OnceLock::new();
+        TABLE.get_or_init(|| CountAngles {
+            half: (0..=u16::MAX)
+                .map(|bits| {
+                    // The same expression as quat_from_euler_deg, so the bits agree.
+                    let deg = f64::from(bits.cast_signed()) * 180.0 / 32768.0;
+                    let (s, c) = (deg.to_radians() * 0.5).sin_cos();
+                    [s, c]
+                })
+                .collect(),
+        })
+    }
+
+    /// The degrees a word means.
+    pub fn degrees(count: i16) -> f64 {
+        f64::from(count) * 180.0 / 32768.0
+    }
+
+    /// The quaternion of R = Rz(a)·Ry(b)·Rx(c) for angle words `a`, `b`, `c`: exactly
+    /// `quat_from_euler_deg(EulerOrder::Zyx, degrees(a), degrees(b), degrees(c))`.
+    ///
+    /// ```
+    /// use kokkaku_model::{EulerOrder, quat_from_euler_deg};
+    /// use kokkaku_readkit::rotation::CountAngles;
+    ///
+    /// let d = CountAngles::degrees;
+    /// let q = CountAngles::get().quat_zyx(8192, -1820, 16384);
+    /// assert_eq!(q, quat_from_euler_deg(EulerOrder::Zyx, d(8192), d(-1820), d(16384)));
+    /// ```
+    #[inline]
+    pub fn quat_zyx(&self, a: i16, b: i16, c: i16) -> DQuat {
+        let [sa, ca] = self.half[usize::from(a.cast_unsigned())];
+        let [sb, cb] = self.half[usize::from(b.cast_unsigned())];
+        let [sc, cc] = self.half[usize::from(c.cast_unsigned())];
+        compose(sa, ca, sb, cb, sc, cc)
     }
 }
 
@@ -264,5 +321,28 @@ mod tests {
         }
         // Device resolution is 180°/2¹⁵ ≈ 1e-4 rad; the difference is twelve orders below.
         assert!(w < 1e-15, "worst component difference {w:e}");
+    }
+
+    #[test]
+    fn count_angles_are_bit_for_bit_the_models() {
+        let t = CountAngles::get();
+        let d = CountAngles::degrees;
+        // Every word on each axis, and a spread of triples.
+        for k in i16::MIN..=i16::MAX {
+            for (a, b, c) in [(k, 0, 0), (0, k, 0), (0, 0, k), (k, k.wrapping_mul(7), !k)] {
+                let q0 = quat_from_euler_deg(EulerOrder::Zyx, d(a), d(b), d(c));
+                let q = t.quat_zyx(a, b, c);
+                assert_eq!(
+                    (q.x.to_bits(), q.y.to_bits(), q.z.to_bits(), q.w.to_bits()),
+                    (
+                        q0.x.to_bits(),
+                        q0.y.to_bits(),
+                        q0.z.to_bits(),
+                        q0.w.to_bits()
+                    ),
+                    "{a} {b} {c}"
+                );
+            }
+        }
     }
 }

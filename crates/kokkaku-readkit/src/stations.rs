@@ -122,54 +122,37 @@ impl Tracks {
     }
 
     /// Adds one record; a station already present in the current frame starts a new frame.
+    ///
+    /// Inlined into the readers' record loops: the common case (a known station, the arrays
+    /// reserved) is a few compares and four pushes; new stations and frames go out of line.
+    #[inline]
     pub fn push(&mut self, s: &Sample) -> Result<(), TrackLimit> {
         let slot = self.index[usize::from(s.station)];
         let t = if slot == u8::MAX {
-            if self.list.len() >= self.max_sensors {
-                return Err(TrackLimit::Sensors);
-            }
-            let mut sensor = Sensor {
-                name: s.station.to_string(),
-                positions: Vec::new(),
-                orientations: s.orientation.map(|_| Vec::new()),
-                valid: Vec::new(),
-                status: Some(Vec::new()),
-            };
-            pad(&mut sensor, self.frame);
-            self.index[usize::from(s.station)] = self.list.len() as u8;
-            self.list.push(Track {
-                station: s.station,
-                sensor,
-                last_frame: usize::MAX,
-            });
-            self.list.len() - 1
+            self.add_station(s)?
         } else {
             usize::from(slot)
         };
         if self.list[t].last_frame == self.frame {
-            self.frame += 1;
-            if self.frame == 1 && self.records_hint > 0 {
-                let per = (self.records_hint / self.list.len()).min(self.max_frames) + 1;
-                for track in &mut self.list {
-                    reserve(&mut track.sensor, per);
-                }
-            }
+            self.next_frame();
         }
         if self.frame >= self.max_frames {
             return Err(TrackLimit::Frames);
         }
         self.started = true;
         let frame = self.frame;
-        let track = &mut self.list[t];
-        pad(&mut track.sensor, frame);
-        track.last_frame = frame;
-        let sensor = &mut track.sensor;
         if s.valid {
             let r = s.position.abs().max_element();
             if r > self.reach && r.is_finite() {
                 self.reach = r;
             }
         }
+        let track = &mut self.list[t];
+        if track.sensor.positions.len() < frame {
+            pad(&mut track.sensor, frame);
+        }
+        track.last_frame = frame;
+        let sensor = &mut track.sensor;
         // Axes are turned now, the unit applied in `finish` once it is known.
         sensor.positions.push(native_to_canonical_axes(s.position));
         if let Some(o) = sensor.orientations.as_mut() {
@@ -180,6 +163,43 @@ impl Tracks {
             st.push(s.status);
         }
         Ok(())
+    }
+
+    /// A station not seen before: its track, padded to the current frame.
+    #[cold]
+    #[inline(never)]
+    fn add_station(&mut self, s: &Sample) -> Result<usize, TrackLimit> {
+        if self.list.len() >= self.max_sensors {
+            return Err(TrackLimit::Sensors);
+        }
+        let mut sensor = Sensor {
+            name: s.station.to_string(),
+            positions: Vec::new(),
+            orientations: s.orientation.map(|_| Vec::new()),
+            valid: Vec::new(),
+            status: Some(Vec::new()),
+        };
+        pad(&mut sensor, self.frame);
+        self.index[usize::from(s.station)] = self.list.len() as u8;
+        self.list.push(Track {
+            station: s.station,
+            sensor,
+            last_frame: usize::MAX,
+        });
+        Ok(self.list.len() - 1)
+    }
+
+    /// Starts the next frame; after the first, reserves every track's arrays once from the
+    /// records the input can hold.
+    #[inline(never)]
+    fn next_frame(&mut self) {
+        self.frame += 1;
+        if self.frame == 1 && self.records_hint > 0 {
+            let per = (self.records_hint / self.list.len()).min(self.max_frames) + 1;
+            for track in &mut self.list {
+                reserve(&mut track.sensor, per);
+            }
+        }
     }
 
     /// Number of frames so far.
@@ -255,11 +275,13 @@ fn pad(sensor: &mut Sensor, frames: usize) {
 /// let p = position_to_canonical(DVec3::new(1.0, 2.0, 3.0), 0.01);
 /// assert!((p - DVec3::new(-0.02, -0.03, 0.01)).length() < 1e-15);
 /// ```
+#[inline]
 pub fn position_to_canonical(p: DVec3, metres_per_unit: f64) -> DVec3 {
     native_to_canonical_axes(p) * metres_per_unit
 }
 
 /// The axis turn of [`position_to_canonical`], without the unit.
+#[inline]
 pub fn native_to_canonical_axes(p: DVec3) -> DVec3 {
     // images: x → +z, y → −x, z → −y
     DVec3::new(-p.y, -p.z, p.x)
@@ -270,12 +292,14 @@ pub fn native_to_canonical_axes(p: DVec3) -> DVec3 {
 /// `TRACKER_Z_DOWN` is a proper rotation, so conjugating by it rotates the quaternion's vector
 /// part and keeps its scalar: the same as `rotation_to_canonical`, without a matrix round trip
 /// (this runs once per record).
+#[inline]
 pub fn orientation_to_canonical(q: DQuat) -> DQuat {
     // images: x → +z, y → −x, z → −y
     DQuat::from_xyzw(-q.y, -q.z, q.x, q.w)
 }
 
 /// The inverse of [`orientation_to_canonical`].
+#[inline]
 pub fn orientation_from_canonical(q: DQuat) -> DQuat {
     DQuat::from_xyzw(q.z, -q.x, -q.y, q.w)
 }
@@ -292,6 +316,7 @@ pub fn orientation_from_canonical(q: DQuat) -> DQuat {
 /// let q = DQuat::from_rotation_x(0.5);
 /// assert!(rotate_quat(DMat3::IDENTITY, q).abs_diff_eq(q, 1e-15));
 /// ```
+#[inline]
 pub fn rotate_quat(m: DMat3, q: DQuat) -> DQuat {
     let v = m * DVec3::new(q.x, q.y, q.z);
     DQuat::from_xyzw(v.x, v.y, v.z, q.w)

@@ -2,10 +2,10 @@
 //! frame, sensors interleaved frame by frame.
 
 use kokkaku_model::{
-    AxisConvention, Confidence, EulerOrder, FormatInfo, FormatReader, LengthUnit, ReadError,
-    ReadErrorKind, ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
-    quat_from_euler_deg,
+    AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
+    ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
 };
+use kokkaku_readkit::rotation::quat_from_euler_zyx_deg;
 use kokkaku_readkit::stations::rotate_quat;
 
 use crate::error::{ID, at, file};
@@ -274,7 +274,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         let [x, y, z, a, e, roll] = r.values;
         sensor.positions[*f] = m * glam::DVec3::new(x, y, z) * scale;
         if let Some(o) = sensor.orientations.as_mut() {
-            o[*f] = rotate_quat(m, quat_from_euler_deg(EulerOrder::Zyx, a, e, roll));
+            o[*f] = rotate_quat(m, quat_from_euler_zyx_deg(a, e, roll));
         }
         sensor.valid[*f] = !r.is_zero();
         if let Some(st) = sensor.status.as_mut() {
@@ -460,6 +460,7 @@ fn rate(times: &[f64]) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use kokkaku_model::{EulerOrder, quat_from_euler_deg};
 
     fn r(time: f64, resync: bool) -> (Record, bool) {
         (

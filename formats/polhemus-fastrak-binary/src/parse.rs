@@ -5,8 +5,8 @@
 //! CR LF items still emit their bytes.
 
 use glam::{DMat3, DQuat, DVec3};
-use kokkaku_model::{EulerOrder, quat_from_euler_deg};
 use kokkaku_readkit::polhemus::{Item, ListItem, lists_for_count};
+use kokkaku_readkit::rotation::quat_from_euler_zyx_deg;
 use nom::Parser;
 use nom::bytes::complete::take;
 use nom::combinator::verify;
@@ -162,12 +162,7 @@ impl Layout {
         let position = DVec3::from_array(pos);
         let orientation = match self.orientation_source() {
             Some(Item::Quaternion) => Some(DQuat::from_xyzw(quat[1], quat[2], quat[3], quat[0])),
-            Some(Item::Euler) => Some(quat_from_euler_deg(
-                EulerOrder::Zyx,
-                euler[0],
-                euler[1],
-                euler[2],
-            )),
+            Some(Item::Euler) => Some(quat_from_euler_zyx_deg(euler[0], euler[1], euler[2])),
             Some(_) => Some(DQuat::from_mat3(
                 &DMat3::from_cols_array_2d(&rows).transpose(),
             )),
@@ -259,7 +254,7 @@ impl Plan {
                 .map(|at| DQuat::from_xyzw(f(at + 4), f(at + 8), f(at + 12), f(at))),
             Some(Item::Euler) => {
                 let [az, el, roll] = v3(self.euler);
-                Some(quat_from_euler_deg(EulerOrder::Zyx, az, el, roll))
+                Some(quat_from_euler_zyx_deg(az, el, roll))
             }
             Some(_) => {
                 let rows = [v3(self.rows[0]), v3(self.rows[1]), v3(self.rows[2])];
@@ -396,6 +391,7 @@ pub(crate) fn detect_layout(bodies: &[&[u8]]) -> Option<Layout> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use kokkaku_model::{EulerOrder, quat_from_euler_deg};
 
     /// The constructed example of formats.md §1.2.b.
     const SPEC: [u8; 29] = [

@@ -5,7 +5,7 @@
 //! IEEE floats and unsigned integers.
 
 use glam::{DQuat, DVec3};
-use kokkaku_model::{EulerOrder, quat_from_euler_deg};
+use kokkaku_readkit::rotation::quat_from_euler_zyx_deg;
 use nom::Parser;
 use nom::bytes::complete::take;
 use nom::combinator::verify;
@@ -203,7 +203,7 @@ pub(crate) fn payload<'a>(list: &[Item], input: &'a [u8]) -> PResult<'a, Payload
             Item::Euler => {
                 let (r, a) = context("Euler angles (3 floats)", vec3).parse(rest)?;
                 if out.orientation.is_none() {
-                    out.orientation = Some(quat_from_euler_deg(EulerOrder::Zyx, a.x, a.y, a.z));
+                    out.orientation = Some(quat_from_euler_zyx_deg(a.x, a.y, a.z));
                 }
                 rest = r;
             }
@@ -311,7 +311,7 @@ impl Plan {
             )),
             (None, Some(at)) => {
                 let a = v3(at)?;
-                Some(quat_from_euler_deg(EulerOrder::Zyx, a.x, a.y, a.z))
+                Some(quat_from_euler_zyx_deg(a.x, a.y, a.z))
             }
             (None, None) => None,
         };
