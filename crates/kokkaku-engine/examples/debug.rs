@@ -1,20 +1,36 @@
-//! Debug print for one fixture: `cargo run --release -p kokkaku-engine --example debug -- NAME`.
+//! Debug print for one fixture: `cargo run --release -p kokkaku-engine --example debug -- NAME`
+//! (`RESEED=K` or `FULL=1` for the other case sets, `SEED=S` for the take of sweep seed `S`,
+//! `POS=1` to strip the orientations first).
 #![allow(clippy::print_stdout, clippy::unwrap_used)]
 
 #[path = "../tests/common/mod.rs"]
 mod common;
+#[path = "support/sweep_spec.rs"]
+mod sweep_spec;
 
 use kokkaku_engine::{LabelOptions, label};
 
 fn main() {
     let want = std::env::args().nth(1).unwrap_or_default();
-    let cases = if let Some(k) = std::env::var("RESEED").ok().and_then(|v| v.parse().ok()) {
+    let mut cases = if let Some(seed) = std::env::var("SEED").ok().and_then(|v| v.parse().ok()) {
+        let take = kokkaku_synth::generate(&sweep_spec::spec(seed, 600));
+        vec![common::Case {
+            name: format!("seed {seed}"),
+            recording: take.recording,
+            truth: take.truth.parts,
+        }]
+    } else if let Some(k) = std::env::var("RESEED").ok().and_then(|v| v.parse().ok()) {
         common::reseeded_cases(k)
     } else if std::env::var_os("FULL").is_some() {
         common::full_cases()
     } else {
         common::cases()
     };
+    if std::env::var_os("POS").is_some() {
+        for c in &mut cases {
+            c.recording = common::positions_only(&c.recording);
+        }
+    }
     for c in cases {
         if !c.name.contains(&want) {
             continue;

@@ -17,6 +17,7 @@ pub(crate) mod plan;
 pub(crate) mod positional;
 pub(crate) mod sides;
 
+use glam::DVec3;
 use kokkaku_model::{Axis, Part, Side, SignedAxis};
 
 use crate::clean::CleanTake;
@@ -363,22 +364,38 @@ fn order_short_chains(plan: &mut Plan, s: &Samples, joint: &[f64], skip: &[f64])
         if (here - there).abs() > 0.15 * here.max(there) && !rigid(s, x, k) {
             continue;
         }
-        let reach = |i: usize| {
-            (0..s.len())
-                .filter(|&f| s.ok(f, hub) && s.ok(f, i))
-                .map(|f| s.p(f, hub).distance(s.p(f, i)))
-                .fold(0.0f64, f64::max)
-        };
-        if reach(k) < reach(x) {
+        if spread_in_hub(s, hub, k) < spread_in_hub(s, hub, x) {
             c.sensors.swap(0, 1);
             notes.push(format!(
-                "robust: a two-sensor chain fits both ways round; its end is the sensor reaching further from the hub ({:.3} against {:.3})",
-                reach(x),
-                reach(k)
+                "robust: a two-sensor chain fits both ways round; its end is the sensor moving more in the hub's frame ({:.3} against {:.3})",
+                spread_in_hub(s, hub, x),
+                spread_in_hub(s, hub, k)
             ));
         }
     }
     notes
+}
+
+/// How far sensor `i` moves in the hub sensor's frame: the root-mean-square distance of its
+/// position there from its mean. Every joint between the hub and a sensor adds to it, and a
+/// rotation at the hub's joint moves a sensor in proportion to its distance from that joint,
+/// so along a limb it grows outwards (the trunk-rigid end is proximal), whether the limb
+/// bends or is held rigid.
+fn spread_in_hub(s: &Samples, hub: usize, i: usize) -> f64 {
+    let rel = |f: usize| s.r(f, hub).transpose() * (s.p(f, i) - s.p(f, hub));
+    let frames: Vec<usize> = (0..s.len())
+        .filter(|&f| s.ok(f, hub) && s.ok(f, i))
+        .collect();
+    if frames.is_empty() {
+        return 0.0;
+    }
+    let mean = frames.iter().map(|&f| rel(f)).sum::<DVec3>() / frames.len() as f64;
+    (frames
+        .iter()
+        .map(|&f| rel(f).distance_squared(mean))
+        .sum::<f64>()
+        / frames.len() as f64)
+        .sqrt()
 }
 
 /// A three-sensor chain read the other way round costs the same but for its first edge (the
