@@ -81,23 +81,6 @@ pub fn joint_order(skeleton: &Skeleton) -> Vec<Part> {
     out
 }
 
-/// The segments' world rotations at one frame (indexed by [`Part::index`]).
-struct SegmentRotations {
-    rest: [DQuat; 15],
-}
-
-impl SegmentRotations {
-    fn at(&self, skeleton: &Skeleton, poses: &Poses, t: usize) -> [DQuat; 15] {
-        let mut w = [DQuat::IDENTITY; 15];
-        for part in skeleton.parts() {
-            if let Some(s) = skeleton.sensor_of(part) {
-                w[part.index()] = (poses.at(s, t).0 * self.rest[part.index()]).normalize();
-            }
-        }
-        w
-    }
-}
-
 /// The first frame where every skeleton sensor is valid (0 if none is).
 fn reference_frame(recording: &Recording, skeleton: &Skeleton) -> usize {
     let sensors: Vec<usize> = skeleton
@@ -117,15 +100,29 @@ pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) 
     let t_ref = reference_frame(recording, skeleton);
     let scale = opts.unit.per_metre();
     let order = joint_order(skeleton);
-    let (offsets, ends, rots) = if skeleton.positions_only {
+    let mut rig = if skeleton.positions_only {
         positions_only_rig(skeleton, &poses, t_ref)
     } else {
         oriented_rig(skeleton, &poses, t_ref)
     };
+    // Each joint's parent, looked up once rather than per frame.
+    let parents: Vec<Option<usize>> = order
+        .iter()
+        .map(|&p| skeleton.parent_of(p).map(Part::index))
+        .collect();
 
-    let mut out = String::new();
+    // About ten bytes a channel: one allocation for the whole file.
+    let mut out = String::with_capacity(4096 + poses.frames * (3 + 3 * order.len()) * 11);
     out.push_str("HIERARCHY\n");
-    write_joint(&mut out, skeleton, Part::Hips, 0, &offsets, &ends, scale);
+    write_joint(
+        &mut out,
+        skeleton,
+        Part::Hips,
+        0,
+        &rig.offsets,
+        &rig.ends,
+        scale,
+    );
     let frame_time = recording
         .frame_rate
         .filter(|r| r.is_finite() && *r > 0.0)
@@ -134,32 +131,33 @@ pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) 
     let _ = writeln!(out, "Frame Time: {}", fmt_num(frame_time, 8));
 
     let mut previous: Vec<[f64; 3]> = vec![[0.0; 3]; order.len()];
-    // About ten bytes a channel: one allocation for the whole motion section.
-    out.reserve(poses.frames * (3 + 3 * order.len()) * 10);
+    let mut w = [DQuat::IDENTITY; 15];
     for t in 0..poses.frames {
-        let w = rots(t);
-        let pose = |i: usize| poses.at(i, t);
-        let joints = skeleton.world_joints(pose);
-        let root = joints.first().map_or(DVec3::ZERO, |j| j.1) * scale;
+        (rig.rotations)(t, &mut w);
+        // The root joint as `Skeleton::world_joints` places it (the other joints follow from
+        // the offsets and rotations; only the root's position is written).
+        let (rh, ph) = poses.at(skeleton.root_sensor, t);
+        let root = if skeleton.positions_only {
+            ph
+        } else {
+            rh * skeleton.root_offset + ph
+        } * scale;
         push_num(&mut out, root.x, DECIMALS);
         for v in [root.y, root.z] {
             out.push(' ');
             push_num(&mut out, v, DECIMALS);
         }
         for (k, &part) in order.iter().enumerate() {
-            let local = match skeleton.parent_of(part) {
+            let local = match parents[k] {
                 None => w[part.index()],
-                Some(parent) => w[parent.index()].inverse() * w[part.index()],
+                Some(parent) => w[parent].inverse() * w[part.index()],
             };
             let (z, x, y) = EulerOrder::Zxy.angles_deg(local.normalize());
             // Keep each channel continuous from frame to frame (the same rotation, ±360°).
             let angles = [z, x, y];
-            let mut cont = [0.0; 3];
             for c in 0..3 {
-                cont[c] = unwrap_deg(angles[c], previous[k][c], t > 0);
-            }
-            previous[k] = cont;
-            for a in cont {
+                let a = unwrap_deg(angles[c], previous[k][c], t > 0);
+                previous[k][c] = a;
                 out.push(' ');
                 push_num(&mut out, a, DECIMALS);
             }
@@ -177,21 +175,29 @@ fn unwrap_deg(a: f64, prev: f64, has_prev: bool) -> f64 {
     a + 360.0 * ((prev - a) / 360.0).round()
 }
 
-type Rig = (
-    [DVec3; 15],
-    [Option<DVec3>; 15],
-    Box<dyn Fn(usize) -> [DQuat; 15]>,
-);
+/// What the motion section is drawn from: offsets (in the parent segment's rest frame,
+/// metres), end sites, and the segments' world rotations at a frame (indexed by
+/// [`Part::index`], written into the array handed in so that no frame allocates).
+struct Rig<'a> {
+    offsets: [DVec3; 15],
+    ends: [Option<DVec3>; 15],
+    rotations: Box<SegmentRotations<'a>>,
+}
 
-/// Offsets (in the parent segment's rest frame, metres), end sites, and world rotations of a
-/// 6-DOF take.
-fn oriented_rig(skeleton: &Skeleton, poses: &Poses, t_ref: usize) -> Rig {
-    let mut rest = [DQuat::IDENTITY; 15];
-    for part in skeleton.parts() {
-        if let Some(s) = skeleton.sensor_of(part) {
-            rest[part.index()] = poses.at(s, t_ref).0.inverse();
-        }
-    }
+/// Fills the segments' world rotations at a frame.
+type SegmentRotations<'a> = dyn FnMut(usize, &mut [DQuat; 15]) + 'a;
+
+/// The rig of a 6-DOF take.
+fn oriented_rig<'a>(skeleton: &'a Skeleton, poses: &'a Poses, t_ref: usize) -> Rig<'a> {
+    // (segment, sensor, rest alignment) of every present part, found once.
+    let segments: Vec<(usize, usize, DQuat)> = skeleton
+        .parts()
+        .into_iter()
+        .filter_map(|part| {
+            let s = skeleton.sensor_of(part)?;
+            Some((part.index(), s, poses.at(s, t_ref).0.inverse()))
+        })
+        .collect();
     let mut offsets = [DVec3::ZERO; 15];
     for j in &skeleton.joints {
         // W_p⁻¹·(joint − parent joint) = R_p(t_ref)·bone: constant over the take.
@@ -204,14 +210,19 @@ fn oriented_rig(skeleton: &Skeleton, poses: &Poses, t_ref: usize) -> Rig {
                 Some(poses.at(s, t_ref).0 * (end - skeleton.proximal_offset(part)));
         }
     }
-    let seg = SegmentRotations { rest };
-    let sk = skeleton.clone();
-    let ps = poses.clone();
-    (offsets, ends, Box::new(move |t| seg.at(&sk, &ps, t)))
+    Rig {
+        offsets,
+        ends,
+        rotations: Box::new(move |t, w| {
+            for &(seg, s, rest) in &segments {
+                w[seg] = (poses.at(s, t).0 * rest).normalize();
+            }
+        }),
+    }
 }
 
-/// The same for a positions-only take (see the module doc).
-fn positions_only_rig(skeleton: &Skeleton, poses: &Poses, t_ref: usize) -> Rig {
+/// The rig of a positions-only take (see the module doc).
+fn positions_only_rig<'a>(skeleton: &'a Skeleton, poses: &'a Poses, t_ref: usize) -> Rig<'a> {
     let joints_at = |t: usize| -> [DVec3; 15] {
         let mut p = [DVec3::ZERO; 15];
         for (part, x) in skeleton.world_joints(|i| poses.at(i, t)) {
@@ -231,14 +242,10 @@ fn positions_only_rig(skeleton: &Skeleton, poses: &Poses, t_ref: usize) -> Rig {
         });
         ends[part.index()] = Some(bone * 0.5);
     }
-    let sk = skeleton.clone();
-    let ps = poses.clone();
-    let rots = move |t: usize| -> [DQuat; 15] {
-        let mut cur = [DVec3::ZERO; 15];
-        for (part, x) in sk.world_joints(|i| ps.at(i, t)) {
-            cur[part.index()] = x;
-        }
-        let mut w = [DQuat::IDENTITY; 15];
+    let sk = skeleton;
+    let rots = move |t: usize, w: &mut [DQuat; 15]| {
+        *w = [DQuat::IDENTITY; 15];
+        let cur = joints_at(t);
         for part in sk.parts() {
             let children = sk.children_of(part);
             let rest_v = |c: Part| rest_pos[c.index()] - rest_pos[part.index()];
@@ -269,9 +276,12 @@ fn positions_only_rig(skeleton: &Skeleton, poses: &Poses, t_ref: usize) -> Rig {
                 }
             };
         }
-        w
     };
-    (offsets, ends, Box::new(rots))
+    Rig {
+        offsets,
+        ends,
+        rotations: Box::new(rots),
+    }
 }
 
 /// The rotation of the orthonormal frame whose y is `a` and whose x lies in the plane of `a`

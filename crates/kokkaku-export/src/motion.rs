@@ -78,6 +78,10 @@ pub fn fmt_num(x: f64, decimals: usize) -> String {
 /// Appends `x` with `decimals` decimals to `out`, never `-0`, without allocating: the motion
 /// sections of BVH and CSV are millions of numbers.
 ///
+/// The text is exactly what `format!("{x:.decimals$}")` gives (the correctly rounded
+/// decimal, ties to even), minus the sign of a negative zero; [`fixed`] computes it with
+/// integer arithmetic for the numbers motion files hold, the standard formatter the rest.
+///
 /// ```
 /// let mut s = String::from("x=");
 /// kokkaku_export::push_num(&mut s, -0.00001, 3);
@@ -85,6 +89,12 @@ pub fn fmt_num(x: f64, decimals: usize) -> String {
 /// ```
 pub fn push_num(out: &mut String, x: f64, decimals: usize) {
     use std::fmt::Write as _;
+    let mut buf = [0u8; FIXED_MAX];
+    if let Some(len) = fixed(x, decimals, &mut buf) {
+        // Only ASCII digits, '-' and '.' were written.
+        out.push_str(std::str::from_utf8(&buf[..len]).unwrap_or_default());
+        return;
+    }
     let start = out.len();
     let _ = write!(out, "{x:.decimals$}");
     if out.as_bytes().get(start) == Some(&b'-')
@@ -93,5 +103,196 @@ pub fn push_num(out: &mut String, x: f64, decimals: usize) {
             .all(|b| *b == b'0' || *b == b'.')
     {
         out.remove(start);
+    }
+}
+
+/// Room for the longest [`fixed`] text: sign, 10 integer digits, point, 9 decimals.
+const FIXED_MAX: usize = 24;
+
+/// Two ASCII digits for each of 0..100.
+const PAIRS: &[u8; 200] = b"0001020304050607080910111213141516171819\
+2021222324252627282930313233343536373839\
+4041424344454647484950515253545556575859\
+6061626364656667686970717273747576777879\
+8081828384858687888990919293949596979899";
+
+/// `x` with `decimals` decimals into `buf`, returning the length, or `None` outside the fast
+/// range (not finite, |x| ≥ 2³², more than 9 decimals) where the standard formatter is used.
+///
+/// Exact: `x = m·2^e` with `m < 2⁵³`, so `x·10^d = m·10^d·2^e` is an integer below 2⁸³
+/// shifted right by `−e` bits; the bits shifted out decide the rounding (above half up, a tie
+/// to the even neighbour, as the standard formatter does). No floating-point step rounds.
+fn fixed(x: f64, decimals: usize, buf: &mut [u8; FIXED_MAX]) -> Option<usize> {
+    if decimals > 9 {
+        return None;
+    }
+    let bits = x.to_bits();
+    let negative = bits >> 63 == 1;
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let fraction = bits & ((1u64 << 52) - 1);
+    // |x| < 2³² ⇔ biased exponent < 1023 + 32; this also leaves out infinities and NaN.
+    if biased >= 1023 + 32 {
+        return None;
+    }
+    let (m, e) = if biased == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | (1u64 << 52), biased - 1075)
+    };
+    let pow = 10u64.pow(decimals as u32);
+    // e < 0 here: m < 2⁵³ and |x| < 2³² give e ≤ 31 − 52.
+    let shift = e.unsigned_abs();
+    let product = u128::from(m) * u128::from(pow);
+    let n: u64 = if shift >= 128 {
+        // product < 2⁸³: the value is below one half in its last place.
+        0
+    } else {
+        let q = product >> shift;
+        let rest = product & ((1u128 << shift) - 1);
+        let half = 1u128 << (shift - 1);
+        let up = rest > half || (rest == half && q & 1 == 1);
+        // q < 2³²·10⁹ < 2⁶³.
+        (q + u128::from(up)) as u64
+    };
+    let int = n / pow;
+    let frac = n % pow;
+    let mut len = 0;
+    if negative && n != 0 {
+        buf[0] = b'-';
+        len = 1;
+    }
+    len += write_digits(&mut buf[len..], int, 0);
+    if decimals > 0 {
+        buf[len] = b'.';
+        len += 1;
+        len += write_digits(&mut buf[len..], frac, decimals);
+    }
+    Some(len)
+}
+
+/// Writes `v` in decimal at the start of `out`, zero-padded to at least `width` digits;
+/// returns the digits written. `out` has room for 20.
+fn write_digits(out: &mut [u8], mut v: u64, width: usize) -> usize {
+    let mut tmp = [0u8; 20];
+    let mut i = tmp.len();
+    while v >= 100 {
+        let pair = (v % 100) as usize * 2;
+        v /= 100;
+        i -= 2;
+        tmp[i..i + 2].copy_from_slice(&PAIRS[pair..pair + 2]);
+    }
+    if v >= 10 {
+        let pair = v as usize * 2;
+        i -= 2;
+        tmp[i..i + 2].copy_from_slice(&PAIRS[pair..pair + 2]);
+    } else {
+        i -= 1;
+        tmp[i] = b'0' + v as u8;
+    }
+    while tmp.len() - i < width {
+        i -= 1;
+        tmp[i] = b'0';
+    }
+    let digits = tmp.len() - i;
+    out[..digits].copy_from_slice(&tmp[i..]);
+    digits
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What `push_num` promises: the standard formatter's text without a negative zero.
+    fn reference(x: f64, decimals: usize) -> String {
+        let s = format!("{x:.decimals$}");
+        match s.strip_prefix('-') {
+            Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_owned(),
+            _ => s,
+        }
+    }
+
+    fn check(x: f64, decimals: usize) {
+        assert_eq!(
+            fmt_num(x, decimals),
+            reference(x, decimals),
+            "{x:e} ({:#x}) at {decimals}",
+            x.to_bits()
+        );
+    }
+
+    /// `SplitMix64`, for reproducible random bit patterns.
+    fn next(state: &mut u64) -> u64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    #[test]
+    fn fixed_matches_the_standard_formatter_on_random_numbers() {
+        let mut state = 7;
+        for i in 0..200_000 {
+            let r = next(&mut state);
+            let x = match i % 4 {
+                // Any bit pattern: huge, tiny, subnormal, NaN, infinite.
+                0 => f64::from_bits(r),
+                // Typical motion numbers: ±1000 with every mantissa.
+                1 => (r as f64 / u64::MAX as f64 - 0.5) * 2000.0,
+                // Near 2³², the edge of the fast range.
+                2 => (r >> 11) as f64 / (1u64 << 53) as f64 * 8.0e9,
+                // Small, near the last printed place.
+                _ => (r as f64 / u64::MAX as f64 - 0.5) * 1e-5,
+            };
+            check(x, (r % 11) as usize);
+        }
+    }
+
+    #[test]
+    fn fixed_rounds_ties_to_even_like_the_standard_formatter() {
+        // k/2^7 has seven binary places: at 6 decimals, odd multiples of 2^-7·… tie exactly.
+        for k in -3000i32..3000 {
+            for shift in [1, 2, 3, 7, 10, 20] {
+                let x = f64::from(k) / f64::from(1u32 << shift);
+                for d in 0..=9 {
+                    check(x, d);
+                }
+            }
+        }
+        for x in [
+            0.5, 1.5, 2.5, -0.5, -2.5, 0.007_812_5, 0.023_437_5, 1e-7, -1e-7, 5e-7, -5e-7,
+        ] {
+            for d in 0..=9 {
+                check(x, d);
+            }
+        }
+    }
+
+    #[test]
+    fn fixed_handles_the_edges() {
+        for x in [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            f64::from_bits(1),
+            4_294_967_295.999_999_5,
+            4_294_967_296.0,
+            -4_294_967_296.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MAX,
+            0.999_999_5,
+            9.999_999_5,
+            99.999_999_9,
+        ] {
+            for d in 0..=12 {
+                check(x, d);
+            }
+        }
+        assert_eq!(fmt_num(-0.0, 6), "0.000000");
+        assert_eq!(fmt_num(-1.5, 0), "-2");
+        assert_eq!(fmt_num(123.456_789_4, 6), "123.456789");
     }
 }
