@@ -4,7 +4,7 @@
 //! rows with a tight tokeniser because they are nearly all of the bytes.
 
 use kokkaku_model::{LengthUnit, ReadError, ReadErrorKind, ReadOptions};
-use kokkaku_readkit::numbers::shorten;
+use kokkaku_readkit::numbers::{scan_f64, shorten};
 use nom::Parser;
 use nom::branch::alt;
 use nom::bytes::complete::{tag_no_case, take_till1};
@@ -467,6 +467,10 @@ impl Rows<'_, '_> {
         let remaining = text.len().saturating_sub(lines.pos) / (2 * width).max(1) + 1;
         let mut values = Vec::with_capacity(declared.min(remaining) * width);
         for row in 0..declared {
+            if let Some(used) = fast_row(&text.as_bytes()[lines.pos..], width, &mut values) {
+                lines.pos += used;
+                continue;
+            }
             let Some(line) = lines.peek_line().filter(|l| !l.text.trim().is_empty()) else {
                 let (kind, at) = match lines.peek_line() {
                     None => (ReadErrorKind::Truncated, text.len()),
@@ -610,9 +614,52 @@ fn units_line(
     Ok(units)
 }
 
+/// The fast path of a data row, for the rows nearly every file is made of: `width` numbers of
+/// the plain form between blanks, then the line end. Appends them to `out` and returns the
+/// bytes taken, the line ending included; `None` (and `out` as it was) for anything else,
+/// which then goes through the line rules and [`data_row`], so errors and their positions are
+/// theirs.
+///
+/// Each number is scanned where it stands and must end at a blank or the line end: then it is
+/// exactly the token [`data_row`] would cut, and the value bit-identical to its `str::parse`.
+#[inline]
+fn fast_row(b: &[u8], width: usize, out: &mut Vec<f64>) -> Option<usize> {
+    let before = out.len();
+    let mut i = 0;
+    let blank = |c: u8| c == b' ' || c == b'\t';
+    for _ in 0..width {
+        while i < b.len() && blank(b[i]) {
+            i += 1;
+        }
+        let Some((v, len)) = scan_f64(&b[i..]) else {
+            out.truncate(before);
+            return None;
+        };
+        i += len;
+        if i < b.len() && !blank(b[i]) && b[i] != b'\r' && b[i] != b'\n' {
+            out.truncate(before);
+            return None;
+        }
+        out.push(v);
+    }
+    while i < b.len() && blank(b[i]) {
+        i += 1;
+    }
+    match &b[i..] {
+        [] | [b'\r'] => Some(b.len()),
+        [b'\n', ..] => Some(i + 1),
+        [b'\r', b'\n', ..] => Some(i + 2),
+        _ => {
+            out.truncate(before);
+            None
+        }
+    }
+}
+
 /// `row := number (ws number)*` with exactly one number per channel.
 ///
-/// This is the hot loop: a hand tokeniser and the standard library's float parser.
+/// The grammar of a row, for the rows [`fast_row`] leaves: a hand tokeniser and the standard
+/// library's float parser.
 fn data_row(
     line: Line<'_>,
     width: usize,
@@ -700,6 +747,72 @@ mod tests {
         );
         assert_eq!(UnitWord::from_word("PERCENT"), Some(UnitWord::Percent));
         assert_eq!(UnitWord::from_word("furlongs"), None);
+    }
+
+    #[test]
+    fn the_fast_row_takes_plain_rows_and_leaves_the_rest() {
+        let mut out = vec![9.0];
+        assert_eq!(fast_row(b" 1.5\t-2 3e1 \r\nnext", 3, &mut out), Some(14));
+        assert_eq!(out, [9.0, 1.5, -2.0, 30.0]);
+        for row in [
+            &b"1 2"[..],
+            b"1 2 3 4",
+            b"1 2 x",
+            b"1 2 nan",
+            b"1,2,3",
+            b"",
+            b"1 2 3\r4",
+        ] {
+            assert_eq!(fast_row(row, 3, &mut out), None, "{row:?}");
+            assert_eq!(out.len(), 4, "left as it was");
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(4000))]
+
+        /// Whatever the fast path takes, the row grammar reads the same numbers.
+        #[test]
+        fn the_fast_row_agrees_with_the_grammar(
+            width in 3usize..6,
+            cells in proptest::collection::vec(
+                proptest::prop_oneof![
+                    8 => proptest::sample::select(vec!["0", "1.5", "-2.25", "3e2", "+4.", ".5", "100"]),
+                    1 => proptest::sample::select(vec![
+                        "nan", "", "x", "12345678901234567890", "1e400", "1e", "\r", "1\r", "1,5",
+                    ]),
+                ],
+                0..7,
+            ),
+            gaps in proptest::collection::vec(proptest::sample::select(vec![" ", "\t", "  ", " \t"]), 7),
+            ending in proptest::sample::select(vec!["", "\n", "\r\n", "\r", " \n", "\nmore"]),
+        ) {
+            let mut line = String::new();
+            for (c, g) in cells.iter().zip(&gaps) {
+                line.push_str(g);
+                line.push_str(c);
+            }
+            let text = format!("{line}{ending}");
+            let mut fast = Vec::new();
+            let plain = ["0", "1.5", "-2.25", "3e2", "+4.", ".5", "100"];
+            let taken = fast_row(text.as_bytes(), width, &mut fast);
+            if cells.len() == width && cells.iter().all(|c| plain.contains(c)) {
+                proptest::prop_assert!(taken.is_some(), "{text:?}");
+            }
+            if let Some(used) = taken {
+                let raw = text.split_inclusive('\n').next().unwrap_or("");
+                proptest::prop_assert_eq!(used, raw.len());
+                let body = raw.strip_suffix('\n').unwrap_or(raw);
+                let body = body.strip_suffix('\r').unwrap_or(body);
+                let mut slow = Vec::new();
+                let read = data_row(Line { offset: 0, text: body }, width, &mut slow, body, "t");
+                proptest::prop_assert!(read.is_ok(), "{text:?}");
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                proptest::prop_assert_eq!(bits(&fast), bits(&slow));
+            } else {
+                proptest::prop_assert!(fast.is_empty());
+            }
+        }
     }
 
     #[test]

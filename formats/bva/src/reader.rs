@@ -7,6 +7,8 @@ use kokkaku_model::{
     quat_from_euler_deg,
 };
 
+use kokkaku_readkit::rotation::sin_cos_deg;
+
 use crate::error::ID;
 use crate::parse::{self, Channel, SegmentBlock, UnitWord};
 
@@ -180,6 +182,8 @@ fn segment_sensor(block: &SegmentBlock, frames: usize, notes: &mut Vec<String>) 
 
     let mut sensor = Sensor::new(block.name.clone(), frames, has_rot);
     let mut odd_scale = false;
+    // `AxisConvention::position_to_canonical` with its matrix and scale taken once.
+    let (axes, metres) = (AxisConvention::Y_UP.matrix(), unit.metres());
     for f in 0..frames {
         let Some(row) = block.values.get(f * width..(f + 1) * width) else {
             sensor.valid[f] = false;
@@ -187,7 +191,7 @@ fn segment_sensor(block: &SegmentBlock, frames: usize, notes: &mut Vec<String>) 
         };
         let get = |i: Option<usize>| i.map_or(0.0, |i| row[i]);
         let p = DVec3::new(get(tran[0]), get(tran[1]), get(tran[2]));
-        sensor.positions[f] = AxisConvention::Y_UP.position_to_canonical(p, unit);
+        sensor.positions[f] = axes * p * metres;
         let mut valid = p.is_finite();
         if let Some(o) = sensor.orientations.as_mut() {
             let (x, y, z) = (
@@ -196,7 +200,7 @@ fn segment_sensor(block: &SegmentBlock, frames: usize, notes: &mut Vec<String>) 
                 get(rot[2]) * rot_scale[2],
             );
             // R = Rz(ZROT)·Rx(XROT)·Ry(YROT): the DataShop readme's Z-X-Y order.
-            let q = quat_from_euler_deg(EulerOrder::Zxy, z, x, y);
+            let q = quat_from_euler_zxy_deg(z, x, y);
             if q.is_finite() {
                 o[f] = q.normalize();
             } else {
@@ -217,4 +221,59 @@ fn segment_sensor(block: &SegmentBlock, frames: usize, notes: &mut Vec<String>) 
         ));
     }
     sensor
+}
+
+/// The quaternion of R = Rz(a)·Rx(b)·Ry(c), angles in degrees: what
+/// `quat_from_euler_deg(EulerOrder::Zxy, a, b, c)` gives (glam's formula for this order, term
+/// for term) to a few units of 1e-16, with readkit's call-free sines instead of libm's, which
+/// were a fifth of the reading time. Huge or non-finite angles take the model's path.
+#[inline]
+fn quat_from_euler_zxy_deg(a: f64, b: f64, c: f64) -> DQuat {
+    const LIMIT: f64 = 1.0e12;
+    if !(a.abs() <= LIMIT && b.abs() <= LIMIT && c.abs() <= LIMIT) {
+        return quat_from_euler_deg(EulerOrder::Zxy, a, b, c);
+    }
+    // glam: half angles, the middle one negated for this (even-parity) order.
+    let (si, ci) = sin_cos_deg(0.5 * a);
+    let (sj, cj) = sin_cos_deg(-b * 0.5);
+    let (sh, ch) = sin_cos_deg(0.5 * c);
+    let cc = ci * ch;
+    let cs = ci * sh;
+    let sc = si * ch;
+    let ss = si * sh;
+    DQuat::from_xyzw(
+        -(cj * ss + sj * cc),
+        cj * cs - sj * sc,
+        cj * sc - sj * cs,
+        cj * cc + sj * ss,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_zxy_quaternions_match_the_model() {
+        let mut worst = 0.0f64;
+        for a in (-720..=720).step_by(7) {
+            for b in (-180..=180).step_by(11) {
+                for c in (-360..=360).step_by(13) {
+                    let (a, b, c) = (f64::from(a) * 0.5, f64::from(b) * 1.01, f64::from(c));
+                    let q = quat_from_euler_zxy_deg(a, b, c);
+                    let q0 = quat_from_euler_deg(EulerOrder::Zxy, a, b, c);
+                    let d = (glam::DVec4::from(q) - glam::DVec4::from(q0))
+                        .abs()
+                        .max_element();
+                    worst = worst.max(d);
+                }
+            }
+        }
+        assert!(worst < 1e-15, "worst component difference {worst:e}");
+        assert!(quat_from_euler_zxy_deg(f64::NAN, 0.0, 0.0).is_nan());
+        assert_eq!(
+            quat_from_euler_zxy_deg(1e300, 1.0, 2.0),
+            quat_from_euler_deg(EulerOrder::Zxy, 1e300, 1.0, 2.0)
+        );
+    }
 }
