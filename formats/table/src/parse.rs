@@ -146,6 +146,75 @@ impl<'a> Iterator for Cells<'a> {
     }
 }
 
+/// A data row's cell: its byte offset in the line, its text, and its number when the fast
+/// scan read it (`None`: [`value`] decides).
+pub(crate) type RowCell<'a> = (usize, &'a str, Option<f64>);
+
+/// The cells of a data row into `out` (cleared first), as [`cells`] cuts them, with the plain
+/// numbers already read.
+///
+/// One pass for the common cell: where a cell starts with a number of the fast form that ends
+/// exactly at the delimiter (or the line end), that number is the whole cell — the same text
+/// [`cells`] would cut — and its value is bit-identical to what [`value`] would give. Any
+/// other cell (blanks, quotes, `NaN`, text) is cut by [`Cells`] itself and left to [`value`].
+pub(crate) fn row_cells<'a>(line: &'a str, delimiter: Delimiter, out: &mut Vec<RowCell<'a>>) {
+    out.clear();
+    let b = line.as_bytes();
+    // A delimiter that can be part of a number (a dialect may name any byte) would be read
+    // into it: then every cell takes the slow path.
+    let fast = match delimiter {
+        Delimiter::Byte(d) => !(d.is_ascii_digit() || b"+-.eE".contains(&d)),
+        Delimiter::Whitespace => true,
+    };
+    let mut pos = 0;
+    loop {
+        let start = match delimiter {
+            Delimiter::Whitespace => {
+                let mut i = pos;
+                while i < b.len() && (b[i] == b' ' || b[i] == b'\t') {
+                    i += 1;
+                }
+                if i >= b.len() {
+                    return;
+                }
+                i
+            }
+            // A delimited cell's leading blanks and quotes are the slow path's.
+            Delimiter::Byte(_) => pos,
+        };
+        if fast && let Some((v, len)) = kokkaku_readkit::numbers::scan_f64(&b[start..]) {
+            let end = start + len;
+            let ends_cell = match delimiter {
+                Delimiter::Whitespace => end == b.len() || b[end] == b' ' || b[end] == b'\t',
+                Delimiter::Byte(d) => end == b.len() || b[end] == d,
+            };
+            if ends_cell {
+                out.push((start, &line[start..end], Some(v)));
+                if end == b.len() {
+                    return;
+                }
+                // Past the delimiter; for blanks the next round skips the rest of the run.
+                pos = end + usize::from(matches!(delimiter, Delimiter::Byte(_)));
+                continue;
+            }
+        }
+        let mut slow = Cells {
+            line,
+            pos,
+            delimiter,
+            done: false,
+        };
+        let Some((at, cell)) = slow.next() else {
+            return;
+        };
+        out.push((at, cell, None));
+        if slow.done {
+            return;
+        }
+        pos = slow.pos;
+    }
+}
+
 /// What a data cell holds.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Value {
@@ -202,6 +271,55 @@ mod tests {
         assert_eq!(texts("  a \t b  ", Delimiter::Whitespace), ["a", "b"]);
         assert_eq!(texts("", Delimiter::Byte(b',')), [""]);
         assert_eq!(cells("a;b", Delimiter::Byte(b';')).nth(1), Some((2, "b")));
+    }
+
+    #[test]
+    fn row_cells_carry_the_plain_numbers() {
+        let mut out = Vec::new();
+        row_cells("1.5,-2e1, 3,\"4\",x,", Delimiter::Byte(b','), &mut out);
+        assert_eq!(
+            out,
+            [
+                (0, "1.5", Some(1.5)),
+                (4, "-2e1", Some(-20.0)),
+                (9, " 3", None),
+                (12, "\"4\"", None),
+                (16, "x", None),
+                (18, "", None),
+            ]
+        );
+        row_cells("  7\t8 x ", Delimiter::Whitespace, &mut out);
+        assert_eq!(
+            out,
+            [(2, "7", Some(7.0)), (4, "8", Some(8.0)), (6, "x", None)]
+        );
+        // A delimiter a number could contain leaves every cell to the slow path.
+        row_cells("1e2", Delimiter::Byte(b'e'), &mut out);
+        assert_eq!(out, [(0, "1", None), (2, "2", None)]);
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(4000))]
+
+        /// The fast cutter cuts the cells [`cells`] cuts, and its numbers are [`value`]'s.
+        #[test]
+        fn row_cells_agree_with_cells_and_value(
+            line in "[-+0-9.eE ,;\t\"xa]{0,40}",
+            d in proptest::sample::select(vec![Some(b','), Some(b';'), Some(b'\t'), Some(b' '), Some(b'e'), Some(b'.'), None]),
+        ) {
+            let delimiter = d.map_or(Delimiter::Whitespace, Delimiter::Byte);
+            let mut fast = Vec::new();
+            row_cells(&line, delimiter, &mut fast);
+            let slow: Vec<(usize, &str)> = cells(&line, delimiter).collect();
+            let cut: Vec<(usize, &str)> = fast.iter().map(|c| (c.0, c.1)).collect();
+            proptest::prop_assert_eq!(&cut, &slow);
+            for (_, text, v) in &fast {
+                if let Some(v) = v {
+                    proptest::prop_assert_eq!(Value::Number(*v), value(text));
+                    proptest::prop_assert_eq!(v.to_bits(), text.parse::<f64>().map(f64::to_bits).ok().unwrap_or(!0));
+                }
+            }
+        }
     }
 
     #[test]

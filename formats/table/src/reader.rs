@@ -21,7 +21,7 @@ use kokkaku_readkit::numbers::shorten;
 use crate::columns::{self, Channel, Column, Role, TimeUnit};
 use crate::dialect::{self, Delimiter, Dialect};
 use crate::error::{ID, at, syntax};
-use crate::parse::{self, Line, Lines, Value};
+use crate::parse::{self, Line, Lines, RowCell, Value};
 
 /// The plain delimited table reader and writer.
 pub struct TableReader;
@@ -632,14 +632,17 @@ impl RowReader<'_> {
     /// A number cell; `None` for missing, damaged cells counted (or an error with `strict`).
     fn number(
         &self,
-        cells: &[(usize, &str)],
+        cells: &[RowCell<'_>],
         i: usize,
         line: Line<'_>,
         stats: &mut RowStats,
     ) -> Result<Option<f64>, ReadError> {
-        let Some(&(col, cell)) = cells.get(i) else {
+        let Some(&(col, cell, fast)) = cells.get(i) else {
             return Ok(None);
         };
+        if fast.is_some() {
+            return Ok(fast);
+        }
         match parse::value(cell) {
             Value::Number(v) => Ok(Some(v)),
             Value::Missing => Ok(None),
@@ -664,7 +667,7 @@ impl RowReader<'_> {
     fn sample(
         &self,
         cols: &SensorColumns,
-        cells: &[(usize, &str)],
+        cells: &[RowCell<'_>],
         line: Line<'_>,
         stats: &mut RowStats,
     ) -> Result<(DVec3, Option<DQuat>, bool), ReadError> {
@@ -888,22 +891,21 @@ fn rows(
     };
     let mut frames = 0usize;
     // Long tables: the current frame's key (frame or time cell) and which sensors it has.
-    let mut frame_key: Option<String> = None;
+    let mut frame_key: Option<&str> = None;
     let mut seen: Vec<usize> = Vec::new();
-    let mut cells: Vec<(usize, &str)> = Vec::with_capacity(width + 4);
+    let mut cells: Vec<RowCell<'_>> = Vec::with_capacity(width + 4);
     while let Some(line) = lines.next() {
         if line.text.trim().is_empty()
             || (!comment.is_empty() && line.text.trim_start().starts_with(comment))
         {
             continue;
         }
-        cells.clear();
-        cells.extend(parse::cells(line.text, delimiter));
+        parse::row_cells(line.text, delimiter, &mut cells);
         while cells.len() > width && cells.last().is_some_and(|c| c.1.trim().is_empty()) {
             cells.pop();
         }
         if cells.len() > width {
-            let (col, cell) = cells[width];
+            let (col, cell, _) = cells[width];
             return Err(syntax(
                 origin,
                 text,
@@ -991,9 +993,8 @@ fn rows(
             };
             let key_col = layout.frame.or(layout.time.map(|t| t.0));
             let key = key_col.and_then(|k| cells.get(k)).map(|c| c.1.trim());
-            let new_frame = frames == 0
-                || seen[s] == frames - 1
-                || key.is_some_and(|k| frame_key.as_deref() != Some(k));
+            let new_frame =
+                frames == 0 || seen[s] == frames - 1 || key.is_some_and(|k| frame_key != Some(k));
             if new_frame {
                 if frames >= opts.max_frames {
                     return Err(at(
@@ -1020,7 +1021,7 @@ fn rows(
                 for b in &mut sensors {
                     b.push_missing();
                 }
-                frame_key = key.map(str::to_owned);
+                frame_key = key;
             }
             seen[s] = frames - 1;
             let (p, q, valid) = reader.sample(&layout.sensors[0], &cells, line, stats)?;
