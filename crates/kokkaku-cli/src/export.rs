@@ -2,7 +2,9 @@
 //! estimate the skeleton, write. One pure function per output, shared by `convert` (one
 //! file or a parallel collection) and `render`; outputs are deterministic byte for byte.
 
-use kokkaku_engine::{LabelOptions, LabelOutcome, clean, cleaned_recording, estimate_skeleton};
+use kokkaku_engine::{
+    EngineError, LabelOptions, LabelOutcome, clean, cleaned_recording, skeleton_of,
+};
 use kokkaku_export::{BvhOptions, BvhUnit, GraphStep};
 use kokkaku_model::{Recording, Skeleton};
 use serde::Serialize;
@@ -23,20 +25,28 @@ pub(crate) struct Fitted {
 /// Cleans, labels and fits a recording with the same checks as `kokkaku_engine::label`.
 pub(crate) fn fit(recording: &Recording, opts: &LabelOptions) -> Result<Fitted, String> {
     // The same preconditions and result as `label` (it runs `clean` and `label_clean`), but
-    // keeping the cleaned take, which the writers need.
-    kokkaku_engine::label(
-        recording,
-        &LabelOptions {
-            trace: false,
-            ..opts.clone()
-        },
-    )
-    .map_err(|e| format!("cannot label: {e}"))?;
+    // keeping the cleaned take, which the writers need. The checks are `label`'s own, repeated
+    // here rather than labelling twice (labelling is a third of a take's conversion).
+    let cannot = |e: EngineError| format!("cannot label: {e}");
+    recording
+        .check_invariants()
+        .map_err(|e| cannot(EngineError::Inconsistent(e)))?;
+    if recording.sensors.len() < 6 {
+        return Err(cannot(EngineError::TooFewSensors(recording.sensors.len())));
+    }
     let mut take = clean(recording, opts.frames.clone(), opts.handedness);
+    if take.frames() == 0 {
+        return Err(cannot(EngineError::NoFrames(match &opts.frames {
+            Some(r) => format!(" in {}..{}", r.start, r.end),
+            None => String::new(),
+        })));
+    }
     let outcome = kokkaku_engine::label_clean(&mut take, opts);
-    let skeleton = estimate_skeleton(&take, &outcome.labeling).map_err(|e| e.to_string());
+    // `estimate_skeleton` would build the cleaned recording a second time.
+    let cleaned = cleaned_recording(&take);
+    let skeleton = skeleton_of(&cleaned, &outcome.labeling).map_err(|e| e.to_string());
     Ok(Fitted {
-        recording: cleaned_recording(&take),
+        recording: cleaned,
         outcome,
         skeleton,
     })

@@ -1,7 +1,7 @@
 //! Joint centres of a labelled take: the [`Skeleton`] the BVH and SVG writers draw.
 //!
 //! For each parent–child pair of present parts, the joint is the point fixed in both sensors'
-//! frames, found by linear least squares over every frame valid for both ([`fit_joint`],
+//! frames, found by linear least squares over every frame valid for both ([`fit_joint`](crate::fit_joint),
 //! O'Brien et al. 2000), with its RMS residual. Where the segment between them has no sensor
 //! (a hand on the upper arm), the same fit gives the point that moves least in both frames;
 //! the joint is marked as spanning the missing parts and a warning says so. Positions-only
@@ -27,7 +27,7 @@ use glam::{DMat3, DQuat, DVec3};
 use kokkaku_model::{Labeling, Limb, Part, Recording, Sensor, Skeleton, SkeletonJoint};
 
 use crate::clean::CleanTake;
-use crate::jointfit::{JointFit, fit_bone, fit_joint};
+use crate::jointfit::{JointAccum, JointFit, RelSample, fit_bone};
 
 /// Why no skeleton could be estimated.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -101,6 +101,8 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
         .ok_or(SkeletonError::NoRoot)?;
     let oriented = recording.has_orientations();
     let frames: Vec<usize> = (0..n).collect();
+    // Buffers of the per-joint fits, reused from joint to joint.
+    let mut scratch = Scratch::default();
     let present = |p: Part| labeling.sensor_of(p).is_some();
     let mut joints = Vec::new();
     let mut warnings = Vec::new();
@@ -120,7 +122,14 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
             &recording.sensors[sensor],
         );
         let joint = if oriented {
-            let mut fit = fit_joint(ps, cs, &frames);
+            // The pair's relative samples, built once for the fit and its refinement.
+            rel_samples(ps, cs, &mut scratch.samples);
+            let mut acc = JointAccum::default();
+            for x in &scratch.samples {
+                acc.add(x);
+            }
+            // What `fit_joint(ps, cs, &frames)` gives.
+            let mut fit = acc.finish();
             // A hinge leaves the joint free along its axis: put it where the axis passes
             // nearest the parent's proximal joint (the bone meets its hinge axis at right
             // angles). Parents come first, so that joint is known.
@@ -132,7 +141,7 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
             } else {
                 None
             };
-            let (refined, free) = refine(ps, cs, &frames, fit);
+            let (refined, free) = refine(&mut scratch, fit);
             fit = refined;
             // Only a single free axis is a hinge; with more, the pair barely bent and the
             // fit's minimum-norm answer (the point nearest both sensors) is as good a guess.
@@ -261,67 +270,64 @@ fn hinge_anchored(part: Part) -> bool {
 /// under 2 mm noise still leaves the neck 1–2 cm uncertain; the residual says so.)
 const FREE_AXIS: f64 = 2e-4;
 
+/// Buffers for [`refine`], kept across the joints of a take so that no joint allocates.
+#[derive(Default)]
+struct Scratch {
+    /// The pair's relative samples over the frames valid for both, in frame order.
+    samples: Vec<RelSample>,
+    /// Frame-to-frame steps of the relative rotation.
+    steps: Vec<DMat3>,
+    /// Per window of three samples, the cosine of half the angle of its second difference.
+    cos_half: Vec<f64>,
+}
+
+/// The relative samples (`Q = R_Pᵀ R_C`, `e = R_Pᵀ (p_C − p_P)`) of two sensors at every frame
+/// valid for both, into `out` (cleared first); nothing for a sensor without orientations.
+fn rel_samples(parent: &Sensor, child: &Sensor, out: &mut Vec<RelSample>) {
+    out.clear();
+    let (Some(op), Some(oc)) = (&parent.orientations, &child.orientations) else {
+        return;
+    };
+    let frames = parent.frames().min(child.frames());
+    out.extend(
+        (0..frames)
+            .filter(|&t| parent.valid[t] && child.valid[t])
+            .map(|t| {
+                RelSample::new(
+                    DMat3::from_quat(op[t]),
+                    parent.positions[t],
+                    DMat3::from_quat(oc[t]),
+                    child.positions[t],
+                )
+            }),
+    );
+}
+
 /// The directions along which a joint fit is undetermined (hinge axes), each in the child's
 /// frame and, turned by the mean relative rotation, in the parent's; and the fit re-solved
 /// exactly (no ridge) in the directions that are determined, keeping `fit`'s answer in the
-/// free ones. The ridge of [`fit_joint`] keeps a rigid pair finite but biases a joint that
-/// moved only a little (a trunk that sways by ±1.5° moves by a centimetre).
-fn refine(
-    parent: &Sensor,
-    child: &Sensor,
-    frames: &[usize],
-    mut fit: JointFit,
-) -> (JointFit, Vec<(DVec3, DVec3)>) {
-    let (Some(op), Some(oc)) = (&parent.orientations, &child.orientations) else {
-        return (fit, Vec::new());
-    };
-    let samples: Vec<(DMat3, DVec3)> = frames
-        .iter()
-        .filter(|&&t| parent.valid[t] && child.valid[t])
-        .map(|&t| {
-            let rpt = DMat3::from_quat(op[t]).transpose();
-            (
-                rpt * DMat3::from_quat(oc[t]),
-                rpt * (child.positions[t] - parent.positions[t]),
-            )
-        })
-        .collect();
+/// free ones. The ridge of [`fit_joint`](crate::fit_joint) keeps a rigid pair finite but
+/// biases a joint that moved only a little (a trunk that sways by ±1.5° moves by a
+/// centimetre). The pair's samples are in `scratch.samples`.
+fn refine(scratch: &mut Scratch, mut fit: JointFit) -> (JointFit, Vec<(DVec3, DVec3)>) {
+    let samples = &scratch.samples;
     if samples.is_empty() {
         return (fit, Vec::new());
     }
     let n = samples.len() as f64;
     let (mut sq, mut se, mut sqte) = (DMat3::ZERO, DVec3::ZERO, DVec3::ZERO);
-    for (q, e) in &samples {
-        sq += *q;
-        se += *e;
-        sqte += q.transpose() * *e;
+    for s in samples {
+        sq += s.q;
+        se += s.e;
+        sqte += s.q.transpose() * s.e;
     }
     let mean = sq / n;
     // Σ|c_P − Q c_C − e|² with c_P eliminated: n·(I − Q̄ᵀQ̄)·c_C = Q̄ᵀΣe − ΣQᵀe.
     let m = DMat3::IDENTITY - mean.transpose() * mean;
     let rhs = (mean.transpose() * se - sqte) / n;
     let (values, vectors) = symmetric_eigen(m);
-    // Angle noise spreads the relative rotation in every direction: a direction counts as
-    // free unless the motion about the other axes clearly exceeds the noise, estimated from
-    // second differences of the relative rotation (the change between consecutive
-    // frame-to-frame steps: smooth motion leaves almost none at tracker rates, noise of σ
-    // per axis leaves a squared angle of about 18σ², and λ of noise alone is about 2σ²).
-    let step = |a: &DMat3, b: &DMat3| a.transpose() * *b;
-    let mut jerks: Vec<f64> = samples
-        .windows(3)
-        .map(|w| {
-            let d = step(&step(&w[0].0, &w[1].0), &step(&w[1].0, &w[2].0));
-            let q = DQuat::from_mat3(&d).normalize();
-            let angle = 2.0 * q.w.abs().min(1.0).acos();
-            angle * angle
-        })
-        .collect();
-    let noise = if jerks.is_empty() {
-        0.0
-    } else {
-        jerks.sort_by(f64::total_cmp);
-        jerks[jerks.len() / 2] / 9.0
-    };
+    let noise = angle_noise(scratch);
+    let samples = &scratch.samples;
     let floor = FREE_AXIS.max(NOISE_FACTOR * noise);
     let mut cc = DVec3::ZERO;
     let mut free = Vec::new();
@@ -337,12 +343,43 @@ fn refine(
     let cp = (se + sq * cc) / n;
     let rss: f64 = samples
         .iter()
-        .map(|(q, e)| (cp - *q * cc - *e).length_squared())
+        .map(|s| (cp - s.q * cc - s.e).length_squared())
         .sum();
     fit.parent_offset = cp;
     fit.child_offset = cc;
     fit.rms = (rss / n).sqrt();
     (fit, free)
+}
+
+/// The variance of the relative rotation's angle noise per axis, from second differences of
+/// the relative rotation (the change between consecutive frame-to-frame steps): smooth motion
+/// leaves almost none at tracker rates, noise of σ per axis leaves a squared angle of about
+/// 18σ² (λ of noise alone is about 2σ²), so the median squared angle over 9 estimates 2σ².
+/// Angle noise spreads the relative rotation in every direction: a direction counts as free
+/// unless the motion about the other axes clearly exceeds it.
+fn angle_noise(scratch: &mut Scratch) -> f64 {
+    let Scratch {
+        samples,
+        steps,
+        cos_half,
+    } = scratch;
+    // Each step once (a window of three samples shares its steps with its neighbours).
+    steps.clear();
+    steps.extend(samples.windows(2).map(|w| w[0].q.transpose() * w[1].q));
+    cos_half.clear();
+    cos_half.extend(steps.windows(2).map(|w| {
+        let q = DQuat::from_mat3(&(w[0].transpose() * w[1])).normalize();
+        q.w.abs().min(1.0)
+    }));
+    if cos_half.is_empty() {
+        return 0.0;
+    }
+    // The median squared angle, (2·acos c)², falls as c rises: it is the angle of the median
+    // of c taken from the top, so one selection and one acos instead of a sort of angles.
+    let mid = cos_half.len() / 2;
+    let (_, c, _) = cos_half.select_nth_unstable_by(mid, |a, b| b.total_cmp(a));
+    let angle = 2.0 * c.acos();
+    angle * angle / 9.0
 }
 
 /// Eigenvalues and eigenvectors of a symmetric 3×3 matrix (cyclic Jacobi rotations).
