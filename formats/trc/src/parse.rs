@@ -10,7 +10,7 @@
 
 use glam::{DMat3, DVec3};
 use kokkaku_model::{ReadError, ReadErrorKind, ReadOptions};
-use kokkaku_readkit::numbers::{fast_decimal, shorten};
+use kokkaku_readkit::numbers::{fast_decimal, find_byte, scan_f64, shorten};
 use nom::Parser;
 use nom::bytes::complete::{tag, tag_no_case};
 use nom::character::complete::space0;
@@ -473,7 +473,7 @@ pub(crate) fn body(
         data_offset: lines.pos,
         ..Body::default()
     };
-    let mut row_cells: Vec<(usize, &str)> = Vec::with_capacity(width + 4);
+    let mut row_cells: Vec<RowCell<'_>> = Vec::with_capacity(width + 4);
     let mut padded = 0usize;
     while let Some(line) = lines.next_line() {
         if line.text.trim().is_empty() {
@@ -495,7 +495,7 @@ pub(crate) fn body(
             row_cells.pop();
         }
         if row_cells.len() > width {
-            let (col, cell) = row_cells[width];
+            let (col, cell, _) = row_cells[width];
             return Err(syntax(
                 origin,
                 text,
@@ -551,20 +551,39 @@ pub(crate) fn body(
     Ok(body)
 }
 
-/// Splits a data row into `(column, cell)` pairs, reusing `out`.
+/// A data row's cell: its byte offset in the line, its text, and its number when the fast
+/// scan read it (`None`: [`value`] decides).
+type RowCell<'a> = (usize, &'a str, Option<f64>);
+
+/// Splits a data row into cells, reusing `out`.
+///
+/// The common cell, a number of the fast form ending exactly at the separator, is read as it
+/// is cut: it is then the whole cell, and its value bit-identical to what [`value`] gives.
 #[inline]
-fn split_row<'a>(line: &'a str, out: &mut Vec<(usize, &'a str)>) {
+fn split_row<'a>(line: &'a str, out: &mut Vec<RowCell<'a>>) {
     out.clear();
     let bytes = line.as_bytes();
     if bytes.contains(&b'\t') {
         let mut start = 0;
-        for (i, b) in bytes.iter().enumerate() {
-            if *b == b'\t' {
-                out.push((start, &line[start..i]));
-                start = i + 1;
+        loop {
+            if let Some((v, len)) = scan_f64(&bytes[start..]) {
+                let end = start + len;
+                if end == bytes.len() || bytes[end] == b'\t' {
+                    out.push((start, &line[start..end], Some(v)));
+                    if end == bytes.len() {
+                        return;
+                    }
+                    start = end + 1;
+                    continue;
+                }
             }
+            let Some(i) = find_byte(b'\t', &bytes[start..]) else {
+                out.push((start, &line[start..], None));
+                return;
+            };
+            out.push((start, &line[start..start + i], None));
+            start += i + 1;
         }
-        out.push((start, &line[start..]));
     } else {
         let mut i = 0;
         while i < bytes.len() {
@@ -572,11 +591,18 @@ fn split_row<'a>(line: &'a str, out: &mut Vec<(usize, &'a str)>) {
                 i += 1;
             }
             let start = i;
+            if let Some((v, len)) = scan_f64(&bytes[i..])
+                && (i + len == bytes.len() || bytes[i + len] == b' ')
+            {
+                i += len;
+                out.push((start, &line[start..i], Some(v)));
+                continue;
+            }
             while i < bytes.len() && bytes[i] != b' ' {
                 i += 1;
             }
             if i > start {
-                out.push((start, &line[start..i]));
+                out.push((start, &line[start..i], None));
             }
         }
     }
@@ -584,7 +610,7 @@ fn split_row<'a>(line: &'a str, out: &mut Vec<(usize, &'a str)>) {
 
 /// One data row into the body.
 fn row(
-    cells: &[(usize, &str)],
+    cells: &[RowCell<'_>],
     line: Line<'_>,
     body: &mut Body,
     to_canonical: DMat3,
@@ -607,13 +633,14 @@ fn row(
             .get_or_insert((line.offset + col, cell.len()));
         Ok(())
     };
-    if let Some(&(col, cell)) = cells.first()
+    if let Some(&(col, cell, fast)) = cells.first()
+        && fast.is_none()
         && matches!(value(cell), Value::Damaged)
     {
         damage(col, cell, "a frame number")?;
     }
-    if let Some(&(col, cell)) = cells.get(1) {
-        match value(cell) {
+    if let Some(&(col, cell, fast)) = cells.get(1) {
+        match fast.map_or_else(|| value(cell), Value::Number) {
             Value::Number(t) => {
                 body.first_time.get_or_insert(t);
                 body.last_time = Some(t);
@@ -626,11 +653,11 @@ fn row(
         let mut p = [0.0; 3];
         let mut seen = true;
         for (k, slot) in p.iter_mut().enumerate() {
-            let Some(&(col, cell)) = cells.get(2 + 3 * m + k) else {
+            let Some(&(col, cell, fast)) = cells.get(2 + 3 * m + k) else {
                 seen = false;
                 continue;
             };
-            match value(cell) {
+            match fast.map_or_else(|| value(cell), Value::Number) {
                 // An infinity is not a position either.
                 Value::Number(v) if v.is_finite() => *slot = v,
                 Value::Number(_) | Value::Missing => seen = false,
@@ -678,12 +705,63 @@ mod tests {
         assert!(matches!(value("abc"), Value::Damaged));
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(4000))]
+
+        /// The cutter cuts what splitting on TABs (else on runs of spaces) cuts, and its
+        /// numbers are [`value`]'s, bit for bit.
+        #[test]
+        fn rows_split_like_the_plain_splitter(line in "[-+0-9.eE \t,xN]{0,40}") {
+            let mut fast = Vec::new();
+            split_row(&line, &mut fast);
+            let mut plain: Vec<(usize, &str)> = Vec::new();
+            let mut at = 0;
+            if line.contains('\t') {
+                for cell in line.split('\t') {
+                    plain.push((at, cell));
+                    at += cell.len() + 1;
+                }
+            } else {
+                for cell in line.split(' ') {
+                    if !cell.is_empty() {
+                        plain.push((at, cell));
+                    }
+                    at += cell.len() + 1;
+                }
+            }
+            let cut: Vec<(usize, &str)> = fast.iter().map(|c| (c.0, c.1)).collect();
+            proptest::prop_assert_eq!(&cut, &plain);
+            for (_, text, v) in &fast {
+                if let Some(v) = v {
+                    proptest::prop_assert!(matches!(value(text), Value::Number(w) if w.to_bits() == v.to_bits()));
+                }
+            }
+        }
+    }
+
     #[test]
     fn rows_split_keeping_empty_cells() {
         let mut out = Vec::new();
         split_row("1\t0.0\t\t2", &mut out);
-        assert_eq!(out, [(0, "1"), (2, "0.0"), (6, ""), (7, "2")]);
+        assert_eq!(
+            out,
+            [
+                (0, "1", Some(1.0)),
+                (2, "0.0", Some(0.0)),
+                (6, "", None),
+                (7, "2", Some(2.0))
+            ]
+        );
         split_row("1  0.0 2", &mut out);
-        assert_eq!(out, [(0, "1"), (3, "0.0"), (7, "2")]);
+        assert_eq!(
+            out,
+            [
+                (0, "1", Some(1.0)),
+                (3, "0.0", Some(0.0)),
+                (7, "2", Some(2.0))
+            ]
+        );
+        split_row(" 1\tx\t", &mut out);
+        assert_eq!(out, [(0, " 1", None), (3, "x", None), (5, "", None)]);
     }
 }
