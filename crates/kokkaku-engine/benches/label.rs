@@ -1,9 +1,17 @@
 //! Labelling a 15-sensor, 4,576-frame take (the paper's largest data set's shape): the target
 //! is under 1 ms on one core. `cargo bench -p kokkaku-engine --bench label`.
+//!
+//! Before criterion runs, a best-of-N in-process timing is printed for the whole call and for
+//! its two halves (cleaning, then labelling the cleaned take): the best of many runs is the
+//! number least disturbed by the other processes of a shared machine. Under `--profile-time`
+//! (e.g. `perf record … --bench --profile-time 8 "label robust"`) it is skipped.
 #![allow(missing_docs, clippy::unwrap_used)]
 
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
 use criterion::{Criterion, criterion_group, criterion_main};
-use kokkaku_engine::{LabelOptions, Method, label};
+use kokkaku_engine::{Handedness, LabelOptions, Method, clean, label, label_clean};
 use kokkaku_synth::{Motion, TakeSpec, generate};
 
 fn take() -> kokkaku_model::Recording {
@@ -13,6 +21,39 @@ fn take() -> kokkaku_model::Recording {
     generate(&s).recording
 }
 
+/// Best wall time of `runs` calls of `f`.
+fn best_of(runs: usize, mut f: impl FnMut()) -> Duration {
+    (0..runs)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed()
+        })
+        .min()
+        .unwrap_or_default()
+}
+
+fn in_process(rec: &kokkaku_model::Recording, opts: &LabelOptions) {
+    const RUNS: usize = 200;
+    let total = best_of(RUNS, || {
+        black_box(label(black_box(rec), opts).unwrap());
+    });
+    let cleaning = best_of(RUNS, || {
+        black_box(clean(black_box(rec), None, Handedness::Right));
+    });
+    let mut take = clean(rec, None, Handedness::Right);
+    let labelling = best_of(RUNS, || {
+        black_box(label_clean(black_box(&mut take), opts));
+    });
+    println!(
+        "label {} 15x4576, best of {RUNS}: total {:.3} ms (clean {:.3} ms, label_clean {:.3} ms)",
+        opts.method.name(),
+        total.as_secs_f64() * 1e3,
+        cleaning.as_secs_f64() * 1e3,
+        labelling.as_secs_f64() * 1e3,
+    );
+}
+
 fn bench(c: &mut Criterion) {
     let rec = take();
     let robust = LabelOptions::default();
@@ -20,8 +61,17 @@ fn bench(c: &mut Criterion) {
         method: Method::Paper,
         ..LabelOptions::default()
     };
+    // Under a profiler (`--profile-time`) only the criterion loop runs, so the profile is
+    // of the benchmark asked for alone.
+    if !std::env::args().any(|a| a == "--profile-time") {
+        in_process(&rec, &robust);
+        in_process(&rec, &paper);
+    }
     c.bench_function("label robust 15x4576", |b| {
         b.iter(|| label(&rec, &robust).unwrap());
+    });
+    c.bench_function("clean 15x4576", |b| {
+        b.iter(|| clean(&rec, None, Handedness::Right));
     });
     c.bench_function("label paper 15x4576", |b| {
         b.iter(|| label(&rec, &paper).unwrap());

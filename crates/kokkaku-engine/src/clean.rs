@@ -153,11 +153,27 @@ impl<'a> CleanTake<'a> {
     pub fn spread_frames(&self, max: usize, min_frac: f64) -> Vec<usize> {
         let n = self.sensors();
         let need = ((n as f64) * min_frac).ceil() as usize;
+        // Valid sensors per frame, summed row by row (each row a contiguous mask).
+        let mut valid_at = vec![0u32; self.len];
+        for i in 0..n {
+            for (c, v) in valid_at.iter_mut().zip(self.valid_mask(i)) {
+                *c += u32::from(*v);
+            }
+        }
         let good: Vec<usize> = (0..self.len)
-            .filter(|&t| (0..n).filter(|&i| self.valid(i, t)).count() >= need)
+            .filter(|&t| valid_at[t] as usize >= need)
             .collect();
         spread(&good, max)
     }
+}
+
+/// Up to `max` of the indices `0..len`, evenly spread: [`spread`] of `0..len` without the
+/// list.
+pub(crate) fn spread_range(len: usize, max: usize) -> Vec<usize> {
+    if len <= max || max == 0 {
+        return (0..len).collect();
+    }
+    (0..max).map(|k| (k * len + len / 2) / max).collect()
 }
 
 /// Up to `max` elements of `items`, evenly spread (all of them if there are few).
@@ -192,13 +208,15 @@ fn finite_quat(q: DQuat) -> bool {
 /// left-handed source.
 ///
 /// Why one pass per sensor: a take's samples (15 sensors × 4,576 frames of position and
-/// orientation, about 4 MB) do not stay in cache between whole-take passes, while one
-/// sensor's do. So the body scale comes first from a few spread frames (with the validity
-/// rules applied locally there), then each sensor is cleaned start to finish: dropouts, flips
-/// and the step sample in one sweep, lone spikes in a second sweep over the same, still cached
-/// samples. Exact repeats are found first (equality only, cheap), since whether a repeat is a
-/// dropout depends on the other sensors; the hemisphere alignment looks at a few frames at
-/// the end.
+/// orientation, about 4 MB) do not stay in the core's cache between passes, and reading them
+/// is most of the cost. So the body scale comes first from a few spread frames (with the
+/// validity rules applied locally there), then each sensor is read once, start to finish
+/// ([`sweep`]): dropouts, exact repeats, flips, the step sample and the few windows that could
+/// be lone spikes, which are decided once the typical step is known. Whether a repeat is a
+/// dropout depends on the other sensors (three or more repeating at once is a body held still
+/// in noise-free data); the sweep takes every repeat for a dropout, and the rare sensor with a
+/// repeat shared by three or more is swept again knowing that. The hemisphere alignment looks
+/// at a few frames at the end.
 pub fn clean(
     recording: &Recording,
     frames: Option<Range<usize>>,
@@ -221,24 +239,44 @@ pub fn clean(
         counts: vec![CleaningCounts::default(); n],
         warnings: Vec::new(),
     };
-    // Exact repeats of the previous record first (a cheap pass: equality only). Sensors that
-    // repeat at the same frame, three or more at once, are a body held still in noise-free
-    // data, not dropouts (a tracker drops one sensor at a time, and real data always jitter):
-    // those repeats stay valid.
-    let repeats: Vec<Vec<usize>> = recording
-        .sensors
-        .iter()
-        .map(|s| repeated_samples(s, start, len))
-        .collect();
+    let mut scratch = Scratch::default();
+    let mut repeats: Vec<Vec<usize>> = vec![Vec::new(); n];
+    let mut spikes: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for i in 0..n {
+        take.counts[i] = sweep(
+            &mut take,
+            i,
+            None,
+            &mut repeats[i],
+            &mut spikes[i],
+            &mut scratch,
+        );
+    }
+    // Sensors that repeat at the same frame, three or more at once, are a body held still in
+    // noise-free data, not dropouts (a tracker drops one sensor at a time, and real data
+    // always jitter): those repeats stay valid.
     let mut at_once = vec![0u8; len];
     for r in &repeats {
         for &t in r {
             at_once[t] = at_once[t].saturating_add(1);
         }
     }
-    let mut spikes: Vec<Vec<usize>> = vec![Vec::new(); n];
     for i in 0..n {
-        sweep(&mut take, i, &repeats[i], &at_once, &mut spikes[i]);
+        if repeats[i].iter().any(|&t| at_once[t] >= 3) {
+            let row = i * len..(i + 1) * len;
+            take.valid[row.clone()].fill(false);
+            take.negate[row].fill(false);
+            let mut again = Vec::new();
+            spikes[i].clear();
+            take.counts[i] = sweep(
+                &mut take,
+                i,
+                Some(&at_once),
+                &mut again,
+                &mut spikes[i],
+                &mut scratch,
+            );
+        }
     }
     // The alignment looks at the samples as they were before spike masking.
     set_samples(&mut take, &spikes, true);
@@ -272,43 +310,14 @@ fn set_samples(take: &mut CleanTake<'_>, lists: &[Vec<usize>], valid: bool) {
     }
 }
 
-/// Whether a sample passes the reader's mark, finiteness and the zero-record test; counts the
-/// reason when it does not.
+/// Whether a sample passes the reader's mark, finiteness and the zero-record test.
 #[inline]
-fn plain(s: &Sensor, t: usize, c: Option<&mut CleaningCounts>) -> bool {
+fn plain(s: &Sensor, t: usize) -> bool {
     let p = s.positions[t];
-    let (bad, what) = if !s.valid[t] {
-        (true, 0)
-    } else if !p.is_finite() || s.orientations.as_ref().is_some_and(|o| !finite_quat(o[t])) {
-        (true, 1)
-    } else if p == DVec3::ZERO {
-        (true, 2)
-    } else {
-        (false, 3)
-    };
-    if let Some(c) = c {
-        match what {
-            0 => c.reader_invalid += 1,
-            1 => c.nan += 1,
-            2 => c.zero_records += 1,
-            _ => {}
-        }
-    }
-    !bad
-}
-
-/// The view frames of a sensor's plain samples that exactly repeat the previous record: the
-/// tracker re-sent stale data. The first sample of a run is genuine and stays; the whole run
-/// goes, each repeat equalling its predecessor.
-fn repeated_samples(s: &Sensor, start: usize, len: usize) -> Vec<usize> {
-    let pos = &s.positions[start..start + len];
-    let mut out = Vec::new();
-    for t in 1..len {
-        if pos[t - 1] == pos[t] && repeats(s, start, start + t) && plain(s, start + t, None) {
-            out.push(t);
-        }
-    }
-    out
+    s.valid[t]
+        && p.is_finite()
+        && s.orientations.as_ref().is_none_or(|o| finite_quat(o[t]))
+        && p != DVec3::ZERO
 }
 
 /// Whether sample `t` (recording index, view starting at `start`) exactly repeats the previous
@@ -321,148 +330,412 @@ fn repeats(s: &Sensor, start: usize, t: usize) -> bool {
         && s.orientations.as_ref().is_none_or(|o| o[t - 1] == o[t])
 }
 
-/// Cleans sensor `i` start to finish, given its exact repeats (`repeats`, sorted) and how
-/// many sensors repeat at each frame: marks reader-invalid, non-finite, zero and frozen
-/// samples invalid, repairs hemisphere flips, then masks lone spikes (listed in `spikes`);
-/// writes the sensor's counts.
+/// Three consecutive valid samples (view frames `a`, `b`, `c`) whose middle one could be a
+/// lone spike whatever the typical step turns out to be: both steps longer than the smallest
+/// threshold, or both turns wider than the angle threshold. `d1`, `d2` are the squared
+/// flip-repaired steps a–b and b–c, `c1`, `c2` the |q·q| of the same pairs.
+#[derive(Clone, Copy, Debug)]
+struct SpikeCandidate {
+    a: usize,
+    b: usize,
+    c: usize,
+    d1: f64,
+    d2: f64,
+    c1: f64,
+    c2: f64,
+}
+
+/// Buffers one sensor's sweep needs, reused from sensor to sensor.
+#[derive(Default)]
+struct Scratch {
+    steps: Vec<f64>,
+    candidates: Vec<SpikeCandidate>,
+}
+
+/// |q₁·q₂| = cos(angle / 2): an angle over 0.6 rad is a dot under cos 0.3. Only then is the
+/// angle itself worth an acos.
+fn spike_cos_min() -> f64 {
+    0.3f64.cos()
+}
+
+/// Cleans sensor `i` start to finish in one read of its samples: marks reader-invalid,
+/// non-finite, zero and frozen samples invalid, repairs hemisphere flips, masks lone spikes
+/// (listed in `spikes`) and returns the sensor's counts. Every exact repeat of the previous
+/// record is listed in `repeats`; it is a frozen dropout unless `at_once` (how many sensors
+/// repeat at each frame; `None`: not known yet, so none is spared) says three or more sensors
+/// repeat there.
 fn sweep(
     take: &mut CleanTake<'_>,
     i: usize,
-    repeats: &[usize],
-    at_once: &[u8],
+    at_once: Option<&[u8]>,
+    repeats: &mut Vec<usize>,
     spikes: &mut Vec<usize>,
-) {
-    let (len, start) = (take.len, take.start);
+    scratch: &mut Scratch,
+) -> CleaningCounts {
+    let (len, start, scale) = (take.len, take.start, take.scale);
     let sensor = &take.rec.sensors[i];
     let raw = &sensor.positions[start..start + len];
+    let read_ok = &sensor.valid[start..start + len];
     let valid = &mut take.valid[i * len..(i + 1) * len];
     let negate = &mut take.negate[i * len..(i + 1) * len];
-    let mut c = CleaningCounts::default();
-    let jump2 = (0.2 * take.scale).powi(2);
-    let read_ok = &sensor.valid[start..start + len];
-    let ori = sensor.orientations.as_ref().map(|o| &o[start..start + len]);
-    let mut repeats = repeats.iter().copied().peekable();
-    // Flip repair: a sign jump (all three coordinates negated about the transmitter, a jump
-    // longer than `jump`) between consecutive valid samples; the samples after each odd jump
-    // are negated, so the sensor stays in the hemisphere it started in.
-    let mut flipped = false;
-    // The previous valid sample: its raw position and whether it was negated.
-    let mut prev: Option<(DVec3, bool)> = None;
-    // The typical step, from every eighth pair of consecutive valid samples (flip-repaired).
-    let mut steps = Vec::with_capacity(len / 8 + 1);
-    let mut count = 0usize;
-    for t in 0..len {
-        let p = raw[t];
-        if !read_ok[t] {
-            c.reader_invalid += 1;
-            continue;
+    let rows = Rows {
+        raw,
+        read_ok,
+        scale,
+        at_once,
+    };
+    match &sensor.orientations {
+        Some(o) => sweep_rows::<true>(
+            &rows,
+            &o[start..start + len],
+            valid,
+            negate,
+            repeats,
+            spikes,
+            scratch,
+        ),
+        None => sweep_rows::<false>(&rows, &[], valid, negate, repeats, spikes, scratch),
+    }
+}
+
+/// One sensor's read-only inputs to [`sweep_rows`].
+struct Rows<'r> {
+    raw: &'r [DVec3],
+    read_ok: &'r [bool],
+    scale: f64,
+    at_once: Option<&'r [u8]>,
+}
+
+/// Samples per block of the sweep's fast path.
+const BLOCK: usize = 32;
+
+/// The running state of one sensor's sweep, sample by sample: the flip state, the last two
+/// valid samples, the counts, and what the spike decision needs afterwards.
+struct Sweeper<'r, const ORIENTED: bool> {
+    raw: &'r [DVec3],
+    read_ok: &'r [bool],
+    /// The sensor's orientations when `ORIENTED`, empty otherwise.
+    ori: &'r [DQuat],
+    at_once: Option<&'r [u8]>,
+    valid: &'r mut [bool],
+    negate: &'r mut [bool],
+    repeats: &'r mut Vec<usize>,
+    steps: &'r mut Vec<f64>,
+    candidates: &'r mut Vec<SpikeCandidate>,
+    counts: CleaningCounts,
+    /// Squared length of a jump that may be a hemisphere flip.
+    jump2: f64,
+    /// Squared smallest spike step (see [`sweep_rows`]).
+    lo2: f64,
+    cos_min: f64,
+    /// Samples after an odd number of sign jumps are negated, so the sensor stays in the
+    /// hemisphere it started in.
+    flipped: bool,
+    /// The previous valid sample: raw position, whether it was negated, orientation, frame.
+    s: DVec3,
+    was_flipped: bool,
+    qs: DQuat,
+    b: usize,
+    /// The valid sample before that one (frame), and the squared flip-repaired step and
+    /// |q·q| between the two.
+    a: usize,
+    d1: f64,
+    c1: f64,
+    /// Valid samples so far, and how many of them are negated.
+    count: usize,
+    negated: usize,
+}
+
+impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
+    #[inline]
+    fn quat(&self, t: usize) -> DQuat {
+        if ORIENTED {
+            self.ori[t]
+        } else {
+            DQuat::IDENTITY
         }
-        if !p.is_finite() || ori.is_some_and(|o| !finite_quat(o[t])) {
-            c.nan += 1;
-            continue;
+    }
+
+    /// One sample, every rule in full.
+    #[inline]
+    fn sample(&mut self, t: usize) {
+        let p = self.raw[t];
+        if !self.read_ok[t] {
+            self.counts.reader_invalid += 1;
+            return;
+        }
+        let q = self.quat(t);
+        // A sum of finite numbers may overflow, but a sum with a NaN or infinity in it is
+        // never finite: one test per sample, the exact one only when it fails.
+        if !finite_sum::<ORIENTED>(p, q).is_finite()
+            && (!p.is_finite() || (ORIENTED && !finite_quat(q)))
+        {
+            self.counts.nan += 1;
+            return;
         }
         if p == DVec3::ZERO {
-            c.zero_records += 1;
-            continue;
+            self.counts.zero_records += 1;
+            return;
         }
-        if repeats.peek() == Some(&t) {
-            repeats.next();
-            if at_once[t] < 3 {
-                c.frozen += 1;
-                continue;
+        if t > 0 && self.raw[t - 1] == p && (!ORIENTED || self.ori[t - 1] == q) {
+            self.repeats.push(t);
+            if self.at_once.is_none_or(|at| at[t] < 3) {
+                self.counts.frozen += 1;
+                return;
             }
         }
-        valid[t] = true;
-        if let Some((s, was_flipped)) = prev {
+        self.valid[t] = true;
+        if self.count > 0 {
+            let s = self.s;
             let step2 = p.distance_squared(s);
             // p ≈ −s: the sum is short compared with the jump. A sensor that really moves
             // fast near the transmitter also makes a short sum, hence the jump threshold.
             // (Squared: no root per sample.)
-            if step2 > jump2 && (p + s).length_squared() < 0.35 * 0.35 * step2 {
-                flipped = !flipped;
+            if step2 > self.jump2 && (p + s).length_squared() < 0.35 * 0.35 * step2 {
+                self.flipped = !self.flipped;
             }
-            if count.is_multiple_of(8) {
-                // The step between the flip-repaired positions.
-                steps.push(if was_flipped == flipped {
-                    step2
-                } else {
-                    (p + s).length_squared()
+            // The step between the flip-repaired positions (negation is exact, so this is
+            // bit for bit the distance of the repaired samples).
+            let d2 = if self.was_flipped == self.flipped {
+                step2
+            } else {
+                (p + s).length_squared()
+            };
+            if self.count.is_multiple_of(8) {
+                self.steps.push(d2);
+            }
+            let c2 = if ORIENTED { self.qs.dot(q).abs() } else { 1.0 };
+            let (d1, c1) = (self.d1, self.c1);
+            if self.count >= 2
+                && ((d1 > self.lo2 && d2 > self.lo2)
+                    || (ORIENTED && c1 < self.cos_min && c2 < self.cos_min))
+            {
+                self.candidates.push(SpikeCandidate {
+                    a: self.a,
+                    b: self.b,
+                    c: t,
+                    d1,
+                    d2,
+                    c1,
+                    c2,
                 });
             }
+            (self.d1, self.c1) = (d2, c2);
         }
-        negate[t] = flipped;
-        prev = Some((p, flipped));
-        count += 1;
+        self.negate[t] = self.flipped;
+        self.negated += usize::from(self.flipped);
+        self.a = self.b;
+        (self.s, self.was_flipped, self.qs, self.b) = (p, self.flipped, q, t);
+        self.count += 1;
     }
-    let mut kept = count;
-    if count >= 5 {
-        let med = median(&mut steps).sqrt();
-        let tau = (0.1 * take.scale).max(8.0 * med);
-        let masked = mask_spikes(raw, sensor, start, valid, negate, tau, spikes);
-        kept -= masked;
-        c.outliers_masked = masked;
+
+    /// The block `t0..t0 + BLOCK` at once, if the previous sample was valid and every sample
+    /// of the block is plain, no repeat and too short a step from its predecessor to be a
+    /// flip: then all are valid and none flips, and the rules reduce to bookkeeping and the
+    /// spike windows. Returns `false`, having changed nothing, otherwise. The tests run
+    /// branch-free over the block, so the loop is free of the per-sample decisions.
+    ///
+    /// Finiteness needs no test of its own here: the predecessor is finite (valid, or tested
+    /// in this block), so a step to a NaN or infinite position is NaN or infinite and fails
+    /// `≤ jump²`, and a dot with a NaN or infinite orientation is NaN or infinite (a finite
+    /// number times an infinity is infinite or NaN) and fails the finiteness test of the dot.
+    // `&` on booleans on purpose: every test is evaluated, so the loop has no branch.
+    #[allow(clippy::needless_bitwise_bool)]
+    #[inline]
+    fn block(&mut self, t0: usize) -> bool {
+        let t1 = t0 + BLOCK;
+        if self.count == 0 || self.b + 1 != t0 || t1 > self.raw.len() {
+            return false;
+        }
+        let (jump2, lo2, cos_min) = (self.jump2, self.lo2, self.cos_min);
+        let mut step2 = [0.0f64; BLOCK];
+        let mut cosine = [1.0f64; BLOCK];
+        let mut ok = true;
+        let mut far = false;
+        let mut s = self.s;
+        for ((&p, &read_ok), d) in self.raw[t0..t1]
+            .iter()
+            .zip(&self.read_ok[t0..t1])
+            .zip(&mut step2)
+        {
+            *d = p.distance_squared(s);
+            s = p;
+            // A step over zero is no exact repeat; NaN fails every comparison.
+            ok &= read_ok & (p != DVec3::ZERO) & (*d > 0.0) & (*d <= jump2);
+            far |= *d > lo2;
+        }
+        if ORIENTED {
+            let mut qs = self.qs;
+            for (&q, c) in self.ori[t0..t1].iter().zip(&mut cosine) {
+                *c = qs.dot(q).abs();
+                qs = q;
+                ok &= *c <= f64::MAX;
+                far |= *c < cos_min;
+            }
+        }
+        if !ok {
+            return false;
+        }
+        // No step is over jump², so no flip: the repaired steps are the raw ones.
+        if far {
+            // Windows ending in the block whose middle could be a spike, as `sample` finds
+            // them: the first window's two earlier samples are the last valid ones before.
+            let (mut d1, mut c1) = (self.d1, self.c1);
+            for k in 0..BLOCK {
+                let (d2, c2) = (step2[k], cosine[k]);
+                if (self.count + k >= 2)
+                    && ((d1 > lo2 && d2 > lo2) || (ORIENTED && c1 < cos_min && c2 < cos_min))
+                {
+                    let (a, b) = if k == 0 {
+                        (self.a, self.b)
+                    } else {
+                        (t0 + k - 2, t0 + k - 1)
+                    };
+                    self.candidates.push(SpikeCandidate {
+                        a,
+                        b,
+                        c: t0 + k,
+                        d1,
+                        d2,
+                        c1,
+                        c2,
+                    });
+                }
+                (d1, c1) = (d2, c2);
+            }
+        }
+        let first = (8 - self.count % 8) % 8;
+        self.steps
+            .extend(step2[first.min(BLOCK)..].iter().step_by(8).copied());
+        self.valid[t0..t1].fill(true);
+        self.negate[t0..t1].fill(self.flipped);
+        self.negated += if self.flipped { BLOCK } else { 0 };
+        self.count += BLOCK;
+        self.a = t1 - 2;
+        self.b = t1 - 1;
+        self.s = self.raw[t1 - 1];
+        self.was_flipped = self.flipped;
+        self.qs = self.quat(t1 - 1);
+        (self.d1, self.c1) = (step2[BLOCK - 1], cosine[BLOCK - 1]);
+        true
     }
-    c.valid = kept;
-    c.flips_repaired = (0..len).filter(|&t| negate[t] && valid[t]).count();
-    take.counts[i] = c;
 }
 
-/// Masks lone spikes: a valid sample far (over `tau`) from both valid neighbours that agree
-/// with each other, or turned far from both in orientation. Returns the number masked.
-fn mask_spikes(
-    raw: &[DVec3],
-    sensor: &Sensor,
-    start: usize,
+/// The sum of a sample's numbers: finite only if every one of them is.
+#[inline]
+fn finite_sum<const ORIENTED: bool>(p: DVec3, q: DQuat) -> f64 {
+    if ORIENTED {
+        (p.x + p.y + p.z) + ((q.x + q.y) + (q.z + q.w))
+    } else {
+        p.x + p.y + p.z
+    }
+}
+
+/// The body of [`sweep`], monomorphised on whether the sensor has orientations (`ori` is
+/// empty when it has not), so the per-sample loop carries no test of that. Blocks of plain,
+/// calm samples (the bulk of any take) go through [`Sweeper::block`]; a block with anything
+/// in it to decide is done sample by sample.
+fn sweep_rows<const ORIENTED: bool>(
+    rows: &Rows<'_>,
+    ori: &[DQuat],
     valid: &mut [bool],
-    negate: &[bool],
-    tau: f64,
+    negate: &mut [bool],
+    repeats: &mut Vec<usize>,
     spikes: &mut Vec<usize>,
-) -> usize {
-    let len = raw.len();
-    let tau2 = tau * tau;
-    let ori = sensor.orientations.as_ref().map(|o| &o[start..start + len]);
-    // |q₁·q₂| = cos(angle / 2): an angle over 0.6 rad is a dot under cos 0.3. Only then is
-    // the angle itself worth an acos.
-    let cos_min = 0.3f64.cos();
-    let ang = |x: DQuat, y: DQuat| 2.0 * x.dot(y).abs().min(1.0).acos();
-    let before = spikes.len();
-    // The last three valid samples: frame, flip-repaired position, orientation. A masked
-    // sample stays in the window (the decision is on the samples as they came).
-    // Carried from the previous step: a-b distance² and |qa·qb|, so each sample costs one
-    // distance and one dot until both neighbours are far (rare).
-    let (mut pa, mut qa) = (DVec3::ZERO, DQuat::IDENTITY);
-    let (mut b, mut pb, mut qb) = (0usize, DVec3::ZERO, DQuat::IDENTITY);
-    let (mut d1, mut c1) = (0.0f64, 1.0f64);
-    let mut filled = 0usize;
-    for t in 0..len {
-        if !valid[t] {
-            continue;
+    scratch: &mut Scratch,
+) -> CleaningCounts {
+    let (raw, len) = (rows.raw, rows.raw.len());
+    debug_assert!(!ORIENTED || ori.len() == len);
+    scratch.steps.clear();
+    scratch.candidates.clear();
+    // Spike thresholds: the step threshold τ is known only after the sweep, but it is never
+    // below `lo` (see below), so only windows with both steps over `lo` need a second look.
+    let lo = 0.1 * rows.scale;
+    let mut w = Sweeper::<ORIENTED> {
+        raw,
+        read_ok: rows.read_ok,
+        ori,
+        at_once: rows.at_once,
+        valid,
+        negate,
+        repeats,
+        steps: &mut scratch.steps,
+        candidates: &mut scratch.candidates,
+        counts: CleaningCounts::default(),
+        jump2: (0.2 * rows.scale).powi(2),
+        lo2: lo * lo,
+        cos_min: spike_cos_min(),
+        flipped: false,
+        s: DVec3::ZERO,
+        was_flipped: false,
+        qs: DQuat::IDENTITY,
+        b: 0,
+        a: 0,
+        d1: 0.0,
+        c1: 1.0,
+        count: 0,
+        negated: 0,
+    };
+    let mut t = 0;
+    while t < len {
+        if w.block(t) {
+            t += BLOCK;
+        } else {
+            // The whole block sample by sample, so a failing block costs its length once.
+            let end = (t + BLOCK).min(len);
+            for u in t..end {
+                w.sample(u);
+            }
+            t = end;
         }
-        let pc = if negate[t] { -raw[t] } else { raw[t] };
-        let qc = ori.map_or(DQuat::IDENTITY, |o| o[t]);
-        let d2 = pb.distance_squared(pc);
-        let c2 = qb.dot(qc).abs();
-        filled += 1;
-        if filled >= 3 {
-            let m2 = d1.min(d2);
+    }
+    let Sweeper {
+        count,
+        mut negated,
+        counts: mut c,
+        valid,
+        negate,
+        steps,
+        candidates,
+        ..
+    } = w;
+    let cos_min = spike_cos_min();
+    let quat = |t: usize| if ORIENTED { ori[t] } else { DQuat::IDENTITY };
+    let mut kept = count;
+    if count >= 5 {
+        let med = median(steps).sqrt();
+        // Never below `lo`, so τ² ≥ lo² (rounding is monotonic): the candidates are every
+        // window that can pass.
+        let tau = lo.max(8.0 * med);
+        let tau2 = tau * tau;
+        let ang = |x: DQuat, y: DQuat| 2.0 * x.dot(y).abs().min(1.0).acos();
+        let repaired = |t: usize| if negate[t] { -raw[t] } else { raw[t] };
+        let before = spikes.len();
+        for w in candidates.iter() {
+            let m2 = w.d1.min(w.d2);
             // Far from both neighbours (m > τ) that agree with each other (d₀ < m / 2).
-            let mut spike = m2 > tau2 && pa.distance_squared(pc) < 0.25 * m2;
-            if !spike && ori.is_some() && c1.max(c2) < cos_min {
+            let mut spike = m2 > tau2 && repaired(w.a).distance_squared(repaired(w.c)) < 0.25 * m2;
+            if !spike && ORIENTED && w.c1.max(w.c2) < cos_min {
+                let (qa, qb, qc) = (quat(w.a), quat(w.b), quat(w.c));
                 let m = ang(qa, qb).min(ang(qb, qc));
                 spike = m > 0.6 && ang(qa, qc) < 0.5 * m;
             }
             if spike {
-                spikes.push(b);
+                spikes.push(w.b);
             }
         }
-        (pa, qa) = (pb, qb);
-        (b, pb, qb) = (t, pc, qc);
-        (d1, c1) = (d2, c2);
+        // A masked sample stayed in the windows above: the decision is on the samples as
+        // they came.
+        for &t in &spikes[before..] {
+            valid[t] = false;
+            negated -= usize::from(negate[t]);
+        }
+        kept -= spikes.len() - before;
+        c.outliers_masked = spikes.len() - before;
     }
-    for &t in &spikes[before..] {
-        valid[t] = false;
-    }
-    spikes.len() - before
+    c.valid = kept;
+    c.flips_repaired = negated;
+    c
 }
 
 /// Median distance of a valid sensor from the coordinate-wise median of the valid sensors,
@@ -472,7 +745,7 @@ fn mask_spikes(
 /// sensor is cleaned.
 fn body_scale(rec: &Recording, start: usize, len: usize) -> f64 {
     let n = rec.sensors.len();
-    let frames = spread(&(0..len).collect::<Vec<_>>(), 64);
+    let frames = spread_range(len, 64);
     let mut dists = Vec::with_capacity(frames.len() * n);
     let mut buf: Vec<f64> = Vec::with_capacity(n);
     let mut pts: Vec<DVec3> = Vec::with_capacity(n);
@@ -481,7 +754,7 @@ fn body_scale(rec: &Recording, start: usize, len: usize) -> f64 {
         let t = start + t;
         state.clear();
         state.extend(rec.sensors.iter().map(|s| {
-            let ok = plain(s, t, None);
+            let ok = plain(s, t);
             (ok, ok && repeats(s, start, t))
         }));
         let still = state.iter().filter(|s| s.1).count() >= 3;
@@ -524,33 +797,43 @@ pub(crate) fn median(v: &mut [f64]) -> f64 {
 fn align_hemispheres(take: &mut CleanTake<'_>) -> Vec<bool> {
     let n = take.sensors();
     let mut turned = vec![false; n];
-    let frames = spread(&(0..take.len).collect::<Vec<_>>(), 60);
-    let mut others: Vec<DVec3> = Vec::with_capacity(n);
+    let frames = spread_range(take.len, 60);
+    // The cleaned positions at those frames, frame-major (`k * n + j`), gathered once: each
+    // sensor's decision looks at every other sensor there.
+    let m = frames.len();
+    let mut ok = Vec::with_capacity(m * n);
+    let mut pts = Vec::with_capacity(m * n);
+    for &t in &frames {
+        for j in 0..n {
+            ok.push(take.valid(j, t));
+            pts.push(take.position(j, t));
+        }
+    }
     for (i, turned) in turned.iter_mut().enumerate() {
         let (mut keep, mut flip) = (0usize, 0usize);
-        for &t in &frames {
-            if !take.valid(i, t) {
+        for k in 0..m {
+            let row = k * n..(k + 1) * n;
+            if !ok[row.start + i] {
                 continue;
             }
-            others.clear();
-            others.extend(
-                (0..n)
-                    .filter(|&j| j != i && take.valid(j, t))
-                    .map(|j| take.position(j, t)),
-            );
-            if others.is_empty() {
-                continue;
-            }
-            let p = take.position(i, t);
+            let p = pts[row.start + i];
             // Nearest-other distance is robust to the other sensors' own errors.
-            let near = |q: DVec3| {
-                others
-                    .iter()
-                    .map(|o| o.distance_squared(q))
-                    .fold(f64::INFINITY, f64::min)
-            };
+            let (mut near_p, mut near_m, mut any) = (f64::INFINITY, f64::INFINITY, false);
+            let others = pts[row.clone()]
+                .iter()
+                .zip(&ok[row])
+                .enumerate()
+                .filter(|&(j, (_, v))| j != i && *v);
+            for (_, (o, _)) in others {
+                near_p = near_p.min(o.distance_squared(p));
+                near_m = near_m.min(o.distance_squared(-p));
+                any = true;
+            }
+            if !any {
+                continue;
+            }
             // Only a clear case counts: near the transmitter both readings are near the body.
-            if near(-p) < 0.25 * near(p) {
+            if near_m < 0.25 * near_p {
                 flip += 1;
             } else {
                 keep += 1;
@@ -560,6 +843,10 @@ fn align_hemispheres(take: &mut CleanTake<'_>) -> Vec<bool> {
             let len = take.len;
             for v in &mut take.negate[i * len..(i + 1) * len] {
                 *v = !*v;
+            }
+            // The gathered positions follow (negation is exact).
+            for k in 0..m {
+                pts[k * n + i] = -pts[k * n + i];
             }
             *turned = true;
         }
@@ -647,6 +934,63 @@ mod tests {
         let c = clean(&r, None, Handedness::Right);
         assert_eq!(c.counts[3].outliers_masked, 1);
         assert!(!c.valid(3, 33));
+    }
+
+    #[test]
+    fn a_repeat_shared_by_three_sensors_stays_valid() {
+        // Three sensors re-sending frame 19 at frame 20 is a body held still; one sensor
+        // repeating alone at frame 30 is a dropout.
+        let mut r = rec(50);
+        for i in 0..3 {
+            r.sensors[i].positions[20] = r.sensors[i].positions[19];
+            let o = r.sensors[i].orientations.as_mut().unwrap();
+            o[20] = o[19];
+        }
+        r.sensors[3].positions[30] = r.sensors[3].positions[29];
+        let o = r.sensors[3].orientations.as_mut().unwrap();
+        o[30] = o[29];
+        let c = clean(&r, None, Handedness::Right);
+        for i in 0..3 {
+            assert_eq!(c.counts[i].frozen, 0, "sensor {i}");
+            assert!(c.valid(i, 20));
+            assert_eq!(c.counts[i].valid, 50);
+        }
+        assert_eq!(c.counts[3].frozen, 1);
+        assert!(!c.valid(3, 30));
+    }
+
+    #[test]
+    fn artefacts_inside_long_calm_runs_are_all_found() {
+        // A long take, so that most samples go through the sweep's block path: each artefact
+        // sits in the middle of a run of calm samples.
+        let mut r = rec(800);
+        let s = &mut r.sensors[1];
+        s.orientations.as_mut().unwrap()[100].z = f64::INFINITY;
+        s.positions[150].y = f64::NAN;
+        s.positions[200] = DVec3::ZERO;
+        s.valid[250] = false;
+        s.positions[300] += DVec3::new(0.5, 0.0, 0.0);
+        for t in 400..420 {
+            s.positions[t] = -s.positions[t];
+        }
+        let o = s.orientations.as_mut().unwrap();
+        o[500] = DQuat::from_rotation_x(2.0) * o[500];
+        s.positions[600] = s.positions[599];
+        o[600] = o[599];
+        let c = clean(&r, None, Handedness::Right);
+        let k = &c.counts[1];
+        assert_eq!(
+            (k.nan, k.zero_records, k.reader_invalid, k.frozen),
+            (2, 1, 1, 1)
+        );
+        assert_eq!(k.outliers_masked, 2, "{k:?}");
+        assert!(!c.valid(1, 300) && !c.valid(1, 500));
+        assert_eq!(k.flips_repaired, 20);
+        assert_eq!(k.valid, 800 - 7);
+        assert!((c.position(1, 410) - r.sensors[1].positions[410]).length() > 1.0);
+        for i in [0, 2, 3] {
+            assert_eq!(c.counts[i].valid, 800);
+        }
     }
 
     #[test]
