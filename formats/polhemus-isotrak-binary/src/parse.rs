@@ -54,6 +54,9 @@ pub(crate) fn wire_record(input: &[u8]) -> PResult<'_, &[u8]> {
 /// The 17 logical bytes of 20 wire bytes: each data byte gets back its high bit from the
 /// group's last byte (the sync bit of byte 0 is dropped, it is not data).
 pub(crate) fn unpack(wire: &[u8]) -> [u8; LOGICAL] {
+    if let Some(w) = wire.first_chunk::<WIRE>() {
+        return unpack_wire(w);
+    }
     let mut out = [0u8; LOGICAL];
     let mut k = 0;
     for group in wire.chunks(8) {
@@ -65,6 +68,33 @@ pub(crate) fn unpack(wire: &[u8]) -> [u8; LOGICAL] {
             }
         }
     }
+    out
+}
+
+/// [`unpack`] of a whole wire record, eight bytes at a time (the hot loop of the reader): a
+/// group's 7 data bytes keep their low 7 bits, and one multiplication spreads the group's
+/// high-bit byte so that its bit j lands on bit 7 of data byte j. The products of the
+/// multiplication fall on distinct bits (j + 7k + 7 = 8m + 7 only for k = j), so nothing
+/// carries.
+#[inline]
+fn unpack_wire(w: &[u8; WIRE]) -> [u8; LOGICAL] {
+    const SPREAD: u64 = 0x2_0408_1020_4080; // Σ 2^(7k+7), k = 0..6
+    const LOW7: u64 = 0x007f_7f7f_7f7f_7f7f;
+    const BIT7: u64 = 0x0080_8080_8080_8080;
+    let group = |g: u64| (g & LOW7) | (((g >> 56) & 0x7f).wrapping_mul(SPREAD) & BIT7);
+    let [a, b] = [0, 8].map(|at| {
+        let mut bytes = [0u8; 8];
+        bytes.copy_from_slice(&w[at..at + 8]);
+        group(u64::from_le_bytes(bytes)).to_le_bytes()
+    });
+    let t = u32::from_le_bytes([w[16], w[17], w[18], w[19]]);
+    // The last group: 3 data bytes and their high-bit byte, the same spread over 3 bits.
+    let c = (t & 0x007f_7f7f) | (((t >> 24) & 0x07).wrapping_mul(0x0020_4080) & 0x0080_8080);
+    let c = c.to_le_bytes();
+    let mut out = [0u8; LOGICAL];
+    out[..7].copy_from_slice(&a[..7]);
+    out[7..14].copy_from_slice(&b[..7]);
+    out[14..].copy_from_slice(&c[..3]);
     out
 }
 
@@ -148,7 +178,7 @@ pub(crate) fn decode(input: &[u8]) -> Option<Record> {
     if word(0) & high != 0x80 || word(8) & high != 0 || tail & 0x8080_8080 != 0 {
         return None;
     }
-    let l = unpack(w);
+    let l = unpack_wire(w);
     if l[0] != b'0' {
         return None;
     }
@@ -226,5 +256,30 @@ mod tests {
             *b = (i as u8).wrapping_mul(37) | 0x80;
         }
         assert_eq!(unpack(&pack(&l)), l);
+    }
+
+    #[test]
+    fn the_unrolled_unpack_agrees_with_the_group_walk() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..2000 {
+            let mut w = [0u8; WIRE];
+            for b in &mut w {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                *b = (x >> 24) as u8;
+            }
+            let mut walked = [0u8; LOGICAL];
+            let mut k = 0;
+            for group in w.chunks(8) {
+                let (data, hi) = group.split_at(group.len() - 1);
+                for (j, d) in data.iter().enumerate() {
+                    walked[k] = (d & 0x7f) | (((hi[0] >> j) & 1) << 7);
+                    k += 1;
+                }
+            }
+            assert_eq!(unpack_wire(&w), walked);
+            assert_eq!(unpack(&w), walked);
+        }
     }
 }
