@@ -6,14 +6,13 @@
 //! so two numbers may touch (`  45.00-170.25`): cells are cut by width, never by blanks.
 
 use glam::{DMat3, DQuat, DVec3};
-use kokkaku_model::{EulerOrder, quat_from_euler_deg};
 use kokkaku_readkit::polhemus::{Item, ListItem, lists_for_count};
+use kokkaku_readkit::rotation::quat_from_euler_zyx_deg;
 use nom::Parser;
-use nom::bytes::complete::take;
 use nom::character::complete::{anychar, char as chr, satisfy};
 use nom::error::context;
 
-use crate::error::PResult;
+use crate::error::{PResult, RecordError};
 
 /// Width of an original-precision number.
 pub(crate) const ORIGINAL: usize = 7;
@@ -29,8 +28,11 @@ const POW10: [f64; 23] = [
 /// `number := blank* [sign blank*] digit* ["." digit*] [("E"|"e") [sign] digit+] blank*`,
 /// at least one digit; the whole cell must be consumed.
 ///
-/// Hand-written because it runs for nearly every byte of a file; the result is correctly
-/// rounded (one exact integer divided by an exact power of ten). At most 19 bytes.
+/// Hand-written because it runs for nearly every byte of a file. The result is correctly
+/// rounded (one exact integer divided by an exact power of ten) whenever the digits make at
+/// most 2⁵³ and the power is within 10²² — always so in the dialect's 7- and 13-character
+/// cells. At most 19 bytes.
+#[inline]
 pub(crate) fn number(cell: &[u8]) -> Option<f64> {
     let n = cell.len();
     let mut i = 0;
@@ -190,6 +192,9 @@ fn cell(width: usize) -> impl Fn(&[u8]) -> PResult<'_, f64> {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub(crate) struct Layout {
     pub(crate) items: Vec<ListItem>,
+    /// The item the orientation comes from ([`Layout::orientation_source`]), found once
+    /// rather than per record.
+    source: Option<Item>,
 }
 
 /// What the numbers of one record say, in the device's frame.
@@ -202,6 +207,15 @@ pub(crate) struct Values {
 }
 
 impl Layout {
+    fn new(items: Vec<ListItem>) -> Layout {
+        let mut layout = Layout {
+            items,
+            source: None,
+        };
+        layout.source = layout.orientation_source();
+        layout
+    }
+
     /// The layout of an explicit output list; CR LF may only end it.
     pub(crate) fn from_list(list: &[ListItem]) -> Result<Layout, String> {
         let mut items = list.to_vec();
@@ -217,7 +231,7 @@ impl Layout {
         if !items.iter().any(|i| i.item == Item::Position) {
             return Err("the output list has no position item (2 or 52)".into());
         }
-        Ok(Layout { items })
+        Ok(Layout::new(items))
     }
 
     /// Which item gives the orientation: quaternion first, then Euler angles, then the full
@@ -250,37 +264,48 @@ impl Layout {
     /// `record_body := item*` for this layout, then optional trailing blanks.
     ///
     /// The last extended-precision cell may lack its trailing blank (some logs trim lines).
-    pub(crate) fn body<'a>(&self, input: &'a [u8]) -> PResult<'a, Values> {
-        let mut rest = input;
+    /// Written without nom's `IResult` around the whole record: the reader calls this once per
+    /// record, and moving the wide result about cost as much as the numbers. Fails where and
+    /// as the combinator form would (`context("one character", take(1))`, [`cell`]).
+    #[inline]
+    pub(crate) fn values<'a>(&self, input: &'a [u8]) -> Result<Values, RecordError<'a>> {
+        let fail = |at: usize, expected| RecordError {
+            rest: &input[at..],
+            expected,
+        };
+        let mut at = 0;
         let mut pos = [0.0; 3];
         let mut euler = [0.0; 3];
         let mut quat = [1.0, 0.0, 0.0, 0.0];
         let mut rows = [[0.0; 3]; 3];
-        let source = self.orientation_source();
         let last = self.items.len().saturating_sub(1);
         for (k, li) in self.items.iter().enumerate() {
             let width = if li.extended { EXTENDED } else { ORIGINAL };
             match li.item {
                 Item::Space | Item::Stylus | Item::Crlf => {
-                    if rest.is_empty() && k == last {
+                    if at == input.len() && k == last {
                         break;
                     }
-                    let (r, _) = context("one character", take(1usize)).parse(rest)?;
-                    rest = r;
+                    if at == input.len() {
+                        return Err(fail(at, "one character"));
+                    }
+                    at += 1;
                 }
                 item => {
                     let n = item.values();
                     let mut vals = [0.0; 4];
                     for (j, v) in vals.iter_mut().take(n).enumerate() {
-                        let w = if k == last && j + 1 == n && li.extended && rest.len() == width - 1
-                        {
+                        let left = input.len() - at;
+                        let w = if k == last && j + 1 == n && li.extended && left == width - 1 {
                             width - 1
                         } else {
                             width
                         };
-                        let (r, x) = cell(w)(rest)?;
+                        let Ok((_, x)) = cell(w)(&input[at..]) else {
+                            return Err(fail(at, "a number"));
+                        };
                         *v = x;
-                        rest = r;
+                        at += w;
                     }
                     match item {
                         Item::Position => pos = [vals[0], vals[1], vals[2]],
@@ -292,21 +317,13 @@ impl Layout {
                 }
             }
         }
-        if let Some(i) = rest.iter().position(|b| *b != b' ') {
-            return Err(nom::Err::Error(crate::error::RecordError {
-                rest: &rest[i..],
-                expected: "the end of the record",
-            }));
+        if let Some(i) = input[at..].iter().position(|b| *b != b' ') {
+            return Err(fail(at + i, "the end of the record"));
         }
         let position = DVec3::from_array(pos);
-        let orientation = match source {
+        let orientation = match self.source {
             Some(Item::Quaternion) => Some(DQuat::from_xyzw(quat[1], quat[2], quat[3], quat[0])),
-            Some(Item::Euler) => Some(quat_from_euler_deg(
-                EulerOrder::Zyx,
-                euler[0],
-                euler[1],
-                euler[2],
-            )),
+            Some(Item::Euler) => Some(quat_from_euler_zyx_deg(euler[0], euler[1], euler[2])),
             Some(_) => {
                 let m = DMat3::from_cols_array_2d(&rows).transpose();
                 Some(DQuat::from_mat3(&m))
@@ -323,14 +340,11 @@ impl Layout {
                 DQuat::IDENTITY
             }
         });
-        Ok((
-            &input[input.len()..],
-            Values {
-                position,
-                orientation,
-                sane,
-            },
-        ))
+        Ok(Values {
+            position,
+            orientation,
+            sane,
+        })
     }
 }
 
@@ -456,12 +470,13 @@ fn fit(toks: &[Token], plan: &[Item]) -> Option<Layout> {
         }
         k += 1;
     }
-    plan.next().is_none().then_some(Layout { items })
+    plan.next().is_none().then(|| Layout::new(items))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nom::bytes::complete::take;
     use nom::combinator::map_opt;
 
     #[test]
@@ -518,8 +533,8 @@ mod tests {
     fn touching_numbers_are_cut_by_width() {
         let layout = detect_layout(b"  10.25  -5.00   2.50  45.00-170.25  90.00").unwrap();
         assert_eq!(kokkaku_readkit::polhemus::list_text(&layout.items), "2,4");
-        let (_, v) = layout
-            .body(b"  10.25  -5.00   2.50  45.00-170.25  90.00")
+        let v = layout
+            .values(b"  10.25  -5.00   2.50  45.00-170.25  90.00")
             .unwrap();
         assert_eq!(v.position, DVec3::new(10.25, -5.0, 2.5));
     }
@@ -539,11 +554,14 @@ mod tests {
     #[test]
     fn bodies_fail_where_the_fault_is() {
         let l = Layout::from_list(&kokkaku_readkit::polhemus::parse_list("2").unwrap()).unwrap();
-        let e = l.body(b"   1.00  abcde   3.00").unwrap_err();
-        let nom::Err::Error(e) = e else { panic!() };
+        let e = l.values(b"   1.00  abcde   3.00").unwrap_err();
         assert_eq!(e.rest.len(), 14);
         assert_eq!(e.expected, "a number");
-        assert!(l.body(b"   1.00   2.00   3.00 x").is_err());
-        assert!(l.body(b"   1.00   2.00   3.00  ").is_ok());
+        let e = l.values(b"   1.00   2.00   3.00 x").unwrap_err();
+        assert_eq!((e.rest, e.expected), (&b"x"[..], "the end of the record"));
+        assert!(l.values(b"   1.00   2.00   3.00  ").is_ok());
+        let l = Layout::from_list(&kokkaku_readkit::polhemus::parse_list("2,0").unwrap()).unwrap();
+        let e = l.values(b"   1.00   2.00").unwrap_err();
+        assert_eq!((e.rest.len(), e.expected), (0, "a number"));
     }
 }

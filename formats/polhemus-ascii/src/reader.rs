@@ -225,8 +225,8 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             hurt(&mut damage, e)?;
             continue;
         }
-        let values = match layout.body(body).finish() {
-            Ok((_, v)) => v,
+        let values = match layout.values(body) {
+            Ok(v) => v,
             Err(e) => {
                 hurt(&mut damage, syntax(text, origin, start, line, &e))?;
                 continue;
@@ -344,7 +344,7 @@ fn layout_slack(layout: &Layout) -> usize {
 
 /// The next LF in `b`.
 fn memchr_newline(b: &[u8]) -> Option<usize> {
-    b.iter().position(|c| *c == b'\n')
+    kokkaku_readkit::numbers::find_byte(b'\n', b)
 }
 
 /// The reader limit that was hit.
