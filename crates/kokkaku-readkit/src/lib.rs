@@ -12,8 +12,8 @@
 //! - [`rotation`]: fast Euler-angle → quaternion conversion (one sample or a whole take);
 //! - [`grammar`]: the nom error type of the reader grammars (where a rule failed, what it
 //!   expected);
-//! - [`numbers`]: fast plain-decimal cutting for the text dialects, and cells shortened for
-//!   messages;
+//! - [`numbers`]: the text dialects' exact fast float scanner (bit-identical to `str::parse`,
+//!   the standard parser as fallback), a byte search, and cells shortened for messages;
 //! - [`contract`]: the contract every reader keeps on any input, checked by the fuzz targets
 //!   and the property tests;
 //! - `testing` (feature `testing`, dev-dependencies only): the fixture-snapshot and robustness
