@@ -282,11 +282,19 @@ fn gauss_newton(samples: &[RelSample], cp0: DVec3, cc0: DVec3) -> BoneFit {
             let uq = s.q.transpose() * u;
             let j = [u.x, u.y, u.z, -uq.x, -uq.y, -uq.z, -1.0];
             let r = d - len;
+            // The upper triangle only (the lower is its mirror, filled below): j[a]·j[b] is
+            // j[b]·j[a] to the bit, so every entry sums the same products in the same order.
             for a in 0..7 {
-                jtr[a] += j[a] * r;
-                for b in 0..7 {
-                    jtj[a * 7 + b] += j[a] * j[b];
+                let ja = j[a];
+                jtr[a] += ja * r;
+                for b in a..7 {
+                    jtj[a * 7 + b] += ja * j[b];
                 }
+            }
+        }
+        for a in 0..7 {
+            for b in 0..a {
+                jtj[a * 7 + b] = jtj[b * 7 + a];
             }
         }
         let mut improved = false;
@@ -353,11 +361,17 @@ fn lifted_start(samples: &[RelSample]) -> (DVec3, DVec3) {
             }
         }
         let rhs = -s.e.length_squared();
+        // Upper triangle only, mirrored below (the same products in the same order).
         for i in 0..N {
             atb[i] += row[i] * rhs;
-            for j in 0..N {
+            for j in i..N {
                 ata[i * N + j] += row[i] * row[j];
             }
+        }
+    }
+    for i in 0..N {
+        for j in 0..i {
+            ata[i * N + j] = ata[j * N + i];
         }
     }
     match solve_spd(&ata, &atb, N, 1e-8) {

@@ -27,7 +27,7 @@ use std::fmt::Write as _;
 use glam::{DQuat, DVec3};
 use kokkaku_model::{EulerOrder, Part, Recording, SignedAxis, Skeleton};
 
-use crate::motion::{Poses, fmt_num, push_num};
+use crate::motion::{Poses, fmt_num, push_num_bytes};
 
 /// Length unit of a BVH file.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -111,11 +111,10 @@ pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) 
         .map(|&p| skeleton.parent_of(p).map(Part::index))
         .collect();
 
-    // About ten bytes a channel: one allocation for the whole file.
-    let mut out = String::with_capacity(4096 + poses.frames * (3 + 3 * order.len()) * 11);
-    out.push_str("HIERARCHY\n");
+    let mut head = String::with_capacity(4096);
+    head.push_str("HIERARCHY\n");
     write_joint(
-        &mut out,
+        &mut head,
         skeleton,
         Part::Hips,
         0,
@@ -127,9 +126,13 @@ pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) 
         .frame_rate
         .filter(|r| r.is_finite() && *r > 0.0)
         .map_or(DEFAULT_FRAME_TIME, |r| 1.0 / r);
-    let _ = writeln!(out, "MOTION\nFrames: {}", poses.frames);
-    let _ = writeln!(out, "Frame Time: {}", fmt_num(frame_time, 8));
+    let _ = writeln!(head, "MOTION\nFrames: {}", poses.frames);
+    let _ = writeln!(head, "Frame Time: {}", fmt_num(frame_time, 8));
 
+    // The motion section as bytes (every number is ASCII), about ten bytes a channel: one
+    // allocation for the whole file.
+    let mut out = head.into_bytes();
+    out.reserve(poses.frames * (3 + 3 * order.len()) * 11);
     let mut previous: Vec<[f64; 3]> = vec![[0.0; 3]; order.len()];
     let mut w = [DQuat::IDENTITY; 15];
     for t in 0..poses.frames {
@@ -142,10 +145,10 @@ pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) 
         } else {
             rh * skeleton.root_offset + ph
         } * scale;
-        push_num(&mut out, root.x, DECIMALS);
+        push_num_bytes(&mut out, root.x, DECIMALS);
         for v in [root.y, root.z] {
-            out.push(' ');
-            push_num(&mut out, v, DECIMALS);
+            out.push(b' ');
+            push_num_bytes(&mut out, v, DECIMALS);
         }
         for (k, &part) in order.iter().enumerate() {
             let local = match parents[k] {
@@ -158,13 +161,15 @@ pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) 
             for c in 0..3 {
                 let a = unwrap_deg(angles[c], previous[k][c], t > 0);
                 previous[k][c] = a;
-                out.push(' ');
-                push_num(&mut out, a, DECIMALS);
+                out.push(b' ');
+                push_num_bytes(&mut out, a, DECIMALS);
             }
         }
-        out.push('\n');
+        out.push(b'\n');
     }
-    out
+    // Valid UTF-8 by construction (ASCII numbers after a UTF-8 header); the lossy arm is
+    // never taken.
+    String::from_utf8(out).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
 }
 
 /// `a` shifted by whole turns to lie within 180° of `prev`.

@@ -90,9 +90,9 @@ pub fn fmt_num(x: f64, decimals: usize) -> String {
 pub fn push_num(out: &mut String, x: f64, decimals: usize) {
     use std::fmt::Write as _;
     let mut buf = [0u8; FIXED_MAX];
-    if let Some(len) = fixed(x, decimals, &mut buf) {
+    if let Some(start) = fixed(x, decimals, &mut buf) {
         // Only ASCII digits, '-' and '.' were written.
-        out.push_str(std::str::from_utf8(&buf[..len]).unwrap_or_default());
+        out.push_str(std::str::from_utf8(&buf[start..]).unwrap_or_default());
         return;
     }
     let start = out.len();
@@ -106,6 +106,19 @@ pub fn push_num(out: &mut String, x: f64, decimals: usize) {
     }
 }
 
+/// [`push_num`] onto bytes: the BVH motion section is built as bytes, so that the millions of
+/// short numbers skip the UTF-8 check a `&str` of each would need.
+pub(crate) fn push_num_bytes(out: &mut Vec<u8>, x: f64, decimals: usize) {
+    let mut buf = [0u8; FIXED_MAX];
+    if let Some(start) = fixed(x, decimals, &mut buf) {
+        out.extend_from_slice(&buf[start..]);
+    } else {
+        let mut s = String::new();
+        push_num(&mut s, x, decimals);
+        out.extend_from_slice(s.as_bytes());
+    }
+}
+
 /// Room for the longest [`fixed`] text: sign, 10 integer digits, point, 9 decimals.
 const FIXED_MAX: usize = 24;
 
@@ -116,16 +129,29 @@ const PAIRS: &[u8; 200] = b"0001020304050607080910111213141516171819\
 6061626364656667686970717273747576777879\
 8081828384858687888990919293949596979899";
 
-/// `x` with `decimals` decimals into `buf`, returning the length, or `None` outside the fast
-/// range (not finite, |x| ≥ 2³², more than 9 decimals) where the standard formatter is used.
+/// Powers of ten up to 10⁹.
+const POW10: [u64; 10] = [
+    1,
+    10,
+    100,
+    1_000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+    1_000_000_000,
+];
+
+/// `x` with `decimals` decimals at the end of `buf`, returning where the text starts, or
+/// `None` outside the fast range (not finite, |x| ≥ 2³², more than 9 decimals) where the
+/// standard formatter is used.
 ///
 /// Exact: `x = m·2^e` with `m < 2⁵³`, so `x·10^d = m·10^d·2^e` is an integer below 2⁸³
 /// shifted right by `−e` bits; the bits shifted out decide the rounding (above half up, a tie
 /// to the even neighbour, as the standard formatter does). No floating-point step rounds.
 fn fixed(x: f64, decimals: usize, buf: &mut [u8; FIXED_MAX]) -> Option<usize> {
-    if decimals > 9 {
-        return None;
-    }
+    let &pow = POW10.get(decimals)?;
     let bits = x.to_bits();
     let negative = bits >> 63 == 1;
     let biased = ((bits >> 52) & 0x7ff) as i32;
@@ -139,7 +165,6 @@ fn fixed(x: f64, decimals: usize, buf: &mut [u8; FIXED_MAX]) -> Option<usize> {
     } else {
         (fraction | (1u64 << 52), biased - 1075)
     };
-    let pow = 10u64.pow(decimals as u32);
     // e < 0 here: m < 2⁵³ and |x| < 2³² give e ≤ 31 − 52.
     let shift = e.unsigned_abs();
     let product = u128::from(m) * u128::from(pow);
@@ -154,48 +179,49 @@ fn fixed(x: f64, decimals: usize, buf: &mut [u8; FIXED_MAX]) -> Option<usize> {
         // q < 2³²·10⁹ < 2⁶³.
         (q + u128::from(up)) as u64
     };
-    let int = n / pow;
-    let frac = n % pow;
-    let mut len = 0;
-    if negative && n != 0 {
-        buf[0] = b'-';
-        len = 1;
+    // The writers' usual 6 decimals divide by a constant (a multiply), the rest by a variable.
+    let (mut int, mut frac) = if decimals == 6 {
+        (n / 1_000_000, n % 1_000_000)
+    } else {
+        (n / pow, n % pow)
+    };
+    // Right to left: the decimals (exactly `decimals` digits), the point, the integer part.
+    let mut i = FIXED_MAX;
+    let mut left = decimals;
+    while left >= 2 {
+        let pair = (frac % 100) as usize * 2;
+        frac /= 100;
+        i -= 2;
+        buf[i..i + 2].copy_from_slice(&PAIRS[pair..pair + 2]);
+        left -= 2;
     }
-    len += write_digits(&mut buf[len..], int, 0);
+    if left == 1 {
+        i -= 1;
+        buf[i] = b'0' + (frac % 10) as u8;
+    }
     if decimals > 0 {
-        buf[len] = b'.';
-        len += 1;
-        len += write_digits(&mut buf[len..], frac, decimals);
+        i -= 1;
+        buf[i] = b'.';
     }
-    Some(len)
-}
-
-/// Writes `v` in decimal at the start of `out`, zero-padded to at least `width` digits;
-/// returns the digits written. `out` has room for 20.
-fn write_digits(out: &mut [u8], mut v: u64, width: usize) -> usize {
-    let mut tmp = [0u8; 20];
-    let mut i = tmp.len();
-    while v >= 100 {
-        let pair = (v % 100) as usize * 2;
-        v /= 100;
+    while int >= 100 {
+        let pair = (int % 100) as usize * 2;
+        int /= 100;
         i -= 2;
-        tmp[i..i + 2].copy_from_slice(&PAIRS[pair..pair + 2]);
+        buf[i..i + 2].copy_from_slice(&PAIRS[pair..pair + 2]);
     }
-    if v >= 10 {
-        let pair = v as usize * 2;
+    if int >= 10 {
+        let pair = int as usize * 2;
         i -= 2;
-        tmp[i..i + 2].copy_from_slice(&PAIRS[pair..pair + 2]);
+        buf[i..i + 2].copy_from_slice(&PAIRS[pair..pair + 2]);
     } else {
         i -= 1;
-        tmp[i] = b'0' + v as u8;
+        buf[i] = b'0' + int as u8;
     }
-    while tmp.len() - i < width {
+    if negative && n != 0 {
         i -= 1;
-        tmp[i] = b'0';
+        buf[i] = b'-';
     }
-    let digits = tmp.len() - i;
-    out[..digits].copy_from_slice(&tmp[i..]);
-    digits
+    Some(i)
 }
 
 #[cfg(test)]
@@ -212,6 +238,13 @@ mod tests {
     }
 
     fn check(x: f64, decimals: usize) {
+        let mut bytes = b"x".to_vec();
+        push_num_bytes(&mut bytes, x, decimals);
+        assert_eq!(
+            bytes[1..],
+            *reference(x, decimals).as_bytes(),
+            "bytes of {x:e}"
+        );
         assert_eq!(
             fmt_num(x, decimals),
             reference(x, decimals),
@@ -260,7 +293,17 @@ mod tests {
             }
         }
         for x in [
-            0.5, 1.5, 2.5, -0.5, -2.5, 0.007_812_5, 0.023_437_5, 1e-7, -1e-7, 5e-7, -5e-7,
+            0.5,
+            1.5,
+            2.5,
+            -0.5,
+            -2.5,
+            0.007_812_5,
+            0.023_437_5,
+            1e-7,
+            -1e-7,
+            5e-7,
+            -5e-7,
         ] {
             for d in 0..=9 {
                 check(x, d);
