@@ -134,7 +134,7 @@ pub fn decide_up(
 /// floor). One pass: the lowest along −x is minus the highest along +x.
 fn floor_spreads(take: &CleanTake<'_>, frames: &[usize]) -> [f64; 6] {
     let n = take.sensors();
-    let mut lows: [Vec<f64>; 6] = Default::default();
+    let mut lows: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::with_capacity(frames.len()));
     for &t in frames {
         let (mut lo, mut hi, mut count) = (
             DVec3::splat(f64::INFINITY),
@@ -160,9 +160,17 @@ fn floor_spreads(take: &CleanTake<'_>, frames: &[usize]) -> [f64; 6] {
     let mut out = [f64::INFINITY; 6];
     for (o, l) in out.iter_mut().zip(lows.iter_mut()) {
         if l.len() >= 4 {
-            l.sort_by(f64::total_cmp);
-            let q = |f: f64| l[((l.len() - 1) as f64 * f) as usize];
-            *o = (q(0.9) - q(0.1)) / take.scale();
+            // Two order statistics, not a sort: the same elements a sort would put there.
+            let rank = |f: f64| ((l.len() - 1) as f64 * f) as usize;
+            let (lo, hi) = (rank(0.1), rank(0.9));
+            let (below, q90, _) = l.select_nth_unstable_by(hi, f64::total_cmp);
+            let q90 = *q90;
+            let q10 = if lo == hi {
+                q90
+            } else {
+                *below.select_nth_unstable_by(lo, f64::total_cmp).1
+            };
+            *o = (q90 - q10) / take.scale();
         }
     }
     out

@@ -117,15 +117,31 @@ impl FitTable {
         let n = s.n;
         let empty = JointAccum::default().finish();
         let mut joint = vec![empty; n * n];
+        // Parent outside, frames in the middle, children inside: each pair still sums its
+        // frames in order (the same bits), while the parent's sample is read and turned
+        // once per frame rather than once per pair, and a parent's invalid frame is skipped
+        // for all its children at once.
+        let mut accs = vec![JointAccum::default(); n];
         for i in 0..n {
-            for j in i + 1..n {
-                let mut acc = JointAccum::default();
-                for k in 0..s.len() {
-                    if s.ok(k, i) && s.ok(k, j) {
-                        acc.add(&RelSample::new(s.r(k, i), s.p(k, i), s.r(k, j), s.p(k, j)));
+            accs.fill(JointAccum::default());
+            for k in 0..s.len() {
+                if !s.ok(k, i) {
+                    continue;
+                }
+                let (rp, pp) = (s.r(k, i), s.p(k, i));
+                let row = k * n + i + 1..(k + 1) * n;
+                let children = s.valid[row.clone()]
+                    .iter()
+                    .zip(&s.rot[row.clone()])
+                    .zip(&s.pos[row]);
+                for (acc, ((&ok, &rc), &pc)) in accs[i + 1..].iter_mut().zip(children) {
+                    if ok {
+                        acc.add(&RelSample::new(rp, pp, rc, pc));
                     }
                 }
-                let f = acc.finish();
+            }
+            for j in i + 1..n {
+                let f = accs[j].finish();
                 joint[i * n + j] = f;
                 joint[j * n + i] = JointFit {
                     parent_offset: f.child_offset,
@@ -226,6 +242,85 @@ impl FitTable {
         match (&self.bone, skip) {
             (Some(b), true) => b[hub * self.n + s].parent_offset,
             _ => self.joint[hub * self.n + s].parent_offset,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::jointfit::JointAccum;
+    use glam::DQuat;
+
+    /// Sample rows of `n` sensors with pseudo-random rotations, positions and validity.
+    fn samples(n: usize, m: usize) -> Samples {
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut rot, mut pos, mut valid) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..m {
+            for _ in 0..n {
+                let q = DQuat::from_euler(
+                    glam::EulerRot::ZYX,
+                    6.0 * next(),
+                    3.0 * next() - 1.5,
+                    6.0 * next(),
+                );
+                rot.push(DMat3::from_quat(q));
+                pos.push(DVec3::new(next(), next() + 0.5, next() - 0.5));
+                valid.push(next() > 0.15);
+            }
+        }
+        Samples {
+            n,
+            scale: 0.5,
+            frames: (0..m).collect(),
+            rot,
+            pos,
+            valid,
+        }
+    }
+
+    #[test]
+    fn the_table_holds_each_pairs_own_fit_bit_for_bit() {
+        for n in [3, 11, 15] {
+            let s = samples(n, 90);
+            let table = FitTable::new(&s, false);
+            for i in 0..n {
+                for j in 0..n {
+                    if i == j {
+                        continue;
+                    }
+                    let (p, c) = (i.min(j), i.max(j));
+                    let mut acc = JointAccum::default();
+                    for k in 0..s.len() {
+                        if s.ok(k, p) && s.ok(k, c) {
+                            acc.add(&RelSample::new(s.r(k, p), s.p(k, p), s.r(k, c), s.p(k, c)));
+                        }
+                    }
+                    let mut f = acc.finish();
+                    if i > j {
+                        std::mem::swap(&mut f.parent_offset, &mut f.child_offset);
+                    }
+                    let g = table.joint[i * n + j];
+                    assert!(f.frames > 40, "the test data must give real fits");
+                    assert_eq!(g.frames, f.frames);
+                    assert_eq!(g.rms.to_bits(), f.rms.to_bits(), "pair {i} {j}");
+                    for (a, b) in [
+                        (g.parent_offset, f.parent_offset),
+                        (g.child_offset, f.child_offset),
+                    ] {
+                        assert_eq!(
+                            a.to_array().map(f64::to_bits),
+                            b.to_array().map(f64::to_bits)
+                        );
+                    }
+                }
+            }
         }
     }
 }
