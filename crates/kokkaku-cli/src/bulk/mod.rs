@@ -3,11 +3,14 @@
 //! Every file is read, converted, written and dropped by one worker (rayon, `--jobs`), so
 //! memory does not grow with the collection; results come back in the walk's order, so the
 //! summary and the outputs are the same whatever the thread count. Inputs are opened
-//! read-only; each output is written to a temporary file in its folder and renamed into
-//! place, so an interrupted run leaves no half file (leftover temporaries are removed by the
-//! next run); an existing output is skipped unless `--force`, so a rerun converts only what is
-//! missing. A file that fails is reported and the rest go on.
+//! read-only; each output is written to a temporary file in its folder, flushed to disk and
+//! renamed into place (the flush and rename by the committer thread, [`commit`], so that the
+//! disk's latency does not hold up the next conversion), so an interrupted run leaves no half
+//! file (leftover temporaries are removed by the next run); an existing output is skipped
+//! unless `--force`, so a rerun converts only what is missing. A file that fails is reported
+//! and the rest go on.
 
+mod commit;
 mod progress;
 mod summary;
 mod walk;
@@ -88,17 +91,28 @@ pub(crate) fn run(
         .build()
         .map_err(|e| miette::miette!("cannot start worker threads: {e}"))?;
     let progress = progress::Progress::new(jobs.len() as u64, opts.quiet, opts.verbose);
-    let entries: Vec<Entry> = pool.install(|| {
+    let committer = commit::Committer::start()
+        .map_err(|e| miette::miette!("cannot start the output thread: {e}"))?;
+    let mut entries: Vec<Entry> = pool.install(|| {
         jobs.par_iter()
             .zip(outputs.par_iter())
-            .map(|(job, out)| {
+            .enumerate()
+            .map(|(index, (job, out))| {
                 progress.start(&job.input);
-                let entry = convert_job(job, out, opts, convert);
+                let entry = convert_job(job, out, opts, convert, &committer, index);
                 progress.finish(&entry);
                 entry
             })
             .collect()
     });
+    // Outputs whose flush or rename failed after their worker moved on.
+    for (index, reason) in committer.finish() {
+        if let Some(e) = entries.get_mut(index) {
+            e.outcome = Outcome::Failed;
+            e.output = None;
+            e.reason = Some(reason);
+        }
+    }
     progress.done();
     let summary = Summary::new(opts.ext, entries);
     let yaml = crate::report::to_yaml(&summary)?;
@@ -113,7 +127,14 @@ pub(crate) fn run(
     Ok(summary)
 }
 
-fn convert_job(job: &Job, out: &Path, opts: &BulkOptions<'_>, convert: &ConvertFn<'_>) -> Entry {
+fn convert_job(
+    job: &Job,
+    out: &Path,
+    opts: &BulkOptions<'_>,
+    convert: &ConvertFn<'_>,
+    committer: &commit::Committer,
+    index: usize,
+) -> Entry {
     let origin = job.input.display().to_string();
     let output = Some(out.display().to_string());
     if out.exists() && !opts.force {
@@ -140,7 +161,7 @@ fn convert_job(job: &Job, out: &Path, opts: &BulkOptions<'_>, convert: &ConvertF
             e.review = c.confidence < REVIEW_BELOW || c.unlabelled > 0;
             e.warnings = c.warnings;
             drop(bytes);
-            if let Err(err) = crate::input::write_atomically(out, &c.bytes) {
+            if let Err(err) = committer.write(index, out, &c.bytes) {
                 e.outcome = Outcome::Failed;
                 e.reason = Some(format!("{}: cannot write: {err}", out.display()));
             } else {
