@@ -35,33 +35,44 @@ pub fn orientation(
     at: usize,
     inverse: bool,
 ) -> (DQuat, bool) {
-    let c = |i: usize| f64::from(words[i]);
-    let unit = |i: usize| c(i) / 32768.0;
     match kind {
-        OrientationWords::Angles => {
-            // A table lookup, bit for bit the model's conversion of the words' degrees.
-            let q = CountAngles::get().quat_zyx(words[at], words[at + 1], words[at + 2]);
-            (q, true)
-        }
-        OrientationWords::Matrix => {
-            let col =
-                |j: usize| DVec3::new(unit(at + 3 * j), unit(at + 3 * j + 1), unit(at + 3 * j + 2));
-            let a = DMat3::from_cols(col(0), col(1), col(2));
-            let q = DQuat::from_mat3(&if inverse { a.transpose() } else { a });
-            if q.is_finite() && q.length() > 0.5 {
-                (q.normalize(), true)
-            } else {
-                (DQuat::IDENTITY, false)
-            }
-        }
-        OrientationWords::Quaternion => {
-            let q = DQuat::from_xyzw(unit(at + 1), unit(at + 2), unit(at + 3), unit(at));
-            if q.length() > 0.5 {
-                let q = q.normalize();
-                (if inverse { q.conjugate() } else { q }, true)
-            } else {
-                (DQuat::IDENTITY, false)
-            }
-        }
+        OrientationWords::Angles => (angle_words(words, at), true),
+        OrientationWords::Matrix => matrix_words(words, at, inverse),
+        OrientationWords::Quaternion => quaternion_words(words, at, inverse),
+    }
+}
+
+/// [`orientation`] of azimuth, elevation, roll words (always usable): a table lookup, bit
+/// for bit the model's conversion of the words' degrees. Small, so that record loops inline
+/// it.
+#[inline]
+pub fn angle_words(words: &[i16], at: usize) -> DQuat {
+    CountAngles::get().quat_zyx(words[at], words[at + 1], words[at + 2])
+}
+
+/// [`orientation`] of nine matrix words, column by column.
+#[inline]
+pub fn matrix_words(words: &[i16], at: usize, inverse: bool) -> (DQuat, bool) {
+    let unit = |i: usize| f64::from(words[i]) / 32768.0;
+    let col = |j: usize| DVec3::new(unit(at + 3 * j), unit(at + 3 * j + 1), unit(at + 3 * j + 2));
+    let a = DMat3::from_cols(col(0), col(1), col(2));
+    let q = DQuat::from_mat3(&if inverse { a.transpose() } else { a });
+    if q.is_finite() && q.length() > 0.5 {
+        (q.normalize(), true)
+    } else {
+        (DQuat::IDENTITY, false)
+    }
+}
+
+/// [`orientation`] of four quaternion words, q0 (scalar) first.
+#[inline]
+pub fn quaternion_words(words: &[i16], at: usize, inverse: bool) -> (DQuat, bool) {
+    let unit = |i: usize| f64::from(words[i]) / 32768.0;
+    let q = DQuat::from_xyzw(unit(at + 1), unit(at + 2), unit(at + 3), unit(at));
+    if q.length() > 0.5 {
+        let q = q.normalize();
+        (if inverse { q.conjugate() } else { q }, true)
+    } else {
+        (DQuat::IDENTITY, false)
     }
 }

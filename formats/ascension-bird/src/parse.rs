@@ -234,6 +234,13 @@ fn quick(bytes: &[u8], layout: Layout) -> Option<RawRecord> {
     if bytes[0] & 0x80 == 0 || inner & 0x80 != 0 {
         return None;
     }
+    Some(words_of(bytes, layout))
+}
+
+/// The words and trailing bytes of one record of `layout` whose phasing is known to be right
+/// (at least `layout.len()` bytes).
+#[inline]
+pub(crate) fn words_of(bytes: &[u8], layout: Layout) -> RawRecord {
     let n = layout.mode.words();
     let mut words = [0i16; MAX_WORDS];
     for (w, pair) in words.iter_mut().zip(bytes[..2 * n].chunks_exact(2)) {
@@ -246,11 +253,11 @@ fn quick(bytes: &[u8], layout: Layout) -> Option<RawRecord> {
     } else {
         1
     };
-    Some(RawRecord {
+    RawRecord {
         words,
         button,
         address,
-    })
+    }
 }
 
 /// Values a button byte takes (none, left, middle, right).

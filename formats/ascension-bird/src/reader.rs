@@ -2,12 +2,12 @@
 
 use std::fmt::Write as _;
 
-use glam::{DQuat, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 use kokkaku_model::{
     AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
     ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
 };
-use kokkaku_readkit::ascension::{OrientationWords, orientation};
+use kokkaku_readkit::ascension::{angle_words, matrix_words, quaternion_words};
 use kokkaku_readkit::stations::rotate_quat;
 
 use crate::error::{ID, at, file};
@@ -120,6 +120,16 @@ fn params(opts: &ReadOptions, origin: &str) -> Result<Params, ReadError> {
 const DETECT_LEN: usize = 64 * 1024;
 
 fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
+    read_with(input, origin, opts, true)
+}
+
+/// [`read`], with the fast path for clean streams allowed or not (the tests compare both).
+fn read_with(
+    input: &[u8],
+    origin: &str,
+    opts: &ReadOptions,
+    fast: bool,
+) -> Result<Recording, ReadError> {
     if input.is_empty() {
         return Err(file(
             ReadErrorKind::Empty,
@@ -156,6 +166,14 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         ),
     })?;
     let layout = det.layout;
+    if let Some((mut recording, tail)) = read_clean(input, &det, &p, opts).filter(|_| fast) {
+        let stream = parse::Stream {
+            truncated_tail: tail,
+            ..parse::Stream::default()
+        };
+        notes(&mut recording, &det, &stream, &p);
+        return Ok(recording);
+    }
     let stream = parse::stream(input, layout, opts.strict).map_err(|e| {
         let kind = if e.truncated {
             ReadErrorKind::Truncated
@@ -259,22 +277,21 @@ fn assemble(
     let mode = layout.mode;
     let scale = if mode.has_position() {
         p.scale.map_or_else(
-            || choose_scale(records, &frame_of, mode),
+            || {
+                let n = mode.words();
+                choose_scale(records.iter().zip(&frame_of).map(|(r, f)| {
+                    let zero = r.words[..n].iter().all(|v| *v == 0);
+                    let words = [r.words[0], r.words[1], r.words[2]];
+                    ((!zero).then_some(words), r.address, *f)
+                }))
+            },
             |s| (s, Chosen::Param),
         )
     } else {
         (SCALES[0], Chosen::Param)
     };
     let mut slot = [usize::MAX; 128];
-    let mut recording = Recording::new(SourceFrame {
-        unit: LengthUnit::Inches,
-        axes: AxisConvention::TRACKER_Z_DOWN,
-        declared: false,
-        description: format!(
-            "x forward, y right, z down, inches (Ascension transmitter frame, full scale {} in)",
-            scale.0
-        ),
-    });
+    let mut recording = recording_for(scale.0);
     for (i, a) in addresses.iter().enumerate() {
         slot[usize::from(*a)] = i;
         let mut s = Sensor::new(a.to_string(), frames, mode.has_orientation());
@@ -284,13 +301,12 @@ fn assemble(
         }
         recording.sensors.push(s);
     }
-    let axes = AxisConvention::TRACKER_Z_DOWN;
-    let m = axes.matrix();
+    let m = TRACKER_MATRIX;
     let pos_scale = scale.0 / 32768.0 * LengthUnit::Inches.metres();
     for (r, f) in records.iter().zip(&frame_of) {
         let s = &mut recording.sensors[slot[usize::from(r.address & 0x7f)]];
         let f = *f as usize;
-        let (pos, rot, valid) = decode(r, mode, p.inverse);
+        let (pos, rot, valid) = decode(&r.words[..mode.words()], mode, p.inverse);
         s.positions[f] = m * pos * pos_scale;
         if let (Some(o), Some(q)) = (s.orientations.as_mut(), rot) {
             o[f] = rotate_quat(m, q);
@@ -300,7 +316,35 @@ fn assemble(
             st[f] = r.button;
         }
     }
-    recording.frame_rate = p.rate;
+    describe(&mut recording, layout, scale, p.rate);
+    Ok(recording)
+}
+
+/// `AxisConvention::TRACKER_Z_DOWN.matrix()` as a constant (a test holds them equal), so that
+/// the compiler folds its ones and drops nothing else: the products by zero stay, and with
+/// them the signs of zero the general product gives.
+const TRACKER_MATRIX: DMat3 = DMat3::from_cols(
+    DVec3::new(0.0, 0.0, 1.0),
+    DVec3::new(-1.0, 0.0, 0.0),
+    DVec3::new(0.0, -1.0, 0.0),
+);
+
+/// An empty recording in the Ascension transmitter frame at full scale `scale` inches.
+fn recording_for(scale: f64) -> Recording {
+    Recording::new(SourceFrame {
+        unit: LengthUnit::Inches,
+        axes: AxisConvention::TRACKER_Z_DOWN,
+        declared: false,
+        description: format!(
+            "x forward, y right, z down, inches (Ascension transmitter frame, full scale {scale} in)"
+        ),
+    })
+}
+
+/// The metadata and the scale note every reading ends with.
+fn describe(recording: &mut Recording, layout: Layout, scale: (f64, Chosen), rate: Option<f64>) {
+    let mode = layout.mode;
+    recording.frame_rate = rate;
     recording
         .metadata
         .insert("mode".into(), mode.name().to_owned());
@@ -329,16 +373,178 @@ fn assemble(
             scale.0
         ));
     }
-    Ok(recording)
+}
+
+/// The fast path for the common file, an undamaged stream of regular frames: no byte before
+/// the first record, every phasing bit where the record length puts it and nowhere else, at
+/// most a last record cut short, and (group mode) the same birds in the same order in every
+/// frame. Decodes straight from the bytes into the sensors' arrays, with no record list, no
+/// frame index per record and no pre-filled arrays. Gives exactly what the general path
+/// gives (a test compares them); `None` sends anything else to the general path, which also
+/// reports the errors. Returns the recording and the bytes of a cut-short last record.
+fn read_clean(
+    input: &[u8],
+    det: &parse::Detection,
+    p: &Params,
+    opts: &ReadOptions,
+) -> Option<(Recording, usize)> {
+    let layout = det.layout;
+    let len = layout.len();
+    let n = input.len() / len;
+    let tail = input.len() % len;
+    if det.first != 0 || n == 0 || (tail > 0 && opts.strict) {
+        return None;
+    }
+    // Every record start has its phasing bit and, counting them all in one pass the compiler
+    // vectorises, no other byte has one (the cut-short tail must start with one too).
+    let starts = input.chunks_exact(len).all(|r| r[0] & 0x80 != 0);
+    let tail_start = tail > 0 && input[n * len] & 0x80 != 0;
+    let high: usize = input.iter().map(|b| usize::from(b >> 7)).sum();
+    if !starts || (tail > 0 && !tail_start) || high != n + usize::from(tail > 0) {
+        return None;
+    }
+    let cycle = bird_cycle(input, layout)?;
+    let birds = cycle.len();
+    let address_at = len - 1;
+    let frames = n.div_ceil(birds);
+    if frames > opts.max_frames || birds > opts.max_sensors {
+        return None;
+    }
+    let mode = layout.mode;
+    let words = 2 * mode.words();
+    let scale = if mode.has_position() {
+        p.scale.map_or_else(
+            || {
+                choose_scale(input.chunks_exact(len).enumerate().map(|(i, r)| {
+                    // A zero record: every word's 14 bits zero.
+                    let zero = r[..words].iter().all(|b| b.trailing_zeros() >= 7);
+                    let w = [0, 2, 4].map(|k| parse::word(r[k], r[k + 1]));
+                    let address = if layout.group { r[address_at] } else { 1 };
+                    ((!zero).then_some(w), address, (i / birds) as u32)
+                }))
+            },
+            |s| (s, Chosen::Param),
+        )
+    } else {
+        (SCALES[0], Chosen::Param)
+    };
+    // Sensors sorted by address; `slot[j]` is the sensor of the j-th bird of a frame.
+    let mut order: Vec<usize> = (0..birds).collect();
+    order.sort_by_key(|&j| cycle[j]);
+    let mut slot = vec![0; birds];
+    for (rank, &j) in order.iter().enumerate() {
+        slot[j] = rank;
+    }
+    let mut recording = recording_for(scale.0);
+    recording.sensors = order
+        .iter()
+        .map(|&j| Sensor {
+            name: cycle[j].to_string(),
+            positions: Vec::with_capacity(frames),
+            orientations: mode.has_orientation().then(|| Vec::with_capacity(frames)),
+            valid: Vec::with_capacity(frames),
+            status: layout.button.then(|| Vec::with_capacity(frames)),
+        })
+        .collect();
+    let pos_scale = scale.0 / 32768.0 * LengthUnit::Inches.metres();
+    let fill = Fill {
+        input,
+        layout,
+        slot: &slot,
+        pos_scale,
+        inverse: p.inverse,
+    };
+    // One loop per record length, so that the word decoding unrolls.
+    let sensors = &mut recording.sensors;
+    match mode.words() {
+        3 => fill.run::<3>(sensors),
+        4 => fill.run::<4>(sensors),
+        6 => fill.run::<6>(sensors),
+        7 => fill.run::<7>(sensors),
+        9 => fill.run::<9>(sensors),
+        _ => fill.run::<12>(sensors),
+    }
+    // Birds missing from a last, incomplete frame: what the general path leaves there.
+    for s in &mut recording.sensors {
+        s.positions.resize(frames, DVec3::ZERO);
+        if let Some(o) = s.orientations.as_mut() {
+            o.resize(frames, DQuat::IDENTITY);
+        }
+        s.valid.resize(frames, false);
+        if let Some(st) = s.status.as_mut() {
+            st.resize(frames, 0);
+        }
+    }
+    describe(&mut recording, layout, scale, p.rate);
+    Some((recording, tail))
+}
+
+/// The birds of the first frame in stream order (until an address repeats; `[1]` without
+/// group mode), when every frame has the same birds in the same order; `None` otherwise.
+fn bird_cycle(input: &[u8], layout: Layout) -> Option<Vec<u8>> {
+    if !layout.group {
+        return Some(vec![1]);
+    }
+    let len = layout.len();
+    let address_at = len - 1;
+    let mut seen = [false; 128];
+    let cycle: Vec<u8> = input
+        .chunks_exact(len)
+        .map(|r| r[address_at] & 0x7f)
+        .take_while(|a| !std::mem::replace(&mut seen[usize::from(*a)], true))
+        .collect();
+    let mut j = 0;
+    for r in input.chunks_exact(len) {
+        if r[address_at] != cycle[j] {
+            return None;
+        }
+        j = if j + 1 == cycle.len() { 0 } else { j + 1 };
+    }
+    Some(cycle)
+}
+
+/// What the clean-stream loop needs, and the loop itself.
+struct Fill<'a> {
+    input: &'a [u8],
+    layout: Layout,
+    slot: &'a [usize],
+    pos_scale: f64,
+    inverse: bool,
+}
+
+impl Fill<'_> {
+    /// Decodes every whole record of `W` words into `sensors` (reserved, in frame order).
+    fn run<const W: usize>(&self, sensors: &mut [Sensor]) {
+        let (layout, m) = (self.layout, TRACKER_MATRIX);
+        let birds = self.slot.len();
+        let mut j = 0;
+        for rec in self.input.chunks_exact(layout.len()) {
+            let words: [i16; W] = std::array::from_fn(|k| parse::word(rec[2 * k], rec[2 * k + 1]));
+            let button = if layout.button { rec[2 * W] } else { 0 };
+            let s = &mut sensors[self.slot[j]];
+            j = if j + 1 == birds { 0 } else { j + 1 };
+            let (pos, rot, valid) = decode(&words, layout.mode, self.inverse);
+            s.positions.push(m * pos * self.pos_scale);
+            if let (Some(o), Some(q)) = (s.orientations.as_mut(), rot) {
+                o.push(rotate_quat(m, q));
+            }
+            s.valid.push(valid);
+            if let Some(st) = s.status.as_mut() {
+                st.push(button);
+            }
+        }
+    }
 }
 
 /// A record's position (inches / full scale × 32768, i.e. counts), orientation (sensor to
 /// transmitter) and validity. A record of zeros is Ascension's dropout.
-#[inline]
-fn decode(r: &RawRecord, mode: Mode, inverse: bool) -> (DVec3, Option<DQuat>, bool) {
-    let w = &r.words;
-    let n = mode.words();
-    let zero = w[..n].iter().all(|v| *v == 0);
+#[inline(always)]
+#[allow(
+    clippy::inline_always,
+    reason = "two call sites; the clean-stream loop needs it inlined to drop the mode match"
+)]
+fn decode(w: &[i16], mode: Mode, inverse: bool) -> (DVec3, Option<DQuat>, bool) {
+    let zero = w.iter().all(|v| *v == 0);
     let c = |i: usize| f64::from(w[i]);
     let (pos, o) = if mode.has_position() {
         (DVec3::new(c(0), c(1), c(2)), 3)
@@ -346,17 +552,20 @@ fn decode(r: &RawRecord, mode: Mode, inverse: bool) -> (DVec3, Option<DQuat>, bo
         (DVec3::ZERO, 0)
     };
     let mut valid = !zero;
-    let kind = match mode {
+    let rot = match mode {
         Mode::Position => None,
-        Mode::Angles | Mode::PositionAngles => Some(OrientationWords::Angles),
-        Mode::Matrix | Mode::PositionMatrix => Some(OrientationWords::Matrix),
-        Mode::Quaternion | Mode::PositionQuaternion => Some(OrientationWords::Quaternion),
+        Mode::Angles | Mode::PositionAngles => Some(angle_words(w, o)),
+        Mode::Matrix | Mode::PositionMatrix => {
+            let (q, usable) = matrix_words(w, o, inverse);
+            valid &= usable;
+            Some(q)
+        }
+        Mode::Quaternion | Mode::PositionQuaternion => {
+            let (q, usable) = quaternion_words(w, o, inverse);
+            valid &= usable;
+            Some(q)
+        }
     };
-    let rot = kind.map(|kind| {
-        let (q, usable) = orientation(kind, w, o, inverse);
-        valid &= usable;
-        q
-    });
     (pos, rot, valid)
 }
 
@@ -372,39 +581,48 @@ enum Chosen {
 /// The full scale that makes the take look like a body near the transmitter: the median
 /// per-frame extent of the sensors closest to 1.7 m (a body 1–2.5 m tall), sensors farther than
 /// 3 m penalised. With fewer than three birds the factory default, 36 in.
-fn choose_scale(records: &[RawRecord], frame_of: &[u32], mode: Mode) -> (f64, Chosen) {
-    debug_assert!(mode.has_position());
+///
+/// `records` gives each record's position words (`None` for a zero record), bird address and
+/// frame.
+fn choose_scale(records: impl Iterator<Item = (Option<[i16; 3]>, u8, u32)>) -> (f64, Chosen) {
+    // In integer counts, exactly: the spans are differences of integers, and the largest
+    // norm is the square root of the largest integer square norm (the squares and their sum
+    // are exact in f64, and the square root is monotonic), so no float work per record.
     let mut spans: Vec<f64> = Vec::new();
-    let mut max_norm = 0.0f64;
+    let mut max_square = 0u64;
     let mut birds = [false; 128];
-    let (mut lo, mut hi) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN));
+    let (mut lo, mut hi) = ([i32::MAX; 3], [i32::MIN; 3]);
     let mut current = u32::MAX;
     let mut count = 0;
-    let n = mode.words();
-    for (r, f) in records.iter().zip(frame_of) {
-        if r.words[..n].iter().all(|v| *v == 0) {
+    let span =
+        |lo: [i32; 3], hi: [i32; 3]| f64::from((0..3).map(|k| hi[k] - lo[k]).fold(0, i32::max));
+    for (words, address, f) in records {
+        let Some(w) = words else {
             continue;
-        }
-        if *f != current {
+        };
+        if f != current {
             if count > 1 {
-                spans.push((hi - lo).max_element());
+                spans.push(span(lo, hi));
             }
-            (lo, hi, count, current) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN), 0, *f);
+            (lo, hi, count, current) = ([i32::MAX; 3], [i32::MIN; 3], 0, f);
         }
-        let p = DVec3::new(
-            f64::from(r.words[0]),
-            f64::from(r.words[1]),
-            f64::from(r.words[2]),
-        );
-        lo = lo.min(p);
-        hi = hi.max(p);
+        let p = w.map(i32::from);
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
         count += 1;
-        max_norm = max_norm.max(p.length());
-        birds[usize::from(r.address & 0x7f)] = true;
+        let square = p
+            .iter()
+            .map(|&v| (i64::from(v) * i64::from(v)).cast_unsigned())
+            .sum();
+        max_square = max_square.max(square);
+        birds[usize::from(address & 0x7f)] = true;
     }
     if count > 1 {
-        spans.push((hi - lo).max_element());
+        spans.push(span(lo, hi));
     }
+    let max_norm = (max_square as f64).sqrt();
     let bird_count = birds.iter().filter(|b| **b).count();
     if bird_count < 3 || spans.is_empty() {
         return (SCALES[0], Chosen::Default);
@@ -503,10 +721,10 @@ mod tests {
             button: 0,
             address: 1,
         };
-        assert!(!decode(&r, Mode::PositionAngles, true).2);
+        assert!(!decode(&r.words[..6], Mode::PositionAngles, true).2);
         let mut r2 = r;
         r2.words[3] = 32764;
-        let (_, q, valid) = decode(&r2, Mode::PositionQuaternion, true);
+        let (_, q, valid) = decode(&r2.words[..7], Mode::PositionQuaternion, true);
         assert!(valid);
         assert!(q.unwrap().angle_between(DQuat::IDENTITY) < 1e-3);
     }
@@ -524,8 +742,165 @@ mod tests {
         for (i, v) in a.to_cols_array().iter().enumerate() {
             rec.words[i] = (v * 32764.0).round() as i16;
         }
-        let (_, q, _) = decode(&rec, Mode::Matrix, true);
+        let (_, q, _) = decode(&rec.words[..9], Mode::Matrix, true);
         let x = q.unwrap() * DVec3::X;
         assert!((x - DVec3::Y).length() < 1e-3, "{x}");
+    }
+
+    #[test]
+    fn the_constant_matrix_is_the_tracker_frame() {
+        assert_eq!(TRACKER_MATRIX, AxisConvention::TRACKER_Z_DOWN.matrix());
+    }
+
+    /// A take of `n` sensors whose motion covers the angle range, with a zero record.
+    fn take(n: usize, frames: usize, seed: u64) -> Recording {
+        let mut rec = Recording::new(SourceFrame::canonical());
+        let mut x = seed | 1;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for s in 0..n {
+            let mut sensor = Sensor::new((s * 3 + 2).to_string(), frames, true);
+            for f in 0..frames {
+                sensor.positions[f] = DVec3::new(next() - 0.5, next() * 1.8 - 0.9, next() - 0.5);
+                sensor.orientations.as_mut().expect("oriented")[f] =
+                    DQuat::from_euler(glam::EulerRot::YXZ, next() * 6.3, next() * 3.1, next())
+                        .normalize();
+            }
+            rec.sensors.push(sensor);
+        }
+        rec
+    }
+
+    #[test]
+    fn the_clean_stream_path_reads_what_the_general_path_reads() {
+        use kokkaku_model::WriteOptions;
+        let mut cases = 0;
+        for (k, mode) in [
+            "position",
+            "angles",
+            "matrix",
+            "position-angles",
+            "position-matrix",
+            "quaternion",
+            "position-quaternion",
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            for (button, group, sensors) in
+                [("0", "0", 1), ("1", "0", 1), ("0", "1", 4), ("1", "1", 5)]
+            {
+                let opts = WriteOptions {
+                    params: [
+                        ("mode".to_owned(), mode.to_owned()),
+                        ("button".to_owned(), button.to_owned()),
+                        ("group".to_owned(), group.to_owned()),
+                    ]
+                    .into(),
+                    ..WriteOptions::default()
+                };
+                let rec = take(sensors, 40, 7 + k as u64);
+                let Ok(mut bytes) = crate::writer::write(&rec, &opts) else {
+                    continue;
+                };
+                // A dropout (zero record) in the middle, then whole, cut-short and
+                // incomplete-frame variants.
+                let len = bytes.len() / (40 * sensors);
+                bytes[len * 3] = 0x80;
+                for b in &mut bytes[len * 3 + 1..len * 4 - usize::from(group == "1")] {
+                    *b = 0;
+                }
+                let read_opts = ReadOptions {
+                    params: [("mode".to_owned(), mode.to_owned())].into(),
+                    ..ReadOptions::default()
+                };
+                for cut in [0, len / 2, len + 1] {
+                    let input = &bytes[..bytes.len() - cut];
+                    let p = params(&read_opts, "t").expect("options");
+                    let det = parse::detect(input, p.forced).expect("detects");
+                    assert!(
+                        read_clean(input, &det, &p, &read_opts).is_some(),
+                        "{mode} {button} {group} cut {cut}: the fast path declined"
+                    );
+                    let fast = read_with(input, "t", &read_opts, true).expect("reads");
+                    let general = read_with(input, "t", &read_opts, false).expect("reads");
+                    assert_eq!(fast, general, "{mode} {button} {group} cut {cut}");
+                    assert!(fast.sensors.iter().any(|s| s.valid.contains(&false)));
+                    cases += 1;
+                }
+            }
+        }
+        assert!(cases >= 60, "{cases}");
+    }
+
+    #[test]
+    fn the_integer_scale_choice_is_the_float_one() {
+        // The float statistics the integer ones replace, on random records of 3-8 birds at
+        // every size class.
+        let mut x = 0x1234_5678_9abc_def1u64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for case in 0..300 {
+            let birds = 3 + (case % 6) as u8;
+            let reach = [500i64, 4000, 12000, 32767][case % 4];
+            let recs: Vec<(Option<[i16; 3]>, u8, u32)> = (0..200u32)
+                .map(|i| {
+                    let mut w = || (next() % (2 * reach.cast_unsigned() + 1)).cast_signed() - reach;
+                    let p = [w() as i16, w() as i16, w() as i16];
+                    let zero = next().is_multiple_of(17);
+                    (
+                        (!zero).then_some(p),
+                        1 + (i % u32::from(birds)) as u8,
+                        i / u32::from(birds),
+                    )
+                })
+                .collect();
+            let mut spans = Vec::new();
+            let mut max_norm = 0.0f64;
+            let (mut lo, mut hi) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN));
+            let (mut current, mut count) = (u32::MAX, 0);
+            for (w, _, f) in &recs {
+                let Some(w) = w else { continue };
+                if *f != current {
+                    if count > 1 {
+                        spans.push((hi - lo).max_element());
+                    }
+                    (lo, hi, count, current) =
+                        (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN), 0, *f);
+                }
+                let p = DVec3::new(f64::from(w[0]), f64::from(w[1]), f64::from(w[2]));
+                lo = lo.min(p);
+                hi = hi.max(p);
+                count += 1;
+                max_norm = max_norm.max(p.length());
+            }
+            if count > 1 {
+                spans.push((hi - lo).max_element());
+            }
+            spans.sort_by(f64::total_cmp);
+            let span = spans[spans.len() / 2];
+            let metres = |scale: f64, counts: f64| counts * scale / 32768.0 * 0.0254;
+            let mut best: Option<(f64, f64)> = None;
+            for s in SCALES {
+                let far = if metres(s, max_norm) > 3.0 { 0.3 } else { 0.0 };
+                let score = (metres(s, span) / 1.7).ln().abs() + far;
+                if best.is_none_or(|(_, b)| score < b) {
+                    best = Some((s, score));
+                }
+            }
+            let want = match best {
+                Some((s, score)) if score < 1.0 => (s, Chosen::Plausible(metres(s, span))),
+                _ => (SCALES[0], Chosen::Default),
+            };
+            assert_eq!(choose_scale(recs.into_iter()), want, "case {case}");
+        }
     }
 }
