@@ -1,7 +1,9 @@
 //! `cargo xtask bench bulk`: the archivist's benchmark — a 600-take collection at the paper's
 //! sizes (11–15 sensors, about 3,000–4,600 frames each, several dialects, nested folders)
 //! converted to BVH end to end by the release binary, with one and with two jobs, timing the
-//! wall clock and reading the peak resident memory from `/proc` (`VmHWM`, sampled).
+//! wall clock and reading the peak resident memory (`VmHWM`) and the CPU time (user + system
+//! over every thread) from `/proc`, sampled. The CPU time and the load average beside each
+//! run say how far a wall time on a shared machine is from what an idle one would give.
 //!
 //! The collection is generated once into `scratch/bulk-600/` by the synthetic performer and
 //! reused; outputs go to `scratch/bulk-out-*` and are removed before each run.
@@ -76,12 +78,45 @@ fn collection(root: &Path, takes: usize) -> anyhow::Result<(PathBuf, u64)> {
     Ok((dir, bytes))
 }
 
-/// Runs the binary, sampling its peak resident memory; returns (wall time, peak KiB).
-fn timed(binary: &Path, args: &[&str]) -> anyhow::Result<(Duration, u64)> {
+/// What one timed run measured.
+struct Run {
+    wall: Duration,
+    /// Peak resident memory, KiB.
+    peak_kib: u64,
+    /// User + system CPU seconds of every thread.
+    cpu_s: f64,
+}
+
+/// Clock ticks per second of `/proc/PID/stat` (`USER_HZ`, 100 on every Linux we run on).
+const TICKS_PER_S: f64 = 100.0;
+
+/// User + system ticks of a process (all its threads) from `/proc/PID/stat`.
+fn cpu_ticks(stat: &str) -> Option<u64> {
+    // Fields after the command name (which may hold spaces) in parentheses: state is the
+    // 3rd field, utime the 14th and stime the 15th.
+    let rest = &stat[stat.rfind(')')? + 1..];
+    let mut f = rest.split_whitespace().skip(11);
+    let utime: u64 = f.next()?.parse().ok()?;
+    let stime: u64 = f.next()?.parse().ok()?;
+    Some(utime + stime)
+}
+
+/// The 1-minute load average.
+fn load() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|l| l.split_whitespace().next().map(str::to_owned))
+        .unwrap_or_else(|| "?".into())
+}
+
+/// Runs the binary, sampling its peak resident memory and CPU time.
+fn timed(binary: &Path, args: &[&str]) -> anyhow::Result<Run> {
     let start = Instant::now();
     let mut child = Command::new(binary).args(args).spawn()?;
     let status_file = format!("/proc/{}/status", child.id());
+    let stat_file = format!("/proc/{}/stat", child.id());
     let mut peak = 0;
+    let mut ticks = 0;
     loop {
         if let Ok(text) = std::fs::read_to_string(&status_file)
             && let Some(kb) = text
@@ -92,12 +127,24 @@ fn timed(binary: &Path, args: &[&str]) -> anyhow::Result<(Duration, u64)> {
         {
             peak = peak.max(kb);
         }
+        // Read before reaping: an exited child not yet waited for still shows its totals.
+        if let Some(t) = std::fs::read_to_string(&stat_file)
+            .ok()
+            .as_deref()
+            .and_then(cpu_ticks)
+        {
+            ticks = ticks.max(t);
+        }
         if let Some(status) = child.try_wait()? {
-            let elapsed = start.elapsed();
+            let wall = start.elapsed();
             if status.code() == Some(2) {
                 bail!("the conversion failed to start");
             }
-            return Ok((elapsed, peak));
+            return Ok(Run {
+                wall,
+                peak_kib: peak,
+                cpu_s: ticks as f64 / TICKS_PER_S,
+            });
         }
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -121,7 +168,8 @@ pub(crate) fn run(root: &Path, takes: usize) -> anyhow::Result<()> {
     for jobs in [1, 2] {
         let out = root.join(format!("scratch/bulk-out-{jobs}"));
         let _ = std::fs::remove_dir_all(&out);
-        let (elapsed, peak_kib) = timed(
+        let load_before = load();
+        let run = timed(
             &binary,
             &[
                 "convert",
@@ -141,13 +189,15 @@ pub(crate) fn run(root: &Path, takes: usize) -> anyhow::Result<()> {
             .find_map(|l| l.trim().strip_prefix("converted: "))
             .unwrap_or("?")
             .to_owned();
+        let wall = run.wall.as_secs_f64();
         println!(
-            "jobs {jobs}: {:.2} s wall, peak RSS {:.1} MiB, {converted} of {takes} converted, {:.0} MB/s of input",
-            elapsed.as_secs_f64(),
-            peak_kib as f64 / 1024.0,
-            bytes as f64 / 1e6 / elapsed.as_secs_f64()
+            "jobs {jobs}: {wall:.2} s wall, {:.2} s CPU (user + system), peak RSS {:.1} MiB, {converted} of {takes} converted, {:.0} MB/s of input; load {load_before} before, {} after",
+            run.cpu_s,
+            run.peak_kib as f64 / 1024.0,
+            bytes as f64 / 1e6 / wall,
+            load()
         );
-        times.push(elapsed.as_secs_f64());
+        times.push(wall);
     }
     println!("speed-up from 1 to 2 jobs: {:.2}×", times[0] / times[1]);
     Ok(())
