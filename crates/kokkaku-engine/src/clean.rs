@@ -550,18 +550,17 @@ impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
         let (jump2, lo2, cos_min) = (self.jump2, self.lo2, self.cos_min);
         let mut step2 = [0.0f64; BLOCK];
         let mut cosine = [1.0f64; BLOCK];
+        if !self.read_ok[t0..t1].iter().all(|&v| v) {
+            return false;
+        }
         let mut ok = true;
         let mut far = false;
         let mut s = self.s;
-        for ((&p, &read_ok), d) in self.raw[t0..t1]
-            .iter()
-            .zip(&self.read_ok[t0..t1])
-            .zip(&mut step2)
-        {
+        for (&p, d) in self.raw[t0..t1].iter().zip(&mut step2) {
             *d = p.distance_squared(s);
             s = p;
             // A step over zero is no exact repeat; NaN fails every comparison.
-            ok &= read_ok & (p != DVec3::ZERO) & (*d > 0.0) & (*d <= jump2);
+            ok &= (p != DVec3::ZERO) & (*d > 0.0) & (*d <= jump2);
             far |= *d > lo2;
         }
         if ORIENTED {
@@ -579,29 +578,37 @@ impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
         // No step is over jump², so no flip: the repaired steps are the raw ones.
         if far {
             // Windows ending in the block whose middle could be a spike, as `sample` finds
-            // them: the first window's two earlier samples are the last valid ones before.
-            let (mut d1, mut c1) = (self.d1, self.c1);
+            // them: bit k of `long` (`wide`) says the step (turn) into sample k is over the
+            // threshold, bit 0 of the shifted masks the one into the last valid sample
+            // before the block, so a window is two adjacent bits.
+            let (mut long, mut wide) = (0u64, 0u64);
             for k in 0..BLOCK {
-                let (d2, c2) = (step2[k], cosine[k]);
-                if (self.count + k >= 2)
-                    && ((d1 > lo2 && d2 > lo2) || (ORIENTED && c1 < cos_min && c2 < cos_min))
-                {
-                    let (a, b) = if k == 0 {
-                        (self.a, self.b)
-                    } else {
-                        (t0 + k - 2, t0 + k - 1)
-                    };
-                    self.candidates.push(SpikeCandidate {
-                        a,
-                        b,
-                        c: t0 + k,
-                        d1,
-                        d2,
-                        c1,
-                        c2,
-                    });
-                }
-                (d1, c1) = (d2, c2);
+                long |= u64::from(step2[k] > lo2) << (k + 1);
+                wide |= u64::from(ORIENTED && cosine[k] < cos_min) << (k + 1);
+            }
+            // The window ending at the block's first sample needs two valid samples before.
+            if self.count >= 2 {
+                long |= u64::from(self.d1 > lo2);
+                wide |= u64::from(ORIENTED && self.c1 < cos_min);
+            }
+            let mut ends = (long & (long >> 1)) | (wide & (wide >> 1));
+            while ends != 0 {
+                let k = ends.trailing_zeros() as usize;
+                ends &= ends - 1;
+                let (d1, c1, a, b) = if k == 0 {
+                    (self.d1, self.c1, self.a, self.b)
+                } else {
+                    (step2[k - 1], cosine[k - 1], t0 + k - 2, t0 + k - 1)
+                };
+                self.candidates.push(SpikeCandidate {
+                    a,
+                    b,
+                    c: t0 + k,
+                    d1,
+                    d2: step2[k],
+                    c1,
+                    c2: cosine[k],
+                });
             }
         }
         let first = (8 - self.count % 8) % 8;
