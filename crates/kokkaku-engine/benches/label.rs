@@ -5,7 +5,8 @@
 //! its two halves (cleaning, then labelling the cleaned take): the best of many runs is the
 //! number least disturbed by the other processes of a shared machine. Under `--profile-time`
 //! (e.g. `perf record … --bench --profile-time 8 "label robust"`) it is skipped.
-#![allow(missing_docs, clippy::unwrap_used)]
+// The bench prints its in-process numbers: that is its output.
+#![allow(missing_docs, clippy::unwrap_used, clippy::print_stdout)]
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -45,12 +46,18 @@ fn in_process(rec: &kokkaku_model::Recording, opts: &LabelOptions) {
     let labelling = best_of(RUNS, || {
         black_box(label_clean(black_box(&mut take), opts));
     });
+    // `label` checks the recording's invariants before cleaning.
+    let checking = best_of(RUNS, || {
+        black_box(black_box(rec).check_invariants().is_ok());
+    });
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
     println!(
-        "label {} 15x4576, best of {RUNS}: total {:.3} ms (clean {:.3} ms, label_clean {:.3} ms)",
+        "label {} 15x4576, best of {RUNS}: total {:.3} ms (invariants {:.3} ms, clean {:.3} ms, label_clean {:.3} ms)",
         opts.method.name(),
-        total.as_secs_f64() * 1e3,
-        cleaning.as_secs_f64() * 1e3,
-        labelling.as_secs_f64() * 1e3,
+        ms(total),
+        ms(checking),
+        ms(cleaning),
+        ms(labelling),
     );
 }
 
