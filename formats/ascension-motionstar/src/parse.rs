@@ -264,8 +264,48 @@ fn nibbles(b: u8) -> Option<(Format, Nibbles)> {
         .map(|f| (f, Nibbles::CountHigh))
 }
 
-/// `block := addr nibbles word{count} buttons?`.
+/// [`block`] without nom's bookkeeping, for the common case: `Some` exactly when the rule
+/// succeeds, with the same block (a test holds them equal); the rule then names any fault.
+#[inline]
+fn quick_block(input: &[u8]) -> Option<(&[u8], Block)> {
+    let [addr, fmt, rest @ ..] = input else {
+        return None;
+    };
+    let (format, order) = nibbles(*fmt)?;
+    let n = format.words();
+    let buttons = usize::from(addr & 0x80 != 0) * 2;
+    if rest.len() < 2 * n + buttons {
+        return None;
+    }
+    let mut words = [0i16; MAX_WORDS];
+    for (w, pair) in words.iter_mut().zip(rest[..2 * n].chunks_exact(2)) {
+        *w = i16::from_be_bytes([pair[0], pair[1]]);
+    }
+    let b = if buttons == 2 {
+        [rest[2 * n], rest[2 * n + 1]]
+    } else {
+        [0; 2]
+    };
+    Some((
+        &rest[2 * n + buttons..],
+        Block {
+            address: addr & 0x7f,
+            format,
+            nibbles: order,
+            words,
+            buttons: b,
+        },
+    ))
+}
+
+/// `block := addr nibbles word{count} buttons?`: the quick decoder, or the rule where it
+/// declines (which says what is wrong).
 pub(crate) fn block(input: &[u8]) -> PResult<'_, Block> {
+    quick_block(input).map_or_else(|| block_rule(input), Ok)
+}
+
+/// `block := addr nibbles word{count} buttons?`, the grammar rule.
+fn block_rule(input: &[u8]) -> PResult<'_, Block> {
     let (rest, (addr, fmt)) = (be_u8, be_u8).parse(input)?;
     let Some((format, order)) = nibbles(fmt) else {
         return fail(
@@ -396,5 +436,31 @@ mod tests {
         ok.extend_from_slice(&[0x01, 0x13, 0, 1, 0, 2, 0, 3]);
         let (rest, h) = packet(&ok, &mut blocks).unwrap();
         assert!(rest.is_empty() && h.is_data() && blocks.len() == 1);
+    }
+
+    #[test]
+    fn the_quick_block_agrees_with_the_rule() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut ok = 0;
+        for _ in 0..20_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let len = (x % 30) as usize;
+            let mut b: Vec<u8> = (0..len)
+                .map(|i| (x >> (i % 8 * 8)) as u8 ^ i as u8)
+                .collect();
+            if len > 1 {
+                // Mostly valid format bytes, both nibble orders.
+                b[1] = [
+                    0x13, 0x31, 0x23, 0x39, 0x46, 0x5c, 0x74, 0x87, 0x47, 0x78, b[1],
+                ][(x >> 40) as usize % 11];
+            }
+            let quick = quick_block(&b);
+            let rule = block_rule(&b).ok();
+            ok += usize::from(rule.is_some());
+            assert_eq!(quick, rule, "{b:02x?}");
+        }
+        assert!(ok > 2000, "{ok} blocks parsed");
     }
 }

@@ -1,12 +1,12 @@
 //! [`AscensionMotionstarReader`]: BirdNet data packets to a [`Recording`] in the canonical
 //! frame, one frame per data packet, one sensor per FBB address.
 
-use glam::{DQuat, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 use kokkaku_model::{
     AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
     ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
 };
-use kokkaku_readkit::ascension::{OrientationWords, orientation};
+use kokkaku_readkit::ascension::{angle_words, matrix_words, quaternion_words};
 use kokkaku_readkit::stations::rotate_quat;
 
 use crate::error::{ID, at, file};
@@ -343,7 +343,7 @@ fn assemble(
         sensor.status = Some(vec![0; frames]);
         recording.sensors.push(sensor);
     }
-    let m = AxisConvention::TRACKER_Z_DOWN.matrix();
+    let m = TRACKER_MATRIX;
     let pos_scale = scale.0 / 32768.0 * LengthUnit::Inches.metres();
     // Which formats (by code) and nibble orders were seen, in order of first appearance.
     let mut formats: Vec<Format> = Vec::new();
@@ -435,28 +435,39 @@ fn rate(frames: &[FramePacket]) -> Option<f64> {
 /// A block's position (counts), orientation (sensor to transmitter) and validity; a block of
 /// zeros, or one with no data, is a dropout.
 fn decode(b: &Block, inverse: bool) -> (DVec3, Option<DQuat>, bool) {
-    let w = &b.words;
-    let n = b.format.words();
+    let w = &b.words[..b.format.words()];
     let c = |i: usize| f64::from(w[i]);
     let (pos, o) = if b.format.has_position() {
         (DVec3::new(c(0), c(1), c(2)), 3)
     } else {
         (DVec3::ZERO, 0)
     };
-    let mut valid = n > 0 && w[..n].iter().any(|v| *v != 0);
-    let kind = match b.format {
+    let mut valid = w.iter().any(|v| *v != 0);
+    let rot = match b.format {
         Format::None | Format::Position => None,
-        Format::Angles | Format::PositionAngles => Some(OrientationWords::Angles),
-        Format::Matrix | Format::PositionMatrix => Some(OrientationWords::Matrix),
-        Format::Quaternion | Format::PositionQuaternion => Some(OrientationWords::Quaternion),
+        Format::Angles | Format::PositionAngles => Some(angle_words(w, o)),
+        Format::Matrix | Format::PositionMatrix => {
+            let (q, usable) = matrix_words(w, o, inverse);
+            valid &= usable;
+            Some(q)
+        }
+        Format::Quaternion | Format::PositionQuaternion => {
+            let (q, usable) = quaternion_words(w, o, inverse);
+            valid &= usable;
+            Some(q)
+        }
     };
-    let rot = kind.map(|kind| {
-        let (q, usable) = orientation(kind, w, o, inverse);
-        valid &= usable;
-        q
-    });
     (pos, rot, valid)
 }
+
+/// `AxisConvention::TRACKER_Z_DOWN.matrix()` as a constant (a test holds them equal), so that
+/// the compiler folds its ones and keeps the products by zero (and the signs of zero they
+/// give).
+const TRACKER_MATRIX: DMat3 = DMat3::from_cols(
+    DVec3::new(0.0, 0.0, 1.0),
+    DVec3::new(-1.0, 0.0, 0.0),
+    DVec3::new(0.0, -1.0, 0.0),
+);
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Chosen {
@@ -468,30 +479,36 @@ enum Chosen {
 /// The full scale that makes the take a body near the transmitter: median per-packet extent
 /// closest to 1.7 m, sensors beyond 3 m penalised; fewer than three birds: 36 in.
 fn choose_scale(s: &Scan) -> (f64, Chosen) {
+    // In integer counts, exactly: spans are differences of integers, and the largest norm is
+    // the square root of the largest integer square norm (squares and sums exact in f64, the
+    // square root monotonic), so no float work per block.
     let mut spans = Vec::new();
-    let mut max_norm = 0.0f64;
+    let mut max_square = 0u64;
     let mut birds = [false; 128];
     for fp in &s.frames {
-        let (mut lo, mut hi, mut n) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN), 0);
+        let (mut lo, mut hi, mut n) = ([i32::MAX; 3], [i32::MIN; 3], 0);
         for b in &s.blocks[fp.blocks.clone()] {
             if !b.format.has_position() || b.words[..3].iter().all(|v| *v == 0) {
                 continue;
             }
-            let p = DVec3::new(
-                f64::from(b.words[0]),
-                f64::from(b.words[1]),
-                f64::from(b.words[2]),
-            );
-            lo = lo.min(p);
-            hi = hi.max(p);
+            let p = [b.words[0], b.words[1], b.words[2]].map(i32::from);
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
             n += 1;
-            max_norm = max_norm.max(p.length());
+            let square = p
+                .iter()
+                .map(|&v| (i64::from(v) * i64::from(v)).cast_unsigned())
+                .sum();
+            max_square = max_square.max(square);
             birds[usize::from(b.address)] = true;
         }
         if n > 1 {
-            spans.push((hi - lo).max_element());
+            spans.push(f64::from((0..3).map(|k| hi[k] - lo[k]).fold(0, i32::max)));
         }
     }
+    let max_norm = (max_square as f64).sqrt();
     if birds.iter().filter(|b| **b).count() < 3 || spans.is_empty() {
         return (SCALES[0], Chosen::Default);
     }
@@ -517,6 +534,11 @@ fn choose_scale(s: &Scan) -> (f64, Chosen) {
 mod tests {
     use super::*;
     use kokkaku_model::{EulerOrder, quat_from_euler_deg};
+
+    #[test]
+    fn the_constant_matrix_is_the_tracker_frame() {
+        assert_eq!(TRACKER_MATRIX, AxisConvention::TRACKER_Z_DOWN.matrix());
+    }
 
     #[test]
     fn fast_quaternion_axis_change_matches_the_model() {
