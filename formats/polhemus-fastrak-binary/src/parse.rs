@@ -241,10 +241,11 @@ impl Plan {
         }
         // Plain byte reads: nom's number parsers are not inlined across the crate boundary
         // and cost more than the rest of a record together; the width was checked above.
+        // `[u8; 4]` from a sub-slice of known length: one 4-byte load, no per-byte gather.
         let f = |at: usize| -> f64 {
-            body.get(at..at + 4).map_or(f64::NAN, |b| {
-                f64::from(f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-            })
+            body.get(at..)
+                .and_then(|b| b.first_chunk::<4>())
+                .map_or(f64::NAN, |b| f64::from(f32::from_le_bytes(*b)))
         };
         let v3 = |at: Option<usize>| at.map_or([0.0; 3], |at| [f(at), f(at + 4), f(at + 8)]);
         let position = DVec3::from_array(v3(self.position));
