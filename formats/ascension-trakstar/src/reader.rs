@@ -266,7 +266,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         sensor.status = Some(vec![0; frames]);
         recording.sensors.push(sensor);
     }
-    let m = axes.matrix();
+    let m = TRACKER_MATRIX;
     let scale = unit.metres();
     let mut times = Vec::with_capacity(frames);
     for ((r, _), (f, i)) in s.records.iter().zip(&placed) {
@@ -301,6 +301,15 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
     );
     Ok(recording)
 }
+
+/// `AxisConvention::TRACKER_Z_DOWN.matrix()` as a constant (a test holds them equal), so that
+/// the compiler folds its ones and keeps the products by zero (and the signs of zero they
+/// give).
+const TRACKER_MATRIX: glam::DMat3 = glam::DMat3::from_cols(
+    glam::DVec3::new(0.0, 0.0, 1.0),
+    glam::DVec3::new(-1.0, 0.0, 0.0),
+    glam::DVec3::new(0.0, -1.0, 0.0),
+);
 
 /// Records of one frame carry the very same time stamp (the driver copies it), so the
 /// comparison is exact.
@@ -491,6 +500,11 @@ mod tests {
         assert_eq!(p[5], (2, 0));
         assert_eq!(p[6], (2, 2));
         assert_eq!(p[7], (3, 0));
+    }
+
+    #[test]
+    fn the_constant_matrix_is_the_tracker_frame() {
+        assert_eq!(TRACKER_MATRIX, AxisConvention::TRACKER_Z_DOWN.matrix());
     }
 
     #[test]
