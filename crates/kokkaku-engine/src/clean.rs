@@ -13,6 +13,7 @@
 //! the skeleton wrong (`labelling.md`).
 
 use std::ops::Range;
+use std::sync::OnceLock;
 
 use glam::{DMat3, DQuat, DVec3};
 use kokkaku_model::{Recording, Sensor};
@@ -59,6 +60,9 @@ pub struct CleanTake<'a> {
     pub counts: Vec<CleaningCounts>,
     /// What cleaning found worth saying (many dropouts, a sensor with no valid sample).
     pub warnings: Vec<String>,
+    /// The up decision's floor spreads, which do not depend on the plan it is asked about:
+    /// kept for the frames and reflection of the first request (see [`Self::floors`]).
+    floors: OnceLock<(Vec<usize>, bool, [f64; 6])>,
 }
 
 impl<'a> CleanTake<'a> {
@@ -141,6 +145,22 @@ impl<'a> CleanTake<'a> {
     /// transmitter; only the declared up can tell, see `labelling.md`).
     pub fn set_reflected(&mut self, reflected: bool) {
         self.reflected = reflected;
+    }
+
+    /// The floor spreads of `frames` (`up.rs`), computed by `compute` unless the first
+    /// request was for the same frames and reflection: every plan the labelling weighs asks
+    /// for them, and they depend only on the take.
+    pub(crate) fn floors(&self, frames: &[usize], compute: impl FnOnce() -> [f64; 6]) -> [f64; 6] {
+        if let Some((f, reflected, v)) = self.floors.get()
+            && f == frames
+            && *reflected == self.reflected
+        {
+            return *v;
+        }
+        let v = compute();
+        // Only the first request is kept; later ones with other frames just compute.
+        let _ = self.floors.set((frames.to_vec(), self.reflected, v));
+        v
     }
 
     /// Whether x is mirrored (left-handed source).
@@ -238,6 +258,7 @@ pub fn clean(
         scale: body_scale(recording, start, len),
         counts: vec![CleaningCounts::default(); n],
         warnings: Vec::new(),
+        floors: OnceLock::new(),
     };
     let mut scratch = Scratch::default();
     let mut repeats: Vec<Vec<usize>> = vec![Vec::new(); n];

@@ -70,7 +70,7 @@ pub fn decide_up(
             reflect,
         };
     }
-    let floors = floor_spreads(take, frames);
+    let floors = take.floors(frames, || floor_spreads(take, frames));
     let mut ranked: Vec<(usize, f64, SignedAxis)> = SignedAxis::ALL
         .into_iter()
         .zip(floors)
@@ -174,4 +174,47 @@ fn floor_spreads(take: &CleanTake<'_>, frames: &[usize]) -> [f64; 6] {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Handedness;
+    use crate::clean::{clean, spread_range};
+    use kokkaku_synth::{Motion, TakeSpec, generate};
+
+    fn bits(v: [f64; 6]) -> [u64; 6] {
+        v.map(f64::to_bits)
+    }
+
+    #[test]
+    fn kept_floor_spreads_are_those_of_the_frames_and_reflection_asked_for() {
+        let mut spec = TakeSpec::new(Motion::WalkCircle, 7);
+        spec.frames = 400;
+        let rec = generate(&spec).recording;
+        let mut take = clean(&rec, None, Handedness::Right);
+        let all = spread_range(take.frames(), 300);
+        let few = spread_range(take.frames(), 40);
+        let direct = floor_spreads(&take, &all);
+        // The true up (+y) has the steadiest floor of a walk.
+        assert!(direct[2] < direct[0] && direct[2] < direct[4], "{direct:?}");
+        assert_eq!(
+            bits(take.floors(&all, || floor_spreads(&take, &all))),
+            bits(direct)
+        );
+        // Kept now: a second request does not compute.
+        assert_eq!(bits(take.floors(&all, || unreachable!())), bits(direct));
+        // Other frames, or the take reflected, are computed afresh.
+        assert_eq!(
+            bits(take.floors(&few, || floor_spreads(&take, &few))),
+            bits(floor_spreads(&take, &few))
+        );
+        take.set_reflected(true);
+        let reflected = floor_spreads(&take, &all);
+        assert_ne!(bits(reflected), bits(direct));
+        assert_eq!(
+            bits(take.floors(&all, || floor_spreads(&take, &all))),
+            bits(reflected)
+        );
+    }
 }
