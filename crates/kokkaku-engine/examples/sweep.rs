@@ -31,8 +31,9 @@ fn main() {
         .and_then(|i| args.get(i + 1)?.parse().ok())
         .unwrap_or(600);
     let (mut right, mut total, mut exact, mut takes) = (0, 0, 0, 0);
-    // Lowest confidence among wrong labels, highest... the review threshold's view.
-    let (mut wrong_conf_max, mut wrong_over) = (0.0f64, 0usize);
+    // The review threshold's view (`kokkaku convert --review` flags a take whose lowest
+    // confidence is below 0.1): wrong labels above it, and wrong takes it would not flag.
+    let (mut wrong_conf_max, mut wrong_over, mut unflagged) = (0.0f64, 0usize, 0usize);
     for seed in range {
         let s = spec(seed, frames);
         let mut take = generate(&s);
@@ -63,6 +64,13 @@ fn main() {
         total += n;
         takes += 1;
         exact += usize::from(r == n);
+        let lowest = o
+            .labeling
+            .sensors
+            .iter()
+            .map(|l| l.confidence)
+            .fold(1.0f64, f64::min);
+        unflagged += usize::from(r != n && lowest >= 0.1);
         if r != n || verbose {
             println!(
                 "seed {seed} {:?} n{n} missing {:?} rate {} heading {:.0}: {r}/{n} {}",
@@ -75,7 +83,7 @@ fn main() {
         }
     }
     println!(
-        "sensors {right}/{total} ({:.1} %), takes exact {exact}/{takes}; wrong labels with confidence ≥ 0.1: {wrong_over} (highest {wrong_conf_max:.2})",
+        "sensors {right}/{total} ({:.1} %), takes exact {exact}/{takes}; wrong labels with confidence ≥ 0.1: {wrong_over} (highest {wrong_conf_max:.2}); wrong takes not flagged for review: {unflagged}",
         100.0 * right as f64 / total.max(1) as f64
     );
 }

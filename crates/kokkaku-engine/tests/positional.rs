@@ -9,10 +9,10 @@ mod common;
 
 use kokkaku_engine::Method;
 
-/// Share of sensors labelled exactly right over the catalogue, orientations stripped (87.8 %
-/// when written, up from 68.8 %; not yet 100 %: a still body facing away, field drift and
-/// arms behind the back remain).
-const FLOOR: f64 = 0.875;
+/// Share of sensors labelled exactly right over the catalogue, orientations stripped (98.3 %
+/// since edges cost their distance's range and reach, up from 87.8 % and 68.8 % before; not
+/// yet 100 %: arms folded behind the back, rigid against the chest, remain).
+const FLOOR: f64 = 0.98;
 
 #[test]
 fn positions_only_catalogue_accuracy_holds() {

@@ -1,14 +1,8 @@
 //! Every committed scene, in every dialect, read through the probe and labelled by the
-//! default method: every sensor of every 6-DOF take exactly right (the truth file beside it
-//! says), positions-only takes (TRC markers) above a measured floor, and the report pinned as a
-//! snapshot.
+//! default method: every sensor of every take exactly right (the truth file beside it says),
+//! 6-DOF and positions-only (TRC markers) alike, and the report pinned as a snapshot.
 
 use crate::support::{kokkaku, root, scenes, stderr, stdout};
-
-/// The share of positions-only sensors that must be right. The positional fallback reaches
-/// about 88 % on the stripped catalogue (`kokkaku-engine/tests/positional.rs`); it is not yet
-/// exact, which this floor admits rather than hides.
-const POSITIONS_ONLY_FLOOR: f64 = 0.85;
 
 /// Whether a take carries orientations, as `kokkaku inspect` says.
 fn has_orientations(scene: &str) -> bool {
@@ -20,8 +14,7 @@ fn has_orientations(scene: &str) -> bool {
 #[test]
 fn every_scene_is_labelled_exactly_right() {
     let mut misses = Vec::new();
-    let (mut positional_right, mut positional_total) = (0usize, 0usize);
-    let mut positional_misses = Vec::new();
+    let mut positional_total = 0usize;
     let all = scenes();
     assert!(all.len() >= 10, "the scene set is missing: {all:?}");
     for scene in &all {
@@ -66,36 +59,20 @@ fn every_scene_is_labelled_exactly_right() {
                 s["index"].as_u64().unwrap(),
                 s["name"].as_str().unwrap()
             );
-            if six_dof {
-                if got != want.name() {
-                    misses.push(miss);
-                }
-            } else {
+            if !six_dof {
                 positional_total += 1;
-                if got == want.name() {
-                    positional_right += 1;
-                } else {
-                    positional_misses.push(miss);
-                }
+            }
+            if got != want.name() {
+                misses.push(miss);
             }
         }
     }
+    assert!(positional_total > 0, "no positions-only scene");
     assert!(
         misses.is_empty(),
         "{} misses:\n{}",
         misses.len(),
         misses.join("\n")
-    );
-    assert!(positional_total > 0, "no positions-only scene");
-    let share = positional_right as f64 / positional_total as f64;
-    eprintln!(
-        "positions-only scenes: {positional_right}/{positional_total} sensors right\n{}",
-        positional_misses.join("\n")
-    );
-    assert!(
-        share >= POSITIONS_ONLY_FLOOR,
-        "positions-only scenes: {positional_right}/{positional_total} right, below {POSITIONS_ONLY_FLOOR}:\n{}",
-        positional_misses.join("\n")
     );
 }
 

@@ -527,6 +527,9 @@ pub(crate) fn apply_sides(plan: &Plan, pairs: &[(usize, usize)], parts: &mut [Op
 pub(crate) fn debug(rec: &kokkaku_model::Recording, truth: &[Part]) -> String {
     use std::fmt::Write;
     let take = crate::clean::clean(rec, None, crate::Handedness::Right);
+    if !take.has_orientations() {
+        return positional::debug(&take, truth);
+    }
     let n = take.sensors();
     let frames = take.spread_frames(FIT_FRAMES, 0.8);
     let s = Samples::new(&take, frames);

@@ -1,14 +1,15 @@
 //! The positions-only fallback (dialects without orientations).
 //!
 //! Input: a [`CleanTake`] without orientations, 11 to 15 sensors. Output: the best body plan
-//! under distance rigidity (cost of an edge: the standard deviation of the two sensors'
-//! distance), chosen among the near-cheapest by the paper's height cues in upright frames (head
-//! highest, feet lowest, chest above hips), the end of a two-sensor chain the one farther from
-//! its hub, the middle sensor of a one-middle chain placed by rigidity (an upper arm keeps
-//! its distance to the chest better than to the hand, a forearm the other way), left and right
-//! by a per-frame vote of the paper's step 7 in the performer's facing frame (forward: where
-//! the hands and feet are, on average, from the hips in that frame). All weaker than the
-//! joint fits; the caller warns.
+//! under distance rigidity and reach (cost of an edge: the 5–95 % range of the two sensors'
+//! distance plus a fifth of its 95th percentile), chosen among the near-cheapest by the
+//! paper's height cues in upright frames (head highest, feet lowest, chest above hips; upright
+//! readings before point-reflected ones), the end of a two-sensor chain the one reaching
+//! farther from its hub, the middle sensor of a one-middle chain placed by reach (an upper
+//! arm reaches less far from the chest than from the hand, a forearm the other way: the
+//! paper's step 8 at full stretch), left and right by a per-frame vote of the paper's step 7
+//! in the performer's facing frame (forward: where the hands and feet are, on average, from
+//! the hips in that frame). All weaker than the joint fits; the caller warns.
 
 use glam::DVec3;
 use kokkaku_model::{Axis, Part, SignedAxis};
@@ -16,33 +17,84 @@ use kokkaku_model::{Axis, Part, SignedAxis};
 use super::plan::{self, Plan};
 use super::{apply_sides, confidence, undecided};
 use crate::clean::{CleanTake, spread};
-use crate::stats::{mean_heights, pair_stats};
+use crate::stats::mean_heights;
 use crate::trace::step;
 use crate::up::decide_up;
 use crate::{LabelOptions, MethodResult, UpChoice};
 
-/// Weight of the mean distance in an edge's cost.
-const NEARNESS: f64 = 0.1;
+/// Weight of the reach (the largest distance, 95th percentile) in an edge's cost, against the
+/// distance's range (the rigidity, weight 1).
+const REACH: f64 = 0.2;
+/// Frames the distance quantiles are taken over.
+const DIST_FRAMES: usize = 400;
+
+/// Quantiles of the distance between two sensors over the valid frames of a spread sample.
+#[derive(Clone, Copy, Debug, Default)]
+struct Dist {
+    /// 5th percentile.
+    lo: f64,
+    /// 95th percentile: how far apart the two get (the reach).
+    hi: f64,
+    /// Frames with both valid.
+    count: usize,
+}
+
+/// Distance quantiles of every pair, `i * n + j` (symmetric).
+fn distances(take: &CleanTake<'_>, frames: &[usize]) -> Vec<Dist> {
+    let n = take.sensors();
+    let mut out = vec![Dist::default(); n * n];
+    let mut buf = Vec::with_capacity(frames.len());
+    for i in 0..n {
+        for j in i + 1..n {
+            buf.clear();
+            buf.extend(
+                frames
+                    .iter()
+                    .filter(|&&t| take.valid(i, t) && take.valid(j, t))
+                    .map(|&t| take.position(i, t).distance(take.position(j, t))),
+            );
+            if buf.is_empty() {
+                continue;
+            }
+            buf.sort_by(f64::total_cmp);
+            let q = |f: f64| buf[((buf.len() - 1) as f64 * f).round() as usize];
+            let d = Dist {
+                lo: q(0.05),
+                hi: q(0.95),
+                count: buf.len(),
+            };
+            out[i * n + j] = d;
+            out[j * n + i] = d;
+        }
+    }
+    out
+}
+
+/// Edge costs, `i * n + j`: the range of the two sensors' distance (rigidity: sensors on
+/// neighbouring segments keep their distance best) plus a share of their reach (nearness: a
+/// joint bounds how far apart its two sensors can get, whatever the pose, where a median
+/// depends on the pose the take dwells in). The 5–95 % range ignores what cleaning missed, and
+/// unlike a median deviation it sees a joint that bends only now and then.
+fn edge_costs(dist: &[Dist]) -> Vec<f64> {
+    dist.iter()
+        .map(|d| {
+            if d.count > 0 {
+                (d.hi - d.lo) + REACH * d.hi
+            } else {
+                f64::INFINITY
+            }
+        })
+        .collect()
+}
 
 pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     let n = take.sensors();
     let mut warnings = Vec::new();
-    let stats = pair_stats(take);
-    let mut cost = vec![f64::INFINITY; n * n];
-    for i in 0..n {
-        for j in 0..n {
-            if i != j {
-                let s = stats.get(i, j);
-                // MAD is robust to what cleaning missed; 1.4826 makes it a standard deviation.
-                let sd = (1.4826 * s.mad).max(s.var.sqrt() * 0.25);
-                // Rigidity first, nearness second: neighbouring segments' sensors keep their
-                // distance best and are near (the paper's two cues in one cost).
-                if s.count > 0 && sd.is_finite() {
-                    cost[i * n + j] = sd + NEARNESS * s.median;
-                }
-            }
-        }
-    }
+    let dist = distances(
+        take,
+        &spread(&(0..take.frames()).collect::<Vec<_>>(), DIST_FRAMES),
+    );
+    let cost = edge_costs(&dist);
     let result = plan::search(n, &cost, &cost, POS_PLANS);
     let Some(first) = result.plans.first() else {
         warnings.push("positions only: no body plan fits".into());
@@ -56,17 +108,21 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     let mut best = upright_choice(take, &result.plans, first.cost, &frames, forced);
     for ci in 0..best.chains.len() {
         let hub = if ci < 2 { best.chest } else { best.hips };
-        // A two-sensor chain's end is the hand or foot: the one farther from the hub. Rigidity
-        // cannot tell the ends apart (the chain's two edges cost the same either way round).
+        let reach = |a: usize, b: usize| dist[a * n + b].hi;
+        // A two-sensor chain's end is the hand or foot: the one reaching farther from the hub
+        // (a stretched limb shows it). Rigidity cannot tell the ends apart (the chain's two
+        // edges cost the same either way round).
         if let [x, k] = best.chains[ci].sensors[..]
-            && stats.get(hub, x).median > stats.get(hub, k).median
+            && reach(hub, x) > reach(hub, k)
         {
             best.chains[ci].sensors.swap(0, 1);
         }
-        // Place the middle by rigidity: an upper arm (thigh) keeps its distance to the hub
-        // better than to the hand (foot), a forearm (shin) the other way.
+        // The middle sensor of a one-middle chain: an upper arm (thigh) when it reaches less
+        // far from the hub than from the hand (foot), a forearm (shin) otherwise (the paper's
+        // step 8, measured at full stretch). Rigidity misleads here: a shoulder that swings
+        // moves an upper-arm sensor against the chest more than a still elbow against the hand.
         if let [x, k] = best.chains[ci].sensors[..] {
-            best.chains[ci].places[0] = usize::from(cost[hub * n + x] > cost[x * n + k]);
+            best.chains[ci].places[0] = usize::from(reach(hub, x) > reach(x, k));
         }
     }
     let mut parts = vec![None; n];
@@ -125,8 +181,8 @@ const POS_PLANS: usize = 192;
 const POS_TIE: f64 = 1.25;
 
 /// Among the plans that fit rigidity alike, the one whose head is highest and feet lowest in
-/// its own upright frames (the paper's height cues, steps 2 and 6, from upright frames only);
-/// cost breaks ties.
+/// its own upright frames (the paper's height cues, steps 2 and 6, from upright frames only),
+/// upright readings before point-reflected ones; cost breaks ties.
 fn upright_choice(
     take: &CleanTake<'_>,
     plans: &[Plan],
@@ -142,7 +198,7 @@ fn upright_choice(
         ];
         let up = decide_up(take, p.head, feet, frames, forced);
         if up.upright.is_empty() {
-            return usize::MAX;
+            return (true, usize::MAX);
         }
         let h = mean_heights(
             take,
@@ -151,7 +207,14 @@ fn upright_choice(
         );
         let above = |s: usize| (0..n).filter(|&o| h[o] > h[s]).count();
         let below = |s: usize| (0..n).filter(|&o| h[o] < h[s]).count();
-        above(p.head) + below(feet[0]) + below(feet[1]) + usize::from(h[p.chest] < h[p.hips])
+        // A plan read upside down (head and feet swapped, the take point-reflected) fits
+        // distances exactly as well as the upright one of a reflected take, and a still body
+        // offers such plans in plenty: an upright reading among the ties is the likelier one
+        // (as for 6-DOF takes).
+        (
+            up.reflect,
+            above(p.head) + below(feet[0]) + below(feet[1]) + usize::from(h[p.chest] < h[p.hips]),
+        )
     };
     plans
         .iter()
@@ -211,4 +274,57 @@ fn vote_sides(
         out.push(if va >= vb { (a, b) } else { (b, a) });
     }
     (out, margins)
+}
+
+/// Development diagnostics: the true edges' costs and ranks, the true plan's cost against the
+/// search's.
+pub(crate) fn debug(take: &CleanTake<'_>, truth: &[Part]) -> String {
+    use std::fmt::Write;
+    let n = take.sensors();
+    let dist = distances(
+        take,
+        &spread(&(0..take.frames()).collect::<Vec<_>>(), DIST_FRAMES),
+    );
+    let cost = edge_costs(&dist);
+    let present = |p: Part| truth.contains(&p);
+    let mut out = String::new();
+    let mut true_cost = 0.0;
+    for (c, &pc) in truth.iter().enumerate() {
+        let Some(pp) = pc.parent_among(present) else {
+            continue;
+        };
+        let p = truth.iter().position(|&x| x == pp).unwrap_or(0);
+        let d = dist[p * n + c];
+        true_cost += cost[p * n + c];
+        let mut others: Vec<(f64, usize)> = (0..n)
+            .filter(|&u| u != c)
+            .map(|u| (cost[u * n + c], u))
+            .collect();
+        others.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let rank = others.iter().position(|(_, u)| *u == p).unwrap_or(99);
+        let _ = writeln!(
+            out,
+            "{:>15} <- {:>15} cost {:.4} (distance {:.3}..{:.3}) rank {rank}  cheapest: {}",
+            pc.name(),
+            pp.name(),
+            cost[p * n + c],
+            d.lo,
+            d.hi,
+            others
+                .iter()
+                .take(3)
+                .map(|(v, u)| format!("{}:{v:.4}", truth[*u].name()))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    }
+    let r = plan::search(n, &cost, &cost, POS_PLANS);
+    let _ = writeln!(
+        out,
+        "true plan cost {true_cost:.4}; search: {} plans, best {:?}, exhaustive {}",
+        r.plans.len(),
+        r.plans.iter().take(5).map(|p| p.cost).collect::<Vec<_>>(),
+        r.exhaustive
+    );
+    out
 }
