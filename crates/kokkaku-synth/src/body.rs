@@ -229,7 +229,9 @@ impl Body {
 /// Conventions (degrees; `s` = +1 left, −1 right): hip and shoulder flexion bring the limb
 /// forward (a rotation about the body's right axis), knee flexion takes the shin back (about
 /// the left axis), elbow flexion brings the hand forward, abduction takes the limb out to its
-/// side, positive twist is internal rotation, trunk flexion bends forward.
+/// side, positive twist (shoulder, hip, pronation) is internal rotation, trunk flexion
+/// bends forward. Every rotation is about the segment's proximal joint, so the joint centres
+/// stay fixed in both segments however many axes a joint turns about.
 fn local_rotation(part: Part, pose: &Pose) -> DQuat {
     let r = |a: f64| a.to_radians();
     let rx = |a: f64| DQuat::from_rotation_x(r(a));
@@ -249,13 +251,13 @@ fn local_rotation(part: Part, pose: &Pose) -> DQuat {
                 * rx(-a(idx::SH_FLEX))
                 * ry(-s * a(idx::SH_TWIST))
         }
-        Part::LeftForearm | Part::RightForearm => rx(-a(idx::ELBOW)),
-        Part::LeftHand | Part::RightHand => rx(a(idx::WRIST)),
+        Part::LeftForearm | Part::RightForearm => rx(-a(idx::ELBOW)) * ry(-s * a(idx::PRONATION)),
+        Part::LeftHand | Part::RightHand => rx(a(idx::WRIST)) * rz(s * a(idx::WRIST_DEV)),
         Part::LeftThigh | Part::RightThigh => {
             rz(s * a(idx::HIP_ABD)) * rx(-a(idx::HIP_FLEX)) * ry(-s * a(idx::HIP_ROT))
         }
         Part::LeftShin | Part::RightShin => rx(a(idx::KNEE)),
-        Part::LeftFoot | Part::RightFoot => rx(-a(idx::ANKLE)),
+        Part::LeftFoot | Part::RightFoot => rx(-a(idx::ANKLE)) * rz(-s * a(idx::ANKLE_INV)),
     }
 }
 

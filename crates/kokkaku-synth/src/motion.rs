@@ -109,12 +109,16 @@ pub struct Script {
     motion: Motion,
     duration: f64,
     style: Style,
+    fidget: Fidget,
     keys: Vec<(f64, Pose)>,
 }
 
 impl Script {
     /// Prepares `motion` for a take of `duration` seconds.
     pub fn new(motion: Motion, duration: f64, rng: &mut Rng) -> Self {
+        // Its own stream, so that the scripted motion (style, kata steps) is the same with or
+        // without the fidgeting on top.
+        let fidget = Fidget::new(&mut rng.fork("fidget"));
         let style = Style::new(rng);
         let keys = match motion {
             Motion::Kata => kata_keys(duration, &style, rng),
@@ -125,12 +129,20 @@ impl Script {
             motion,
             duration,
             style,
+            fidget,
             keys,
         }
     }
 
     /// The pose at `t` seconds.
     pub fn pose(&self, t: f64) -> Pose {
+        let mut p = self.scripted(t);
+        self.fidget.apply(&mut p, t);
+        p
+    }
+
+    /// The scripted pose at `t` seconds, before the fidgeting.
+    fn scripted(&self, t: f64) -> Pose {
         let st = &self.style;
         match self.motion {
             Motion::Idle => idle(t, st),
@@ -154,6 +166,122 @@ impl Script {
                 breathe(&mut p, t, st);
                 p
             }
+        }
+    }
+}
+
+/// One smooth wandering signal: three sines of incommensurate, per-take frequencies (slow,
+/// middle, quick: 0.11–0.19, 0.29–0.43 and 0.61–0.89 Hz) and random phases, so that it never
+/// visibly repeats within a take yet changes within a few seconds. Its mean square is about
+/// that of a unit sine (0.5), its peak at most 1.6.
+#[derive(Clone, Copy, Debug)]
+struct Wander {
+    freq: [f64; 3],
+    phase: [f64; 3],
+}
+
+impl Wander {
+    const WEIGHTS: [f64; 3] = [0.6, 0.6, 0.4];
+    const BANDS: [(f64, f64); 3] = [(0.11, 0.19), (0.29, 0.43), (0.61, 0.89)];
+
+    fn new(rng: &mut Rng) -> Self {
+        let mut w = Wander {
+            freq: [0.0; 3],
+            phase: [0.0; 3],
+        };
+        for (k, (lo, hi)) in Self::BANDS.into_iter().enumerate() {
+            w.freq[k] = rng.range(lo, hi);
+            w.phase[k] = rng.unit();
+        }
+        w
+    }
+
+    fn at(&self, t: f64) -> f64 {
+        (0..3)
+            .map(|k| Self::WEIGHTS[k] * (TAU * (self.freq[k] * t + self.phase[k])).sin())
+            .sum()
+    }
+}
+
+/// Per-side joint angles that fidget, and their amplitudes (degrees, as the amplitude of a
+/// sine of the same mean square). Real performers never hold a joint still: wrists flex and
+/// deviate, forearms turn, ankles flex and roll, hips and shoulders turn about their long
+/// axes and sway out and in. Big enough that every ball joint (and wrist, ankle) turns about
+/// at least two axes by a few degrees in any take of a few seconds, so that a joint fit fixes
+/// its centre in every direction; small enough that each motion keeps its character. The
+/// forearm turns less than the elbow bends (below), so that the elbow stays a hinge to
+/// whoever looks for one; knees are pure hinges.
+const FIDGET_SIDE: [(usize, f64); 9] = [
+    (idx::WRIST, 7.0),
+    (idx::WRIST_DEV, 5.0),
+    (idx::PRONATION, 4.0),
+    (idx::ANKLE, 5.0),
+    (idx::ANKLE_INV, 5.5),
+    (idx::HIP_ROT, 4.0),
+    (idx::HIP_ABD, 2.5),
+    (idx::SH_TWIST, 6.0),
+    (idx::SH_ABD, 3.0),
+];
+
+/// Trunk and neck angles that fidget (on top of breathing), degrees as above.
+const FIDGET_TRUNK: [(usize, f64); 5] = [
+    (idx::SPINE_FLEX, 1.5),
+    (idx::SPINE_BEND, 3.0),
+    (idx::SPINE_TWIST, 3.0),
+    (idx::NECK_FLEX, 3.0),
+    (idx::NECK_TWIST, 6.0),
+];
+
+/// Hinge flexions that fidget one way only (a straight knee or elbow does not hyperextend),
+/// by up to 1.6 times the amplitude (degrees): elbows and knees never hold quite still, so a
+/// hinge bends even in a held pose (arms folded behind, lying, standing).
+const FIDGET_HINGE: [(usize, f64); 2] = [(idx::ELBOW, 6.0), (idx::KNEE, 5.0)];
+
+/// The small involuntary motion of a living performer, added to every motion's pose: one
+/// [`Wander`] per fidgeting angle, independent per side, all scaled by how lively this
+/// performer is (0.7–1.3).
+#[derive(Clone, Debug)]
+struct Fidget {
+    lively: f64,
+    side: [[Wander; FIDGET_SIDE.len()]; 2],
+    hinge: [[Wander; FIDGET_HINGE.len()]; 2],
+    trunk: [Wander; FIDGET_TRUNK.len()],
+}
+
+impl Fidget {
+    fn new(rng: &mut Rng) -> Self {
+        let lively = rng.range(0.7, 1.3);
+        let mut next = || Wander::new(rng);
+        let side = [
+            std::array::from_fn(|_| next()),
+            std::array::from_fn(|_| next()),
+        ];
+        let trunk = std::array::from_fn(|_| next());
+        let hinge = [
+            std::array::from_fn(|_| next()),
+            std::array::from_fn(|_| next()),
+        ];
+        Fidget {
+            lively,
+            side,
+            hinge,
+            trunk,
+        }
+    }
+
+    fn apply(&self, p: &mut Pose, t: f64) {
+        let k = self.lively;
+        for (s, waves) in self.side.iter().enumerate() {
+            for ((i, amp), w) in FIDGET_SIDE.into_iter().zip(waves) {
+                p.set(s, i, p.get(s, i) + k * amp * w.at(t));
+            }
+            for ((i, amp), w) in FIDGET_HINGE.into_iter().zip(&self.hinge[s]) {
+                // The wander's peak is at most 1.6: shifted, it stays at or above zero.
+                p.set(s, i, p.get(s, i) + k * amp * 0.5 * (w.at(t) + 1.6));
+            }
+        }
+        for ((i, amp), w) in FIDGET_TRUNK.into_iter().zip(&self.trunk) {
+            p.v[i] += k * amp * w.at(t);
         }
     }
 }
@@ -187,8 +315,10 @@ fn idle(t: f64, st: &Style) -> Pose {
     p.v[idx::HEADING] = 3.0 * w(0.03, 3);
     p.set(0, idx::ELBOW, st.elbow_rest + 4.0 * w(0.17, 3));
     p.set(1, idx::ELBOW, st.elbow_rest + 4.0 * w(0.15, 2));
-    p.set(0, idx::HIP_ABD, 3.0 + 1.5 * w(0.09, 0));
-    p.set(1, idx::HIP_ABD, 3.0 - 1.5 * w(0.09, 0));
+    // Weight shifting from foot to foot: the pelvis tilts over one hip and the other.
+    p.set(0, idx::HIP_ABD, 3.0 + 3.0 * w(0.09, 0));
+    p.set(1, idx::HIP_ABD, 3.0 - 3.0 * w(0.09, 0));
+    p.set_both(idx::HIP_FLEX, 1.5 + 2.0 * w(0.06, 1));
     breathe(&mut p, t, st);
     p
 }

@@ -47,8 +47,14 @@ pub mod idx {
     pub const KNEE: usize = 9;
     /// Ankle dorsiflexion (toes up).
     pub const ANKLE: usize = 10;
+    /// Wrist deviation (the hand tilted about the forearm's forward axis).
+    pub const WRIST_DEV: usize = 11;
+    /// Forearm pronation (rotation about the forearm's long axis, through the elbow).
+    pub const PRONATION: usize = 12;
+    /// Ankle inversion (the sole turned towards the midline, about the foot's forward axis).
+    pub const ANKLE_INV: usize = 13;
     /// Number of per-side values.
-    pub const PER_SIDE: usize = 11;
+    pub const PER_SIDE: usize = 14;
     /// Length of the pose vector.
     pub const LEN: usize = SIDES + 2 * PER_SIDE;
 

@@ -466,3 +466,79 @@ fn the_performer_stays_within_tracker_range_of_the_transmitter() {
         }
     }
 }
+
+/// Eigenvalues, ascending, of a symmetric 3×3 matrix (the trigonometric closed form).
+fn symmetric_eigenvalues(m: glam::DMat3) -> [f64; 3] {
+    let a = |r: usize, c: usize| m.col(c)[r];
+    let p1 = a(0, 1).powi(2) + a(0, 2).powi(2) + a(1, 2).powi(2);
+    let q = (a(0, 0) + a(1, 1) + a(2, 2)) / 3.0;
+    let p2 = (a(0, 0) - q).powi(2) + (a(1, 1) - q).powi(2) + (a(2, 2) - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    if p < 1e-300 {
+        return [q; 3];
+    }
+    let b = (m - glam::DMat3::from_diagonal(DVec3::splat(q))) * (1.0 / p);
+    let r = (b.determinant() / 2.0).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    let hi = q + 2.0 * p * phi.cos();
+    let lo = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
+    [lo, 3.0 * q - hi - lo, hi]
+}
+
+/// How a joint turns over a take, from the two segments' sensors: the eigenvalues of
+/// `I − Q̄ᵀQ̄` (Q the child's rotation in the parent's frame, Q̄ its mean over frames). The
+/// eigenvalue along a direction is the mean square angle turned about the axes across it, so
+/// a joint that turns about at least two axes has all three well above zero, a hinge two.
+fn joint_spread(rec: &kokkaku_model::Recording, parent: usize, child: usize) -> [f64; 3] {
+    let (op, oc) = (
+        rec.sensors[parent]
+            .orientations
+            .as_ref()
+            .expect("orientations"),
+        rec.sensors[child]
+            .orientations
+            .as_ref()
+            .expect("orientations"),
+    );
+    let n = op.len() as f64;
+    let mean = op
+        .iter()
+        .zip(oc)
+        .map(|(p, c)| glam::DMat3::from_quat(p.inverse() * *c))
+        .fold(glam::DMat3::ZERO, |a, b| a + b)
+        * (1.0 / n);
+    symmetric_eigenvalues(glam::DMat3::IDENTITY - mean.transpose() * mean)
+}
+
+/// Real performers never hold a joint still: in every motion, even the shortest committed
+/// take (5 s), every joint turns about at least two axes by a couple of degrees (wrists and
+/// ankles included), elbows and knees at least about their hinge, so that a joint fit finds
+/// every centre: 1.5 times the spread below which `kokkaku-engine` calls a direction free
+/// (2e-4 rad²; the least over these takes is about 3.5e-4).
+#[test]
+fn every_joint_turns_about_two_axes_and_every_hinge_bends() {
+    let floor = 3e-4;
+    for m in Motion::ALL {
+        for seed in 0..4 {
+            let t = generate(&TakeSpec {
+                frames: 150,
+                rate_hz: 30.0,
+                ..TakeSpec::new(m, 40 + seed)
+            });
+            let index = |p: Part| t.truth.parts.iter().position(|&q| q == p).expect("present");
+            for part in Part::ALL {
+                let Some(parent) = part.full_parent() else {
+                    continue;
+                };
+                let ev = joint_spread(&t.recording, index(parent), index(part));
+                let hinge = matches!(part.limb(), Some((_, 1)));
+                let least = if hinge { ev[1] } else { ev[0] };
+                assert!(
+                    least > floor,
+                    "{m:?} seed {seed} {}: spread {ev:?}",
+                    joint_name(part)
+                );
+            }
+        }
+    }
+}
