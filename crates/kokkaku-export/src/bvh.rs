@@ -25,9 +25,9 @@
 use std::fmt::Write as _;
 
 use glam::{DQuat, DVec3};
-use kokkaku_model::{EulerOrder, Part, Recording, SignedAxis, Skeleton};
+use kokkaku_model::{EulerOrder, Part, Recording, SensorPose, SignedAxis, Skeleton};
 
-use crate::motion::{Poses, fmt_num, push_num_bytes};
+use crate::motion::{PoseStream, fmt_num, push_num_bytes};
 
 /// Length unit of a BVH file.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -96,7 +96,7 @@ fn reference_frame(recording: &Recording, skeleton: &Skeleton) -> usize {
 /// Writes the BVH text of a labelled take: `recording` as cleaned for the labelling (see
 /// `kokkaku_engine::cleaned_recording`), its estimated `skeleton`.
 pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) -> String {
-    let poses = Poses::new(recording, opts.up);
+    let mut poses = PoseStream::new(recording, opts.up);
     let t_ref = reference_frame(recording, skeleton);
     let scale = opts.unit.per_metre();
     let order = joint_order(skeleton);
@@ -126,20 +126,22 @@ pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) 
         .frame_rate
         .filter(|r| r.is_finite() && *r > 0.0)
         .map_or(DEFAULT_FRAME_TIME, |r| 1.0 / r);
-    let _ = writeln!(head, "MOTION\nFrames: {}", poses.frames);
+    let frames = poses.frames();
+    let _ = writeln!(head, "MOTION\nFrames: {frames}");
     let _ = writeln!(head, "Frame Time: {}", fmt_num(frame_time, 8));
 
     // The motion section as bytes (every number is ASCII), about ten bytes a channel: one
     // allocation for the whole file.
     let mut out = head.into_bytes();
-    out.reserve(poses.frames * (3 + 3 * order.len()) * 11);
+    out.reserve(frames * (3 + 3 * order.len()) * 11);
     let mut previous: Vec<[f64; 3]> = vec![[0.0; 3]; order.len()];
     let mut w = [DQuat::IDENTITY; 15];
-    for t in 0..poses.frames {
-        (rig.rotations)(t, &mut w);
+    let mut t = 0;
+    while let Some(pose) = poses.next() {
+        (rig.rotations)(pose, &mut w);
         // The root joint as `Skeleton::world_joints` places it (the other joints follow from
         // the offsets and rotations; only the root's position is written).
-        let (rh, ph) = poses.at(skeleton.root_sensor, t);
+        let (rh, ph) = pose[skeleton.root_sensor];
         let root = if skeleton.positions_only {
             ph
         } else {
@@ -166,6 +168,7 @@ pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) 
             }
         }
         out.push(b'\n');
+        t += 1;
     }
     // Valid UTF-8 by construction (ASCII numbers after a UTF-8 header); the lossy arm is
     // never taken.
@@ -181,8 +184,9 @@ fn unwrap_deg(a: f64, prev: f64, has_prev: bool) -> f64 {
 }
 
 /// What the motion section is drawn from: offsets (in the parent segment's rest frame,
-/// metres), end sites, and the segments' world rotations at a frame (indexed by
-/// [`Part::index`], written into the array handed in so that no frame allocates).
+/// metres), end sites, and the segments' world rotations at a frame from the sensors' poses
+/// there (indexed by [`Part::index`], written into the array handed in so that no frame
+/// allocates).
 struct Rig<'a> {
     offsets: [DVec3; 15],
     ends: [Option<DVec3>; 15],
@@ -190,10 +194,10 @@ struct Rig<'a> {
 }
 
 /// Fills the segments' world rotations at a frame.
-type SegmentRotations<'a> = dyn FnMut(usize, &mut [DQuat; 15]) + 'a;
+type SegmentRotations<'a> = dyn FnMut(&[SensorPose], &mut [DQuat; 15]) + 'a;
 
 /// The rig of a 6-DOF take.
-fn oriented_rig<'a>(skeleton: &'a Skeleton, poses: &'a Poses, t_ref: usize) -> Rig<'a> {
+fn oriented_rig<'a>(skeleton: &'a Skeleton, poses: &PoseStream<'_>, t_ref: usize) -> Rig<'a> {
     // (segment, sensor, rest alignment) of every present part, found once.
     let segments: Vec<(usize, usize, DQuat)> = skeleton
         .parts()
@@ -218,24 +222,24 @@ fn oriented_rig<'a>(skeleton: &'a Skeleton, poses: &'a Poses, t_ref: usize) -> R
     Rig {
         offsets,
         ends,
-        rotations: Box::new(move |t, w| {
+        rotations: Box::new(move |pose, w| {
             for &(seg, s, rest) in &segments {
-                w[seg] = (poses.at(s, t).0 * rest).normalize();
+                w[seg] = (pose[s].0 * rest).normalize();
             }
         }),
     }
 }
 
 /// The rig of a positions-only take (see the module doc).
-fn positions_only_rig<'a>(skeleton: &'a Skeleton, poses: &'a Poses, t_ref: usize) -> Rig<'a> {
-    let joints_at = |t: usize| -> [DVec3; 15] {
+fn positions_only_rig<'a>(skeleton: &'a Skeleton, poses: &PoseStream<'_>, t_ref: usize) -> Rig<'a> {
+    let joints_at = |pose: &dyn Fn(usize) -> SensorPose| -> [DVec3; 15] {
         let mut p = [DVec3::ZERO; 15];
-        for (part, x) in skeleton.world_joints(|i| poses.at(i, t)) {
+        for (part, x) in skeleton.world_joints(pose) {
             p[part.index()] = x;
         }
         p
     };
-    let rest_pos = joints_at(t_ref);
+    let rest_pos = joints_at(&|i| poses.at(i, t_ref));
     let mut offsets = [DVec3::ZERO; 15];
     for j in &skeleton.joints {
         offsets[j.part.index()] = rest_pos[j.part.index()] - rest_pos[j.parent.index()];
@@ -248,9 +252,9 @@ fn positions_only_rig<'a>(skeleton: &'a Skeleton, poses: &'a Poses, t_ref: usize
         ends[part.index()] = Some(bone * 0.5);
     }
     let sk = skeleton;
-    let rots = move |t: usize, w: &mut [DQuat; 15]| {
+    let rots = move |pose: &[SensorPose], w: &mut [DQuat; 15]| {
         *w = [DQuat::IDENTITY; 15];
-        let cur = joints_at(t);
+        let cur = joints_at(&|i| pose[i]);
         for part in sk.parts() {
             let children = sk.children_of(part);
             let rest_v = |c: Part| rest_pos[c.index()] - rest_pos[part.index()];

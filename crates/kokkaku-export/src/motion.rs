@@ -63,6 +63,89 @@ impl Poses {
     }
 }
 
+/// The poses [`Poses`] holds, computed frame by frame instead of stored: the BVH writer needs
+/// each frame once, in order, and a stored take is megabytes of fresh memory per file.
+pub(crate) struct PoseStream<'a> {
+    recording: &'a Recording,
+    u: DQuat,
+    first_valid: Vec<Option<usize>>,
+    /// Every sensor's pose at the frame last returned.
+    current: Vec<SensorPose>,
+    /// The frame [`next`](Self::next) returns.
+    t: usize,
+    frames: usize,
+}
+
+impl<'a> PoseStream<'a> {
+    pub(crate) fn new(recording: &'a Recording, up: SignedAxis) -> Self {
+        PoseStream {
+            recording,
+            u: up_rotation(up),
+            first_valid: recording
+                .sensors
+                .iter()
+                .map(|s| s.valid.iter().position(|v| *v))
+                .collect(),
+            current: vec![(DQuat::IDENTITY, DVec3::ZERO); recording.sensors.len()],
+            t: 0,
+            frames: recording.frame_count(),
+        }
+    }
+
+    /// Frames of the take.
+    pub(crate) fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Sample `t` of `sensor` as [`Poses::new`] turns it.
+    fn raw(&self, sensor: usize, t: usize) -> SensorPose {
+        let s = &self.recording.sensors[sensor];
+        let q = s
+            .orientations
+            .as_ref()
+            .map_or(DQuat::IDENTITY, |o| o[t].normalize());
+        ((self.u * q).normalize(), self.u * s.positions[t])
+    }
+
+    /// `Poses::new(..).at(sensor, t)`, for any frame: a dropout holds the last valid sample
+    /// before it (the first valid one at the start).
+    pub(crate) fn at(&self, sensor: usize, t: usize) -> SensorPose {
+        let valid = &self.recording.sensors[sensor].valid;
+        let pick = if valid[t] {
+            t
+        } else {
+            valid[..t]
+                .iter()
+                .rposition(|v| *v)
+                .or(self.first_valid[sensor])
+                .unwrap_or(t)
+        };
+        self.raw(sensor, pick)
+    }
+
+    /// Every sensor's pose at the next frame (0, 1, 2, …; `None` after the last), the same
+    /// values as [`at`](Self::at).
+    pub(crate) fn next(&mut self) -> Option<&[SensorPose]> {
+        let t = self.t;
+        if t >= self.frames {
+            return None;
+        }
+        for i in 0..self.current.len() {
+            let valid = self.recording.sensors[i].valid[t];
+            let first = self.first_valid[i];
+            if valid {
+                self.current[i] = self.raw(i, t);
+            } else if t > 0 && first.is_some_and(|f| f < t) {
+                // The previous frame holds the last valid sample: keep it.
+            } else {
+                self.current[i] = self.raw(i, first.unwrap_or(t));
+            }
+        }
+        self.t += 1;
+        Some(&self.current)
+    }
+}
+
 /// `x` with `decimals` decimals, never `-0`: deterministic text for every writer.
 ///
 /// ```
@@ -251,6 +334,45 @@ mod tests {
             "{x:e} ({:#x}) at {decimals}",
             x.to_bits()
         );
+    }
+
+    #[test]
+    fn the_pose_stream_gives_what_poses_stores() {
+        use kokkaku_model::{Axis, Sensor, SourceFrame};
+        let frames = 9;
+        let mut rec = Recording::new(SourceFrame::canonical());
+        // Valid everywhere; gaps at the start, middle and end; never valid.
+        let masks: [&[usize]; 4] = [
+            &[],
+            &[0, 1, 4, 5, 8],
+            &[3, 7, 8],
+            &[0, 1, 2, 3, 4, 5, 6, 7, 8],
+        ];
+        for (k, gaps) in masks.iter().enumerate() {
+            let mut s = Sensor::new(format!("s{k}"), frames, true);
+            for t in 0..frames {
+                let a = (t * 7 + k * 3) as f64 * 0.1;
+                s.positions[t] = DVec3::new(a, -a * 0.5, 1.0 + a * a);
+                s.orientations.as_mut().unwrap()[t] =
+                    DQuat::from_rotation_y(a) * DQuat::from_rotation_x(0.3 * a) * 2.0;
+                s.valid[t] = !gaps.contains(&t);
+            }
+            rec.sensors.push(s);
+        }
+        let up = SignedAxis::new(Axis::Z, true);
+        let stored = Poses::new(&rec, up);
+        let mut stream = PoseStream::new(&rec, up);
+        assert_eq!(stream.frames(), frames);
+        for t in 0..frames {
+            for i in 0..rec.sensors.len() {
+                assert_eq!(stream.at(i, t), stored.at(i, t), "at({i}, {t})");
+            }
+            let now = stream.next().expect("a frame").to_vec();
+            for (i, pose) in now.iter().enumerate() {
+                assert_eq!(*pose, stored.at(i, t), "next() at sensor {i}, frame {t}");
+            }
+        }
+        assert!(stream.next().is_none());
     }
 
     /// `SplitMix64`, for reproducible random bit patterns.
