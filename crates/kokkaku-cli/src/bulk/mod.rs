@@ -90,6 +90,7 @@ pub(crate) fn run(
         .num_threads(opts.jobs.unwrap_or(0))
         .build()
         .map_err(|e| miette::miette!("cannot start worker threads: {e}"))?;
+    keep_freed_memory();
     let progress = progress::Progress::new(jobs.len() as u64, opts.quiet, opts.verbose);
     let committer = commit::Committer::start()
         .map_err(|e| miette::miette!("cannot start the output thread: {e}"))?;
@@ -125,6 +126,22 @@ pub(crate) fn run(
         },
     )?;
     Ok(summary)
+}
+
+/// Lets the allocator keep the memory one take freed for the next.
+///
+/// Every take allocates and frees tens of megabytes (the file, the recording, the cleaned
+/// copy, the output). glibc's malloc hands blocks above its mmap threshold (128 KiB at
+/// first) to the kernel and trims the heap's free top above twice that, so each take
+/// faulted its memory in afresh: about 2,500 page faults a take, a sixth of its CPU time in
+/// the kernel. Freeing a block mapped above the threshold raises the threshold to the
+/// block's size, up to 32 MiB, and the trim threshold to twice that (mallopt(3), "dynamic
+/// mmap threshold"); one untouched 31 MiB block allocated and freed here does that once,
+/// costing no page. Peak memory is what it was (the largest take's working set); other
+/// allocators simply allocate and free one block.
+fn keep_freed_memory() {
+    let block: Vec<u8> = Vec::with_capacity(31 << 20);
+    drop(std::hint::black_box(block));
 }
 
 fn convert_job(
