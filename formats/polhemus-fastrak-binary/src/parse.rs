@@ -232,6 +232,9 @@ impl Plan {
 
     /// Decodes a body of at least the layout's width; the error is the offset of a CR LF item
     /// that is not CR LF, or of the body's end when it is short.
+    /// Inlined into the record loop: returned through memory, the values were stored as
+    /// scalars and reloaded as vectors, a store-forwarding stall on every record.
+    #[inline]
     pub(crate) fn decode(&self, body: &[u8]) -> Result<Values, usize> {
         if body.len() < self.width {
             return Err(body.len());

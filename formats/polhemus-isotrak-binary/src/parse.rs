@@ -159,6 +159,7 @@ pub(crate) fn logical_record(input: &[u8]) -> PResult<'_, Record> {
 /// The fast path of [`wire_record`] + [`unpack`] + [`logical_record`] for a good record:
 /// `None` when any rule would fail, and the rules then name the fault. Checks the high bits
 /// eight bytes at a time; a long take is nearly all good records.
+#[inline]
 pub(crate) fn decode(input: &[u8]) -> Option<Record> {
     let w: &[u8; WIRE] = input.get(..WIRE)?.try_into().ok()?;
     let word = |i: usize| {

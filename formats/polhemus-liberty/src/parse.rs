@@ -287,6 +287,9 @@ impl Plan {
     }
 
     /// Decodes a payload of at least [`width`](Self::width) bytes.
+    /// Inlined into the record loop: returned through memory, the payload was stored as
+    /// scalars and reloaded as vectors, a store-forwarding stall on every record.
+    #[inline]
     pub(crate) fn decode(&self, body: &[u8]) -> Option<Payload> {
         if body.len() < self.width {
             return None;
