@@ -78,6 +78,17 @@ pub(crate) fn unpack(wire: &[u8]) -> [u8; LOGICAL] {
 /// carries.
 #[inline]
 fn unpack_wire(w: &[u8; WIRE]) -> [u8; LOGICAL] {
+    let (a, b, c) = unpack_groups(w);
+    let mut out = [0u8; LOGICAL];
+    out[..7].copy_from_slice(&a.to_le_bytes()[..7]);
+    out[7..14].copy_from_slice(&b.to_le_bytes()[..7]);
+    out[14..].copy_from_slice(&c.to_le_bytes()[..3]);
+    out
+}
+
+/// The logical bytes 0..7, 7..14 and 14..17 of a wire record as little-endian integers.
+#[inline]
+fn unpack_groups(w: &[u8; WIRE]) -> (u64, u64, u32) {
     const SPREAD: u64 = 0x2_0408_1020_4080; // Σ 2^(7k+7), k = 0..6
     const LOW7: u64 = 0x007f_7f7f_7f7f_7f7f;
     const BIT7: u64 = 0x0080_8080_8080_8080;
@@ -85,17 +96,12 @@ fn unpack_wire(w: &[u8; WIRE]) -> [u8; LOGICAL] {
     let [a, b] = [0, 8].map(|at| {
         let mut bytes = [0u8; 8];
         bytes.copy_from_slice(&w[at..at + 8]);
-        group(u64::from_le_bytes(bytes)).to_le_bytes()
+        group(u64::from_le_bytes(bytes))
     });
     let t = u32::from_le_bytes([w[16], w[17], w[18], w[19]]);
     // The last group: 3 data bytes and their high-bit byte, the same spread over 3 bits.
     let c = (t & 0x007f_7f7f) | (((t >> 24) & 0x07).wrapping_mul(0x0020_4080) & 0x0080_8080);
-    let c = c.to_le_bytes();
-    let mut out = [0u8; LOGICAL];
-    out[..7].copy_from_slice(&a[..7]);
-    out[7..14].copy_from_slice(&b[..7]);
-    out[14..].copy_from_slice(&c[..3]);
-    out
+    (a, b, c)
 }
 
 /// The 20 wire bytes of 17 logical bytes (the inverse of [`unpack`], sync bit set).
@@ -179,17 +185,24 @@ pub(crate) fn decode(input: &[u8]) -> Option<Record> {
     if word(0) & high != 0x80 || word(8) & high != 0 || tail & 0x8080_8080 != 0 {
         return None;
     }
-    let l = unpack_wire(w);
-    if l[0] != b'0' {
+    // The fields straight from the unpacked integers: going through a byte array, the
+    // record's bytes were stored one by one and reloaded as words, a store-forwarding stall.
+    let (a, b, c) = unpack_groups(w);
+    if a as u8 != b'0' {
         return None;
     }
-    let station = station_number(l[1])?;
-    let i = |k: usize| i16::from_le_bytes([l[k], l[k + 1]]);
+    let station = station_number((a >> 8) as u8)?;
+    let i = |v: u64| (v as u16).cast_signed();
     Some(Record {
         station,
-        status: l[2],
-        position: [i(3), i(5), i(7)],
-        quaternion: [i(9), i(11), i(13), i(15)],
+        status: (a >> 16) as u8,
+        position: [i(a >> 24), i(a >> 40), i(b)],
+        quaternion: [
+            i(b >> 16),
+            i(b >> 32),
+            i((b >> 48) & 0xff | u64::from(c & 0xff) << 8),
+            i(u64::from(c >> 8)),
+        ],
     })
 }
 
@@ -282,5 +295,30 @@ mod tests {
             assert_eq!(unpack_wire(&w), walked);
             assert_eq!(unpack(&w), walked);
         }
+    }
+
+    #[test]
+    fn decode_reads_what_the_rules_read() {
+        let mut x = 0x5851_f42d_4c95_7f2du64;
+        let mut good = 0;
+        for _ in 0..20_000 {
+            let mut logical = [0u8; LOGICAL];
+            for b in &mut logical {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                *b = (x >> 29) as u8;
+            }
+            logical[0] = if x.is_multiple_of(9) { b'1' } else { b'0' };
+            logical[1] = b"123456789ABCDEFx"[(x >> 50) as usize % 16];
+            let wire = pack(&logical);
+            let rule = wire_record(&wire).ok().and_then(|(_, w)| {
+                let l = unpack(w);
+                logical_record(&l).ok().map(|(_, r)| r)
+            });
+            good += usize::from(rule.is_some());
+            assert_eq!(decode(&wire), rule, "{logical:02x?}");
+        }
+        assert!(good > 10_000, "{good}");
     }
 }
