@@ -25,7 +25,7 @@
 use std::fmt::Write as _;
 
 use glam::{DQuat, DVec3};
-use kokkaku_model::{EulerOrder, Part, Recording, SensorPose, SignedAxis, Skeleton};
+use kokkaku_model::{Part, Recording, SensorPose, SignedAxis, Skeleton};
 
 use crate::motion::{PoseStream, fmt_num, push_num_bytes};
 
@@ -157,7 +157,7 @@ pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) 
                 None => w[part.index()],
                 Some(parent) => w[parent].inverse() * w[part.index()],
             };
-            let (z, x, y) = EulerOrder::Zxy.angles_deg(local.normalize());
+            let (z, x, y) = zxy_deg(local.normalize());
             // Keep each channel continuous from frame to frame (the same rotation, ±360°).
             let angles = [z, x, y];
             for c in 0..3 {
@@ -173,6 +173,42 @@ pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) 
     // Valid UTF-8 by construction (ASCII numbers after a UTF-8 header); the lossy arm is
     // never taken.
     String::from_utf8(out).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
+}
+
+/// `EulerOrder::Zxy.angles_deg(q)` to the bit, for the one order BVH writes: glam's
+/// `DQuat::to_euler(ZXY)` builds the whole rotation matrix and picks its elements by an
+/// order chosen at run time; this builds only the five elements the order reads, with the
+/// same expressions, and the same `atan2`s (tested equal on random and gimbal-locked
+/// rotations).
+fn zxy_deg(q: DQuat) -> (f64, f64, f64) {
+    // DMat3::from_quat, the elements used: c0 = column 0 and so on.
+    let x2 = q.x + q.x;
+    let y2 = q.y + q.y;
+    let z2 = q.z + q.z;
+    let xx = q.x * x2;
+    let xy = q.x * y2;
+    let xz = q.x * z2;
+    let yy = q.y * y2;
+    let yz = q.y * z2;
+    let zz = q.z * z2;
+    let wx = q.w * x2;
+    let wy = q.w * y2;
+    let wz = q.w * z2;
+    let c0x = 1.0 - (yy + zz);
+    let c0y = xy + wz;
+    let c0z = xz - wy;
+    let c1x = xy - wz;
+    let c1y = 1.0 - (xx + zz);
+    let c1z = yz + wx;
+    let c2z = 1.0 - (xx + yy);
+    // glam's Shoemake extraction for ZXY (i = z, j = x, k = y; even parity, so negated).
+    let cy = (c2z * c2z + c0z * c0z).sqrt();
+    let (a, b, c) = if cy > 16.0 * f64::EPSILON {
+        (c1x.atan2(c1y), (-c1z).atan2(cy), c0z.atan2(c2z))
+    } else {
+        ((-c0y).atan2(c0x), (-c1z).atan2(cy), 0.0)
+    };
+    ((-a).to_degrees(), (-b).to_degrees(), (-c).to_degrees())
 }
 
 /// `a` shifted by whole turns to lie within 180° of `prev`.
@@ -344,4 +380,52 @@ fn write_joint(
         );
     }
     let _ = writeln!(out, "{ind}}}");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kokkaku_model::EulerOrder;
+
+    #[test]
+    fn zxy_angles_match_the_model_to_the_bit() {
+        let mut state = 11u64;
+        let mut next = || {
+            // SplitMix64.
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            (z ^ (z >> 31)) as f64 / u64::MAX as f64 * 2.0 - 1.0
+        };
+        let mut rotations: Vec<DQuat> = (0..100_000)
+            .map(|_| DQuat::from_xyzw(next(), next(), next(), next()).normalize())
+            .collect();
+        // Gimbal lock (x = ±90°) exactly and nearly, and the identity.
+        for a in [-1.3, -0.2, 0.0, 0.7, 2.9] {
+            for half_pi in [
+                std::f64::consts::FRAC_PI_2,
+                -std::f64::consts::FRAC_PI_2,
+                std::f64::consts::FRAC_PI_2 - 1e-9,
+            ] {
+                rotations.push(
+                    (DQuat::from_rotation_z(a)
+                        * DQuat::from_rotation_x(half_pi)
+                        * DQuat::from_rotation_y(0.4 - a))
+                    .normalize(),
+                );
+            }
+        }
+        rotations.push(DQuat::IDENTITY);
+        rotations.push(DQuat::from_xyzw(0.0, 0.0, 0.0, -1.0));
+        for q in rotations {
+            let ours = zxy_deg(q);
+            let model = EulerOrder::Zxy.angles_deg(q);
+            assert_eq!(
+                (ours.0.to_bits(), ours.1.to_bits(), ours.2.to_bits()),
+                (model.0.to_bits(), model.1.to_bits(), model.2.to_bits()),
+                "{q:?}: {ours:?} vs {model:?}"
+            );
+        }
+    }
 }
