@@ -33,7 +33,8 @@ fn main() {
     let (mut right, mut total, mut exact, mut takes) = (0, 0, 0, 0);
     // The review threshold's view (`kokkaku convert --review` flags a take whose lowest
     // confidence is below 0.1): wrong labels above it, and wrong takes it would not flag.
-    let (mut wrong_conf_max, mut wrong_over, mut unflagged) = (0.0f64, 0usize, 0usize);
+    let (mut wrong_conf_max, mut wrong_over, mut unflagged, mut flagged_right) =
+        (0.0f64, 0usize, 0usize, 0usize);
     for seed in range {
         let s = spec(seed, frames);
         let mut take = generate(&s);
@@ -71,6 +72,7 @@ fn main() {
             .map(|l| l.confidence)
             .fold(1.0f64, f64::min);
         unflagged += usize::from(r != n && lowest >= 0.1);
+        flagged_right += usize::from(r == n && lowest < 0.1);
         if r != n || verbose {
             println!(
                 "seed {seed} {:?} n{n} missing {:?} rate {} heading {:.0}: {r}/{n} {}",
@@ -83,7 +85,7 @@ fn main() {
         }
     }
     println!(
-        "sensors {right}/{total} ({:.1} %), takes exact {exact}/{takes}; wrong labels with confidence ≥ 0.1: {wrong_over} (highest {wrong_conf_max:.2}); wrong takes not flagged for review: {unflagged}",
+        "sensors {right}/{total} ({:.1} %), takes exact {exact}/{takes}; wrong labels with confidence ≥ 0.1: {wrong_over} (highest {wrong_conf_max:.2}); wrong takes not flagged for review: {unflagged}; exact takes flagged: {flagged_right}",
         100.0 * right as f64 / total.max(1) as f64
     );
 }

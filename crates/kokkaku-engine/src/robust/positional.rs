@@ -153,6 +153,9 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         ));
     }
     let sign = if up.reflect { -1.0 } else { 1.0 };
+    if up.upright.len() >= MIN_UPRIGHT {
+        warnings.extend(uncross(take, &mut best, &cost, &up.upright));
+    }
     let (pairs, margins) = vote_sides(take, &best, up.axis.unit(), sign, &frames);
     apply_sides(&best, &pairs, &mut parts);
     trace.push(step(
@@ -172,6 +175,56 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         up_margin: up.margin,
         reflected: up.reflect,
     }
+}
+
+/// Fewest upright frames for the limbs' pairing to be checked in them.
+const MIN_UPRIGHT: usize = 30;
+
+/// Two chains of a pair whose tails were swapped (thigh of one leg, shin and foot of the other)
+/// cost rigidity alike where the knees bend together (squatting, sitting) and the thighs or
+/// shins keep their distance to each other: then the upright frames decide, where each limb
+/// hangs on its own side and a limb's sensors are nearer each other than across the body.
+/// Swaps the tails where that pairing is nearer and its rigidity cost within the tie band.
+fn uncross(take: &CleanTake<'_>, plan: &mut Plan, cost: &[f64], upright: &[usize]) -> Vec<String> {
+    let n = take.sensors();
+    let mean_dist = |a: usize, b: usize| {
+        let (mut s, mut c) = (0.0, 0usize);
+        for &t in upright {
+            if take.valid(a, t) && take.valid(b, t) {
+                s += take.position(a, t).distance(take.position(b, t));
+                c += 1;
+            }
+        }
+        if c == 0 { f64::INFINITY } else { s / c as f64 }
+    };
+    let mut notes = Vec::new();
+    for (a, b) in [(0usize, 1usize), (2, 3)] {
+        let (ca, cb) = (plan.chains[a].clone(), plan.chains[b].clone());
+        if ca.places != cb.places {
+            continue;
+        }
+        for k in 1..ca.sensors.len() {
+            let (pa, pb) = (ca.sensors[k - 1], cb.sensors[k - 1]);
+            let (xa, xb) = (ca.sensors[k], cb.sensors[k]);
+            let now = cost[pa * n + xa] + cost[pb * n + xb];
+            let swapped = cost[pa * n + xb] + cost[pb * n + xa];
+            let near_now = mean_dist(pa, xa) + mean_dist(pb, xb);
+            let near_swapped = mean_dist(pa, xb) + mean_dist(pb, xa);
+            if swapped <= now * POS_TIE && near_swapped < near_now {
+                let (ta, tb) = (ca.sensors[k..].to_vec(), cb.sensors[k..].to_vec());
+                plan.chains[a].sensors.truncate(k);
+                plan.chains[a].sensors.extend(tb);
+                plan.chains[b].sensors.truncate(k);
+                plan.chains[b].sensors.extend(ta);
+                plan.cost += swapped - now;
+                notes.push(format!(
+                    "positions only: two limbs' tails swapped: nearer each other's proximal sensors in upright frames ({near_swapped:.3} against {near_now:.3}), rigidity alike"
+                ));
+                break;
+            }
+        }
+    }
+    notes
 }
 
 /// Plans kept from the rigidity search: distance rigidity alone often ranks the true plan a

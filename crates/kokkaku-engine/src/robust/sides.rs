@@ -165,9 +165,17 @@ const HINGE_SHORTENING: f64 = 0.05;
 /// Below this hinge strength the feet decide left and right.
 const WEAK_HINGES: f64 = 0.4;
 
-/// Left and right where the hinges say too little: a foot reaches forward of its leg (the
-/// foot sensor lies ahead of the shin's, or of the thigh's where the shin is missing), so
-/// per frame forward is the horizontal mean of the feet's reach, left = up × forward, and
+/// Below this hinge strength the feet are consulted too, and a disagreement caps the margin.
+const DOUBT_HINGES: f64 = 1.0;
+
+/// The side margin where the hinges and the feet disagree: below the review threshold.
+const CONTESTED: f64 = 0.05;
+
+/// Left and right where the hinges say too little: a foot reaches forward of the hips (the
+/// foot runs forward from the ankle, and the ankle stands under the hip; measured from the
+/// hips sensor, not from the sensor above the foot, whose own mounting off the shin's or
+/// thigh's axis is as large as the foot's reach), so per frame forward is the horizontal mean
+/// of the feet's reach, left = up × forward, and
 /// each pair of chains votes by its first sensors (arms) or the mean of its sensors (legs).
 fn by_feet(s: &Samples, plan: &Plan, sign: f64, up: DVec3) -> Option<Vec<SideDecision>> {
     let flat = |v: DVec3| v - up * v.dot(up);
@@ -185,8 +193,7 @@ fn by_feet(s: &Samples, plan: &Plan, sign: f64, up: DVec3) -> Option<Vec<SideDec
             .iter()
             .map(|c| {
                 let foot = c.sensors[c.sensors.len() - 1];
-                let above = c.sensors[c.sensors.len() - 2];
-                flat(s.p(k, foot) - s.p(k, above)) * sign
+                flat(s.p(k, foot) - s.p(k, plan.hips)) * sign
             })
             .sum();
         let left = up.cross(fwd);
@@ -328,6 +335,22 @@ pub(crate) fn decide(
             right,
             margin: (cos * 1.5).min(1.0) * strength.sqrt(),
         });
+    }
+    // Hinges that only just bend enough (a still body whose joints fidget: the limb's length
+    // changes more with the wrist or ankle than with the elbow or knee) can read the flexion
+    // sense backwards, consistently. Where the feet's forward direction says the other side,
+    // two independent cues disagree: keep the hinges' answer but say it is a guess.
+    if strength < DOUBT_HINGES
+        && let Some(feet) = by_feet(s, plan, pos_sign, up)
+    {
+        for (o, f) in out.iter_mut().zip(&feet) {
+            if o.left != f.left && f.margin > 0.0 {
+                o.margin = o.margin.min(CONTESTED);
+                notes.push(format!(
+                    "hinges (strength {strength:.2}) and the feet's forward direction disagree on left and right; confidence capped"
+                ));
+            }
+        }
     }
     (out, left_h, notes)
 }
