@@ -399,7 +399,7 @@ fn read_clean(
     // vectorises, no other byte has one (the cut-short tail must start with one too).
     let starts = input.chunks_exact(len).all(|r| r[0] & 0x80 != 0);
     let tail_start = tail > 0 && input[n * len] & 0x80 != 0;
-    let high: usize = input.iter().map(|b| usize::from(b >> 7)).sum();
+    let high = count_phasing_bits(input);
     if !starts || (tail > 0 && !tail_start) || high != n + usize::from(tail > 0) {
         return None;
     }
@@ -418,7 +418,11 @@ fn read_clean(
                 choose_scale(input.chunks_exact(len).enumerate().map(|(i, r)| {
                     // A zero record: every word's 14 bits zero.
                     let zero = r[..words].iter().all(|b| b.trailing_zeros() >= 7);
-                    let w = [0, 2, 4].map(|k| parse::word(r[k], r[k + 1]));
+                    let w = [
+                        parse::word(r[0], r[1]),
+                        parse::word(r[2], r[3]),
+                        parse::word(r[4], r[5]),
+                    ];
                     let address = if layout.group { r[address_at] } else { 1 };
                     ((!zero).then_some(w), address, (i / birds) as u32)
                 }))
@@ -477,6 +481,25 @@ fn read_clean(
     }
     describe(&mut recording, layout, scale, p.rate);
     Some((recording, tail))
+}
+
+/// How many bytes have bit 7 set, eight bytes at a time: each byte's bit 7 shifted to its
+/// bit 0 and summed in byte lanes (at most 255 words before the lanes are folded).
+fn count_phasing_bits(bytes: &[u8]) -> usize {
+    const ONES: u64 = 0x0101_0101_0101_0101;
+    const PAIRS: u64 = 0x00ff_00ff_00ff_00ff;
+    let (words, rest) = bytes.as_chunks::<8>();
+    let mut total = rest.iter().filter(|b| **b & 0x80 != 0).count();
+    for block in words.chunks(255) {
+        let mut lanes = 0u64;
+        for w in block {
+            lanes += (u64::from_le_bytes(*w) >> 7) & ONES;
+        }
+        // Byte lanes to four 16-bit lanes (each at most 510), then their sum in the top lane.
+        let pairs = (lanes & PAIRS) + ((lanes >> 8) & PAIRS);
+        total += (pairs.wrapping_mul(0x0001_0001_0001_0001) >> 48) as usize;
+    }
+    total
 }
 
 /// The birds of the first frame in stream order (until an address repeats; `[1]` without
@@ -606,7 +629,7 @@ fn choose_scale(records: impl Iterator<Item = (Option<[i16; 3]>, u8, u32)>) -> (
             }
             (lo, hi, count, current) = ([i32::MAX; 3], [i32::MIN; 3], 0, f);
         }
-        let p = w.map(i32::from);
+        let p = [i32::from(w[0]), i32::from(w[1]), i32::from(w[2])];
         for k in 0..3 {
             lo[k] = lo[k].min(p[k]);
             hi[k] = hi[k].max(p[k]);
@@ -902,5 +925,23 @@ mod tests {
             };
             assert_eq!(choose_scale(recs.into_iter()), want, "case {case}");
         }
+    }
+
+    #[test]
+    fn phasing_bits_are_counted_as_byte_by_byte() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for len in [0, 1, 7, 8, 9, 2039, 2040, 2041, 2048, 5000] {
+            let bytes: Vec<u8> = (0..len)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    (x >> 32) as u8
+                })
+                .collect();
+            let plain = bytes.iter().filter(|b| **b >= 0x80).count();
+            assert_eq!(count_phasing_bits(&bytes), plain, "{len}");
+        }
+        assert_eq!(count_phasing_bits(&[0xff; 4096]), 4096);
     }
 }
