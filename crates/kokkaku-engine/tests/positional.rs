@@ -1,6 +1,5 @@
 //! Positions-only takes (dialects without orientations): every catalogue fixture with its
-//! orientations stripped is labelled by the positional fallback; the share of sensors it
-//! labels exactly right may not fall below what the method reaches now.
+//! orientations stripped is labelled exactly right by the positional fallback.
 //!
 //! Print the table: `cargo run --release -p kokkaku-engine --example accuracy -- --positions-only`.
 #![allow(clippy::unwrap_used)]
@@ -9,13 +8,8 @@ mod common;
 
 use kokkaku_engine::Method;
 
-/// Share of sensors labelled exactly right over the catalogue, orientations stripped (98.3 %
-/// since edges cost their distance's range and reach, up from 87.8 % and 68.8 % before; not
-/// yet 100 %: arms folded behind the back, rigid against the chest, remain).
-const FLOOR: f64 = 0.98;
-
 #[test]
-fn positions_only_catalogue_accuracy_holds() {
+fn positions_only_catalogue_is_labelled_exactly() {
     let (mut right, mut total) = (0, 0);
     let mut table = Vec::new();
     for c in common::cases() {
@@ -25,11 +19,8 @@ fn positions_only_catalogue_accuracy_holds() {
         right += r;
         total += n;
     }
-    let acc = right as f64 / total.max(1) as f64;
-    assert!(
-        acc >= FLOOR,
-        "positions-only accuracy {:.1} % below {:.1} %: {table:#?}",
-        100.0 * acc,
-        100.0 * FLOOR
+    assert_eq!(
+        right, total,
+        "positions-only: {right}/{total} sensors right: {table:#?}"
     );
 }
