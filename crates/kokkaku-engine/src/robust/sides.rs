@@ -339,15 +339,19 @@ pub(crate) fn decide(
     // Hinges that only just bend enough (a still body whose joints fidget: the limb's length
     // changes more with the wrist or ankle than with the elbow or knee) can read the flexion
     // sense backwards, consistently. Where the feet's forward direction says the other side,
-    // two independent cues disagree: keep the hinges' answer but say it is a guess.
+    // two independent cues disagree: the one with the clearer margin answers, and the
+    // answer is marked a guess.
     if strength < DOUBT_HINGES
         && let Some(feet) = by_feet(s, plan, pos_sign, up)
     {
         for (o, f) in out.iter_mut().zip(&feet) {
             if o.left != f.left && f.margin > 0.0 {
+                if f.margin > o.margin {
+                    (o.left, o.right) = (f.left, f.right);
+                }
                 o.margin = o.margin.min(CONTESTED);
                 notes.push(format!(
-                    "hinges (strength {strength:.2}) and the feet's forward direction disagree on left and right; confidence capped"
+                    "hinges (strength {strength:.2}) and the feet's forward direction disagree on left and right; the clearer taken, confidence capped"
                 ));
             }
         }
