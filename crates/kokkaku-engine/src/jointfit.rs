@@ -258,23 +258,23 @@ fn bone_unit(samples: &[RelSample]) -> BoneFit {
 fn gauss_newton(samples: &[RelSample], cp0: DVec3, cc0: DVec3) -> BoneFit {
     let n = samples.len();
     let (mut cp, mut cc) = (cp0, cc0);
-    let dist = |cp: DVec3, cc: DVec3, s: &RelSample| (cp - s.q * cc - s.e).length();
-    let mut len = samples.iter().map(|s| dist(cp, cc, s)).sum::<f64>() / n as f64;
-    let cost = |cp: DVec3, cc: DVec3, len: f64| {
-        samples
-            .iter()
-            .map(|s| (dist(cp, cc, s) - len).powi(2))
-            .sum::<f64>()
+    // Each sample's `v = c_P − Q c_C − e` and `|v|` at the current point, kept from the cost
+    // evaluation that accepted it for the next Jacobian (the same expressions, so the same
+    // bits as computing them again); `trial` holds a candidate's until it is accepted.
+    let at = |cp: DVec3, cc: DVec3, s: &RelSample| {
+        let v = cp - s.q * cc - s.e;
+        (v, v.length())
     };
-    let mut cur = cost(cp, cc, len);
+    let mut current: Vec<(DVec3, f64)> = samples.iter().map(|s| at(cp, cc, s)).collect();
+    let mut trial = current.clone();
+    let mut len = current.iter().map(|&(_, d)| d).sum::<f64>() / n as f64;
+    let mut cur = current.iter().map(|&(_, d)| (d - len).powi(2)).sum::<f64>();
     let mut lambda = 1e-3;
     for _ in 0..30 {
         // Normal equations of the 7 unknowns (c_P, c_C, L).
         let mut jtj = [0.0; 49];
         let mut jtr = [0.0; 7];
-        for s in samples {
-            let v = cp - s.q * cc - s.e;
-            let d = v.length();
+        for (s, &(v, d)) in samples.iter().zip(&current) {
             if d < 1e-12 {
                 continue;
             }
@@ -310,13 +310,21 @@ fn gauss_newton(samples: &[RelSample], cp0: DVec3, cc0: DVec3) -> BoneFit {
             let ncp = cp - DVec3::new(step[0], step[1], step[2]);
             let ncc = cc - DVec3::new(step[3], step[4], step[5]);
             let nlen = len - step[6];
-            let c = cost(ncp, ncc, nlen);
+            let c = samples
+                .iter()
+                .zip(trial.iter_mut())
+                .map(|(s, slot)| {
+                    *slot = at(ncp, ncc, s);
+                    (slot.1 - nlen).powi(2)
+                })
+                .sum::<f64>();
             if c < cur {
                 let rel = (cur - c) / cur.max(1e-300);
                 cp = ncp;
                 cc = ncc;
                 len = nlen;
                 cur = c;
+                std::mem::swap(&mut current, &mut trial);
                 lambda = (lambda * 0.3).max(1e-9);
                 improved = rel > 1e-9;
                 break;
