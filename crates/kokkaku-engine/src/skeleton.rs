@@ -16,9 +16,11 @@
 //! other axes stays below a floor (±1°, or 25 times the angle noise measured from second
 //! differences). One free axis is a hinge: for elbow, wrist, knee, ankle and neck the joint
 //! goes where the axis passes nearest the parent's proximal joint (the parent bone meets a
-//! hinge axis at right angles); a shoulder or hip swinging in one plane, and a pair that
-//! never bent (the synthetic performer's rigid wrists), keep the point nearest both sensors
-//! and the warnings say the centre is a guess.
+//! hinge axis at right angles) when the axis runs across the child's segment; a free axis
+//! along it (a forearm that turns but hardly bends), a shoulder or hip swinging in one plane,
+//! and a pair that barely moved keep the point nearest both sensors (the body plan's prior:
+//! a joint lies between its two segments' sensors), and with two or more free axes the
+//! warnings say the centre is a guess.
 //!
 //! Input: a cleaned take (validity masks, flip repair, mirror and reflection as labelling
 //! left them) and its labelling. Pure: no I/O.
@@ -145,7 +147,12 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
             fit = refined;
             // Only a single free axis is a hinge; with more, the pair barely bent and the
             // fit's minimum-norm answer (the point nearest both sensors) is as good a guess.
-            if let (Some(prox), [(v_child, v_parent)]) = (prox, free.as_slice()) {
+            // The anchor holds for an axis across the child's segment; an axis along it (a
+            // forearm that turns about its length but hardly bends) would drag the joint up
+            // the parent bone to its proximal joint.
+            if let (Some(prox), [(v_child, v_parent)]) = (prox, free.as_slice())
+                && runs_across(fit.child_offset, *v_child)
+            {
                 let s = -(fit.parent_offset - prox).dot(*v_parent);
                 fit.parent_offset += *v_parent * s;
                 fit.child_offset += *v_child * s;
@@ -262,6 +269,15 @@ const NOISE_FACTOR: f64 = 25.0;
 /// axis (the chest's and hips' "bones" to them run across the axis).
 fn hinge_anchored(part: Part) -> bool {
     part == Part::Head || matches!(part.limb(), Some((_, 1 | 2)))
+}
+
+/// Whether a free axis (unit, child's frame) runs across the child's segment rather than
+/// along it, seen from the child's sensor, which sits on the segment: more than 60° between
+/// the axis and the direction to the joint (`child_offset`, whose component along the axis
+/// is the point nearest both sensors). A hinge across the limb passes the sensor at about
+/// its distance from the joint; the segment's own long axis passes it within its radius.
+fn runs_across(child_offset: DVec3, axis: DVec3) -> bool {
+    child_offset.normalize_or_zero().dot(axis).abs() < 0.5
 }
 
 /// Below this eigenvalue of `I − Q̄ᵀQ̄` (Q̄ the mean relative rotation), a direction of the
