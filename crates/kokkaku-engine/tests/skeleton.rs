@@ -1,16 +1,24 @@
-//! Joint centres against the synthetic performer's truth: within 5 mm on noise-free takes,
-//! within 15 mm with 2 mm position noise (issue 6), with the true labels.
+//! Joint centres against the synthetic performer's truth, over every joint of the skeleton:
+//! within 5 mm on noise-free takes, within 15 mm with 2 mm position noise (issue 6), with the
+//! true labels. The performer fidgets (every joint turns about two axes, elbows and knees
+//! about their hinge), so every motion determines every joint; a joint the take leaves
+//! undetermined fails the noise-free test with the reason.
 #![allow(clippy::unwrap_used, clippy::print_stdout)]
 
-use glam::DVec3;
 use kokkaku_engine::{Handedness, LabelOptions, clean, estimate_skeleton, label_clean};
 use kokkaku_model::{Part, Skeleton};
 use kokkaku_synth::{Artefacts, Motion, Take, TakeSpec, generate, joint_name};
 
-/// Per joint the RMS over frames of the distance between the estimated and the true joint
-/// centre, for the joints that are true joints (not spanning a missing segment); the root is
-/// compared with the midpoint of the true hip joints.
-fn joint_errors(take: &Take) -> (Vec<(Part, f64)>, Skeleton) {
+/// One joint's error: RMS over frames of the distance between the estimated and the true
+/// joint centre (the root against the midpoint of the true hip joints), and why the take
+/// leaves it undetermined, if it does.
+struct JointError {
+    part: Part,
+    rms: f64,
+    undetermined: Option<String>,
+}
+
+fn joint_errors(take: &Take) -> (Vec<JointError>, Skeleton) {
     let mut clean_take = clean(&take.recording, None, Handedness::Right);
     let outcome = label_clean(&mut clean_take, &LabelOptions::default());
     for s in &outcome.labeling.sensors {
@@ -42,75 +50,98 @@ fn joint_errors(take: &Take) -> (Vec<(Part, f64)>, Skeleton) {
     let errors = skeleton
         .parts()
         .into_iter()
-        .filter(|p| determined(&skeleton, *p))
-        .map(|p| (p, (sums[p.index()] / n as f64).sqrt()))
+        .map(|part| JointError {
+            part,
+            rms: (sums[part.index()] / n as f64).sqrt(),
+            undetermined: undetermined(&skeleton, part),
+        })
         .collect();
     (errors, skeleton)
 }
 
-/// Whether the take determines a joint: a true joint (not spanning a missing segment) that
-/// bent about every axis, or a hinge the engine anchors (elbow, wrist, knee, ankle, neck; a
-/// shoulder or hip swinging in one plane only is free along its axis); and the
-/// same for every joint above it, since joint positions chain from the root. The root is
-/// determined when both leg joints are.
-fn determined(skeleton: &Skeleton, part: Part) -> bool {
-    match skeleton.joint(part) {
-        None => skeleton
+/// Why the take leaves a joint's world position undetermined: the joint spans a missing
+/// segment, or its fit has free directions that no anchor fixes (two or more; one on a
+/// shoulder or hip, which the engine does not anchor), or a joint above it is undetermined
+/// (world positions chain from the parent's, except below the root). The root is the
+/// midpoint of the legs' hip joints, determined where each is (a shin on the hips gives its
+/// hip by the missing-bone fit).
+fn undetermined(skeleton: &Skeleton, part: Part) -> Option<String> {
+    let Some(j) = skeleton.joint(part) else {
+        return skeleton
             .children_of(Part::Hips)
-            .iter()
+            .into_iter()
             .filter(|c| c.side().is_some())
-            .all(|c| determined(skeleton, *c)),
-        Some(j) => {
-            j.spans_missing.is_empty()
-                && (j.free_axes == 0 || (j.free_axes == 1 && hinge_anchored(j.part)))
-                && (j.parent == Part::Hips || determined(skeleton, j.parent))
-        }
+            // A leg spanning a missing thigh still gives the hip (the missing-bone fit).
+            .filter(|c| {
+                skeleton
+                    .joint(*c)
+                    .is_some_and(|j| j.spans_missing.is_empty())
+            })
+            .find_map(|c| undetermined(skeleton, c))
+            .map(|why| format!("root from the legs: {why}"));
+    };
+    if !j.spans_missing.is_empty() {
+        return Some(format!("{part} spans a missing segment"));
+    }
+    let anchored = part == Part::Head || matches!(part.limb(), Some((_, 1 | 2)));
+    if j.free_axes >= 2 || (j.free_axes == 1 && !anchored) {
+        return Some(format!(
+            "{part} has {} free axes: the take turns it about the others by less than the floor (±1°, or 25 times the angle noise)",
+            j.free_axes
+        ));
+    }
+    if j.parent == Part::Hips {
+        None
+    } else {
+        undetermined(skeleton, j.parent).map(|why| format!("below {why}"))
     }
 }
 
-/// The parts whose hinge the engine anchors (the bone meets the axis at right angles).
-fn hinge_anchored(part: Part) -> bool {
-    part == Part::Head || matches!(part.limb(), Some((_, 1 | 2)))
-}
-
-fn check(spec: &TakeSpec, limit_m: f64) {
+/// The errors of one take, printed; every joint within `limit_m`, and, when `all_determined`,
+/// none left undetermined.
+fn check(spec: &TakeSpec, limit_m: f64, all_determined: bool) -> f64 {
     let take = generate(spec);
     let (errors, skeleton) = joint_errors(&take);
-    let worst = errors.iter().map(|e| e.1).fold(0.0, f64::max);
+    let worst = errors.iter().map(|e| e.rms).fold(0.0, f64::max);
     println!(
-        "errors mm: {:?}",
-        errors
-            .iter()
-            .map(|(p, e)| format!("{p}:{:.1}", e * 1e3))
-            .collect::<Vec<_>>()
-    );
-    println!(
-        "{:?} seed {} noise {} mm: worst joint RMS {:.2} mm over {} joints; residuals {:?}",
+        "{:?} seed {} noise {} mm: worst joint RMS {:.2} mm over {} joints: {}",
         spec.motion,
         spec.seed,
         spec.artefacts.noise_mm,
         worst * 1e3,
         errors.len(),
-        skeleton
-            .joints
+        errors
             .iter()
-            .map(|j| format!("{}:{:.1}/{}", j.part, j.rms * 1e3, j.free_axes))
+            .map(|e| format!("{}:{:.1}", e.part, e.rms * 1e3))
             .collect::<Vec<_>>()
+            .join(" ")
     );
-    for (part, e) in &errors {
+    for e in &errors {
+        if let Some(why) = &e.undetermined {
+            println!("  {} undetermined ({why})", e.part);
+            assert!(
+                !all_determined,
+                "{:?}: {} undetermined: {why}",
+                spec.motion, e.part
+            );
+        }
         assert!(
-            *e <= limit_m,
-            "{part}: RMS error {:.2} mm over the limit {:.1} mm",
-            e * 1e3,
+            e.rms <= limit_m,
+            "{:?} seed {}: {}: RMS error {:.2} mm over the limit {:.1} mm",
+            spec.motion,
+            spec.seed,
+            e.part,
+            e.rms * 1e3,
             limit_m * 1e3
         );
     }
-    assert!(errors.len() >= 9, "too few joints determined");
-    // Bone lengths are constant by construction: check one bone over the take.
-    let bone = |j: &kokkaku_model::SkeletonJoint| skeleton.bone_in_parent(j).length();
+    assert_eq!(errors.len(), 15, "every part has a joint");
+    // Bone lengths are constant by construction: each is a fixed vector in a sensor's frame.
     for j in &skeleton.joints {
-        assert!(bone(j).is_finite() && bone(j) < 1.0, "{}", j.part);
+        let bone = skeleton.bone_in_parent(j).length();
+        assert!(bone.is_finite() && bone < 1.0, "{}", j.part);
     }
+    worst
 }
 
 fn spec(motion: Motion, seed: u64, missing: &[Part], noise_mm: f64) -> TakeSpec {
@@ -126,23 +157,24 @@ fn spec(motion: Motion, seed: u64, missing: &[Part], noise_mm: f64) -> TakeSpec 
 
 #[test]
 fn joint_centres_of_noise_free_takes_are_within_5_mm() {
-    for s in [
-        spec(Motion::Kata, 11, &[], 0.0),
-        spec(Motion::Kata, 31, &[], 0.0),
-    ] {
-        check(&s, 0.005);
+    for motion in Motion::ALL {
+        for seed in [11, 31] {
+            check(&spec(motion, seed, &[], 0.0), 0.005, true);
+        }
     }
 }
 
 #[test]
 fn joint_centres_of_takes_with_2_mm_noise_are_within_15_mm() {
-    check(&spec(Motion::Kata, 21, &[], 2.0), 0.015);
+    for motion in Motion::ALL {
+        check(&spec(motion, 21, &[], 2.0), 0.015, false);
+    }
 }
 
 #[test]
 fn a_spanning_joint_is_marked_and_warned() {
     let take = generate(&spec(Motion::BonOdori, 12, &[Part::LeftForearm], 0.0));
-    let (_, skeleton) = joint_errors(&take);
+    let (errors, skeleton) = joint_errors(&take);
     let hand = skeleton.joint(Part::LeftHand).unwrap();
     assert_eq!(hand.parent, Part::LeftUpperArm);
     assert_eq!(hand.spans_missing, vec![Part::LeftForearm]);
@@ -152,47 +184,30 @@ fn a_spanning_joint_is_marked_and_warned() {
             .iter()
             .any(|w| w.contains("spans the missing left_forearm"))
     );
-    let _ = DVec3::ZERO;
+    let why = errors.iter().find(|e| e.part == Part::LeftHand).unwrap();
+    assert!(why.undetermined.as_deref().unwrap().contains("spans"));
 }
 
-/// The spread over seeds and motions: the worst determined joint per take, noise-free and
-/// with 2 mm noise (`--nocapture` prints the table). Noise-free takes stay within 5 mm. With
-/// noise the committed seeds above stay within 15 mm, but over this sweep the worst case
-/// reaches about 16 mm, so the sweep guards 20 mm: a regression net, not the issue's bar.
+/// The spread over seeds and motions, every joint (`--nocapture` prints the table):
+/// noise-free takes stay within 5 mm with every joint determined. With 2 mm noise the
+/// committed seed above stays within 15 mm for every motion, but over this sweep the worst
+/// joint of a few takes reaches about 18 mm (little-moving joints of idle standing, arms
+/// held behind), so the sweep guards 20 mm and prints how many takes exceed 15: a regression
+/// net, not the issue's bar.
 #[test]
 fn survey_over_seeds_and_motions() {
-    let mut worst_noisy: f64 = 0.0;
-    for motion in [
-        Motion::Kata,
-        Motion::BonOdori,
-        Motion::TurnInPlace,
-        Motion::WalkCircle,
-    ] {
-        for noise in [0.0, 2.0] {
-            for seed in 0..5 {
-                let take = generate(&spec(motion, 100 + seed, &[], noise));
-                let (errors, _) = joint_errors(&take);
-                let worst = errors.iter().map(|e| e.1).fold(0.0, f64::max);
-                println!(
-                    "survey {motion:?} noise {noise} seed {seed}: {} joints determined, worst {:.1} mm",
-                    errors.len(),
-                    worst * 1e3
-                );
-                if noise == 0.0 {
-                    assert!(
-                        worst < 0.005,
-                        "{motion:?} seed {seed}: {:.1} mm noise-free",
-                        worst * 1e3
-                    );
-                } else {
-                    worst_noisy = worst_noisy.max(worst);
-                }
-            }
+    let (mut worst_noisy, mut over, mut takes): (f64, usize, usize) = (0.0, 0, 0);
+    for motion in Motion::ALL {
+        for seed in 100..104 {
+            check(&spec(motion, seed, &[], 0.0), 0.005, true);
+            let worst = check(&spec(motion, seed, &[], 2.0), 0.020, false);
+            worst_noisy = worst_noisy.max(worst);
+            over += usize::from(worst > 0.015);
+            takes += 1;
         }
     }
-    assert!(
-        worst_noisy < 0.020,
-        "worst with 2 mm noise {:.1} mm",
+    println!(
+        "survey: with 2 mm noise the worst joint {:.1} mm; {over} of {takes} takes over 15 mm",
         worst_noisy * 1e3
     );
 }

@@ -1,7 +1,9 @@
 //! A real client: every scene fixture, labelled, fitted and written as BVH, imports into
 //! Blender with Blender's own BVH importer (one headless Blender for all files), and the
 //! joint world positions Blender reports at several frames match the engine's estimates
-//! within 1 mm and the synthetic performer's true joint centres within 2 cm RMS.
+//! within 1 mm and the synthetic performer's true joint centres within 2 cm RMS: every
+//! joint the take determines, one by one and per file; the others (spanning a missing
+//! segment, or left free by the motion) are listed with the reason.
 //!
 //! Needs `blender` on the PATH (`.ci/run` installs Debian's); the test fails, not skips,
 //! without it. The script is `tests/blender/joints.py`.
@@ -13,30 +15,54 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use glam::DVec3;
-use kokkaku_export::{BvhOptions, BvhUnit, Poses, write_bvh};
+use glam::{DMat3, DVec3};
+use kokkaku_export::{BvhOptions, BvhUnit, Poses, up_rotation, write_bvh};
 use kokkaku_formats as _;
-use kokkaku_model::{Axis, Part, ReadOptions, Registry, SignedAxis, Skeleton};
+use kokkaku_model::{Part, ReadOptions, Registry, Skeleton};
 use kokkaku_synth::{read_truth, truth_path};
 
-/// Whether the take determines a joint (see the engine's skeleton test): a true joint that
-/// bent about every axis, or an anchored hinge, that fits (residual under 1 cm), with every
-/// joint above it determined.
-fn determined(skeleton: &Skeleton, part: Part) -> bool {
-    match skeleton.joint(part) {
-        None => skeleton
+/// Why the take leaves a joint's world position undetermined, if it does (see the engine's
+/// skeleton test): the joint spans a missing segment, its fit leaves a residual over 1 cm (no
+/// single joint: the CMU spine is several), it has free directions no anchor fixes (two or
+/// more; one on a shoulder or hip), or a joint above it is undetermined (world positions
+/// chain from the parent's, except below the root, which is the midpoint of the legs' hip
+/// joints; a shin on the hips gives its hip by the missing-bone fit).
+fn undetermined(skeleton: &Skeleton, part: Part) -> Option<String> {
+    let Some(j) = skeleton.joint(part) else {
+        return skeleton
             .children_of(Part::Hips)
-            .iter()
+            .into_iter()
             .filter(|c| c.side().is_some())
-            .all(|c| determined(skeleton, *c)),
-        Some(j) => {
-            let anchored = part == Part::Head || matches!(part.limb(), Some((_, 1 | 2)));
-            // A residual over 1 cm is no single joint (the CMU spine is several).
-            j.spans_missing.is_empty()
-                && j.rms < 0.01
-                && (j.free_axes == 0 || (j.free_axes == 1 && anchored))
-                && (j.parent == Part::Hips || determined(skeleton, j.parent))
-        }
+            // A leg spanning a missing thigh still gives the hip (the missing-bone fit).
+            .filter(|c| {
+                skeleton
+                    .joint(*c)
+                    .is_some_and(|j| j.spans_missing.is_empty())
+            })
+            .find_map(|c| undetermined(skeleton, c))
+            .map(|why| format!("root from the legs: {why}"));
+    };
+    if !j.spans_missing.is_empty() {
+        let names: Vec<&str> = j.spans_missing.iter().map(|p| p.name()).collect();
+        return Some(format!("{part} spans the missing {}", names.join(", ")));
+    }
+    if j.rms >= 0.01 {
+        return Some(format!(
+            "{part} fits with a {:.1} mm residual: no single joint",
+            j.rms * 1e3
+        ));
+    }
+    let anchored = part == Part::Head || matches!(part.limb(), Some((_, 1 | 2)));
+    if j.free_axes >= 2 || (j.free_axes == 1 && !anchored) {
+        return Some(format!(
+            "{part} has {} free axes: the take turns it about the others by less than the floor (±1°, or 25 times the angle noise)",
+            j.free_axes
+        ));
+    }
+    if j.parent == Part::Hips {
+        None
+    } else {
+        undetermined(skeleton, j.parent).map(|why| format!("below {why}"))
     }
 }
 
@@ -46,6 +72,53 @@ struct Case {
     fitted: common::Fitted,
     frames: Vec<usize>,
     truth: kokkaku_synth::Truth,
+    /// The linear map from the truth's canonical metres to what the reader made of the file
+    /// (axes and unit the file was written in, as read), if it is a scaled rotation.
+    to_read: Option<DMat3>,
+}
+
+/// How the reader sees the canonical frame: the least-squares linear map from the
+/// generator's canonical sensor positions (the catalogue take, regenerated) to the positions
+/// read from the file, kept when it fits every sample to 1e-4 of the positions' size and is a
+/// scaled proper rotation. A fixture written in other axes or units (z-down inches, say) is
+/// then compared with the truth carried into the file's frame, not left out; the artefacts
+/// are in both recordings alike.
+fn read_frame(name: &str, read: &kokkaku_model::Recording) -> Option<DMat3> {
+    let spec = kokkaku_synth::catalogue()
+        .into_iter()
+        .find(|f| f.stem == name)?;
+    let take =
+        kokkaku_synth::generate_fixture(&spec, &common::root().join("fixtures/sources")).ok()?;
+    let pairs: Vec<(DVec3, DVec3)> = take
+        .recording
+        .sensors
+        .iter()
+        .zip(&read.sensors)
+        .flat_map(|(a, b)| a.positions.iter().copied().zip(b.positions.iter().copied()))
+        .collect();
+    let outer = |a: DVec3, b: DVec3| DMat3::from_cols(a * b.x, a * b.y, a * b.z);
+    let (mut rc, mut cc, mut size) = (DMat3::ZERO, DMat3::ZERO, 0.0);
+    for &(c, r) in &pairs {
+        rc += outer(r, c);
+        cc += outer(c, c);
+        size += r.length_squared();
+    }
+    if cc.determinant().abs() < 1e-12 {
+        return None;
+    }
+    let m = rc * cc.inverse();
+    let residual: f64 = pairs
+        .iter()
+        .map(|&(c, r)| (r - m * c).length_squared())
+        .sum();
+    let scale = m.determinant().cbrt();
+    let rotation = m * (1.0 / scale);
+    let proper = scale > 0.0
+        && (rotation.transpose() * rotation - DMat3::IDENTITY)
+            .to_cols_array()
+            .iter()
+            .all(|x| x.abs() < 1e-3);
+    (proper && residual <= 1e-8 * size).then_some(m)
 }
 
 #[test]
@@ -68,6 +141,8 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
         let recording = reader
             .read(&bytes, &origin, &ReadOptions::default())
             .unwrap();
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let to_read = read_frame(&name, &recording);
         let fitted = common::fit(&recording);
         let text = write_bvh(
             &fitted.recording,
@@ -77,7 +152,6 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
                 up: fitted.labeling.up,
             },
         );
-        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
         let bvh = out.join(format!("{name}.bvh"));
         std::fs::write(&bvh, text).unwrap();
         let truth = read_truth(truth_path(path));
@@ -90,6 +164,7 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
             fitted,
             frames,
             truth,
+            to_read,
         });
     }
     let mut all_frames: Vec<usize> = cases.iter().flat_map(|c| c.frames.clone()).collect();
@@ -135,9 +210,10 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
             .or_default()
             .insert(f[2].to_owned(), v);
     }
-    let y_up = SignedAxis::new(Axis::Y, false);
     let mut failures: Vec<String> = Vec::new();
     let (mut compared, mut worst_engine, mut worst_truth_rms): (usize, f64, f64) = (0, 0.0, 0.0);
+    let (mut determined_joints, mut undetermined_joints, mut worst_joint) =
+        (0usize, 0usize, 0.0f64);
     for c in &cases {
         let key = c.bvh.display().to_string();
         let f = &c.fitted;
@@ -154,13 +230,18 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
             .iter()
             .all(|s| s.part == Some(c.truth.parts[s.index]));
         // Field-distortion drift displaces the sensors themselves by centimetres: the truth
-        // is the undistorted body, so such a take is compared with the engine only.
-        let same_frame = f.labeling.up == y_up && !c.name.contains("drift");
+        // is the undistorted body, so such a take is compared with the engine only, as is a
+        // file whose frame the reader's positions do not show plainly.
+        let same_frame = c.to_read.is_some() && !c.name.contains("drift");
         let labels_right = labels_right && same_frame;
+        // The truth in the BVH's frame: carried into the read frame, then turned up to +y
+        // as the writer turns the poses; distances back in metres.
+        let to_read = c.to_read.unwrap_or(DMat3::IDENTITY);
+        let to_bvh = DMat3::from_quat(up_rotation(f.labeling.up)) * to_read;
+        let metres = 1.0 / to_read.determinant().cbrt();
         let mut engine_err: f64 = 0.0;
-        let (mut sq, mut n) = (0.0, 0usize);
-        // Every joint (not only the determined ones), for the record: what a user gets.
-        let (mut sq_all, mut n_all) = (0.0, 0usize);
+        // Per joint: squared distances from the truth over the compared frames.
+        let mut per_joint: BTreeMap<Part, (f64, usize)> = BTreeMap::new();
         for &t in &c.frames {
             let blender = &got[&key][&t];
             let ti = c.truth.joint_frames.iter().position(|x| *x == t).unwrap();
@@ -173,44 +254,11 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
                 } else {
                     truth(kokkaku_synth::joint_name(part))
                 };
-                if labels_right && same_frame {
-                    sq_all += b.distance_squared(want);
-                    n_all += 1;
-                }
-                if labels_right && same_frame && determined(&f.skeleton, part) {
-                    sq += b.distance_squared(want);
-                    n += 1;
-                    if std::env::var_os("KOKKAKU_DEBUG").is_some() {
-                        println!("  {} t{t} {part}: {:.1} mm", c.name, b.distance(want) * 1e3);
-                    }
-                }
+                let e = per_joint.entry(part).or_default();
+                e.0 += (b.distance(to_bvh * want) * metres).powi(2);
+                e.1 += 1;
             }
         }
-        let rms = if n > 0 {
-            (sq / n as f64).sqrt()
-        } else {
-            f64::NAN
-        };
-        println!(
-            "{}: Blender vs engine max {:.4} mm; vs truth RMS over every joint {}, over the {n} determined joint samples {}{}",
-            c.name,
-            engine_err * 1e3,
-            if n_all > 0 {
-                format!("{:.1} mm", (sq_all / n_all as f64).sqrt() * 1e3)
-            } else {
-                "-".to_owned()
-            },
-            if n > 0 {
-                format!("{:.1} mm", rms * 1e3)
-            } else {
-                "-".to_owned()
-            },
-            if labels_right {
-                ""
-            } else {
-                " (labels, frame or drift differ from the truth: engine only)"
-            }
-        );
         assert!(
             engine_err < 1e-3,
             "{}: Blender puts a joint {} mm from the engine",
@@ -218,23 +266,72 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
             engine_err * 1e3
         );
         worst_engine = worst_engine.max(engine_err);
+        let rms = |(sq, n): (f64, usize)| (sq / n.max(1) as f64).sqrt();
+        if !labels_right {
+            println!(
+                "{}: Blender vs engine max {:.4} mm (labels, frame or drift differ from the truth: engine only)",
+                c.name,
+                engine_err * 1e3
+            );
+            continue;
+        }
+        // Every joint the take determines is compared with the truth, one by one and
+        // together; the others are listed with the reason.
+        let (mut sq, mut n, mut sq_all, mut n_all) = (0.0, 0usize, 0.0, 0usize);
+        let mut free = Vec::new();
+        for (&part, &(s, k)) in &per_joint {
+            sq_all += s;
+            n_all += k;
+            if let Some(why) = undetermined(&f.skeleton, part) {
+                free.push(format!("{part} {:.1} mm ({why})", rms((s, k)) * 1e3));
+                continue;
+            }
+            sq += s;
+            n += k;
+            determined_joints += 1;
+            worst_joint = worst_joint.max(rms((s, k)));
+            if rms((s, k)) >= 0.02 {
+                failures.push(format!(
+                    "{}: {part} RMS {:.1} mm from the true joint centre",
+                    c.name,
+                    rms((s, k)) * 1e3
+                ));
+            }
+        }
+        println!(
+            "{}: Blender vs engine max {:.4} mm; vs truth RMS over every joint {:.1} mm, over the {} determined joints {}",
+            c.name,
+            engine_err * 1e3,
+            rms((sq_all, n_all)) * 1e3,
+            per_joint.len() - free.len(),
+            if n > 0 {
+                format!("{:.1} mm", rms((sq, n)) * 1e3)
+            } else {
+                "-".to_owned()
+            },
+        );
+        for why in &free {
+            println!("  not compared: {why}");
+        }
+        undetermined_joints += free.len();
         if n > 0 {
             compared += 1;
-            worst_truth_rms = worst_truth_rms.max(rms);
-            if rms >= 0.02 {
+            worst_truth_rms = worst_truth_rms.max(rms((sq, n)));
+            if rms((sq, n)) >= 0.02 {
                 failures.push(format!(
                     "{}: RMS {:.1} mm from the true joint centres",
                     c.name,
-                    rms * 1e3
+                    rms((sq, n)) * 1e3
                 ));
             }
         }
     }
     println!(
-        "{} files imported; worst Blender vs engine {:.4} mm; {compared} compared with the truth, worst RMS {:.1} mm",
+        "{} files imported; worst Blender vs engine {:.4} mm; {compared} compared with the truth, worst RMS {:.1} mm; {determined_joints} joints determined (worst {:.1} mm), {undetermined_joints} not",
         cases.len(),
         worst_engine * 1e3,
-        worst_truth_rms * 1e3
+        worst_truth_rms * 1e3,
+        worst_joint * 1e3
     );
     assert!(failures.is_empty(), "{failures:#?}");
     // Fixtures whose file breaks the convention (labelled up not +y: the BVH is turned, the
