@@ -2,7 +2,7 @@
 //!
 //! The trackers give azimuth, elevation, roll (Polhemus) or Zang, Yang, Xang (Ascension) in
 //! degrees, composed as R = Rz(a)·Ry(b)·Rx(c) (`EulerOrder::Zyx`). Converting them with
-//! [`quat_from_euler_deg`](kokkaku_model::quat_from_euler_deg) costs three calls into libm's
+//! [`quat_from_euler_deg`] costs three calls into libm's
 //! `sincos` per sample, which dominated the binary readers. Here the half angles are reduced
 //! exactly in degrees (a multiple of 90° is an integer, so `h - 90·k` has no rounding error),
 //! turned to radians once, and evaluated with the fdlibm kernels for |x| ≤ π/4, whose error is
