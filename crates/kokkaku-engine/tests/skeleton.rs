@@ -191,9 +191,9 @@ fn a_spanning_joint_is_marked_and_warned() {
 /// The spread over seeds and motions, every joint (`--nocapture` prints the table):
 /// noise-free takes stay within 5 mm with every joint determined. With 2 mm noise the
 /// committed seed above stays within 15 mm for every motion, but over this sweep the worst
-/// joint of 2 of the 32 noisy takes reaches 15–16 mm (a kata's spine joint, which turns
-/// little about the trunk's length; an idle knee), so the sweep guards 20 mm and prints how
-/// many takes exceed 15: a regression net, not the bar.
+/// joint of 2 of the 32 noisy takes reaches 15–16 mm (a kata's spine joint: the trunk
+/// twists but bends little; an idle knee), so the sweep guards 20 mm and prints how many
+/// takes exceed 15: a regression net, not the bar.
 #[test]
 fn survey_over_seeds_and_motions() {
     let (mut worst_noisy, mut over, mut takes): (f64, usize, usize) = (0.0, 0, 0);
