@@ -105,7 +105,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         UpChoice::Axis(a) => Some(a),
     };
     let frames = spread(&(0..take.frames()).collect::<Vec<_>>(), 600);
-    let mut best = upright_choice(take, &result.plans, first.cost, &frames, forced);
+    let (mut best, ties) = upright_choice(take, &result.plans, first.cost, &frames, forced);
     for ci in 0..best.chains.len() {
         let hub = if ci < 2 { best.chest } else { best.hips };
         let reach = |a: usize, b: usize| dist[a * n + b].hi;
@@ -164,7 +164,22 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         best.edges(),
         format!("margins {margins:?}"),
     ));
-    let conf = confidence::per_sensor(&result.plans, n, &best, margins);
+    let mut conf = confidence::per_sensor(&result.plans, n, &best, margins);
+    // Against a plan the height cues did not tell apart from the chosen one, only rigidity
+    // decided, and the search keeps plans up to `POS_TIE` apart because rigidity ranks them
+    // alike: such a rival's cost gap is measured against that band, not against the 6-DOF
+    // scale (a plan a few per cent dearer is as good as level).
+    let roles = best.roles(n);
+    for (s, c) in conf.iter_mut().enumerate() {
+        let gap = ties
+            .iter()
+            .filter(|p| p.roles(n)[s] != roles[s])
+            .map(|p| ((p.cost - best.cost) / best.cost.max(1e-12)).max(0.0))
+            .fold(f64::INFINITY, f64::min);
+        if gap.is_finite() {
+            *c = c.min(gap / (gap + (POS_TIE - 1.0)));
+        }
+    }
     confidence::warn_low(&parts, &conf, take, &mut warnings);
     MethodResult {
         parts,
@@ -242,7 +257,7 @@ fn upright_choice(
     best_cost: f64,
     frames: &[usize],
     forced: Option<SignedAxis>,
-) -> Plan {
+) -> (Plan, Vec<Plan>) {
     let n = take.sensors();
     let score = |p: &Plan| {
         let feet = [
@@ -269,12 +284,25 @@ fn upright_choice(
             above(p.head) + below(feet[0]) + below(feet[1]) + usize::from(h[p.chest] < h[p.hips]),
         )
     };
-    plans
+    let scored: Vec<(&Plan, (bool, usize))> = plans
         .iter()
         .filter(|p| p.cost <= best_cost * POS_TIE)
         .map(|p| (p, score(p)))
+        .collect();
+    let Some((chosen, key)) = scored
+        .iter()
         .min_by(|a, b| a.1.cmp(&b.1).then(a.0.cost.total_cmp(&b.0.cost)))
-        .map_or_else(|| plans[0].clone(), |(p, _)| p.clone())
+        .map(|(p, k)| ((*p).clone(), *k))
+    else {
+        return (plans[0].clone(), Vec::new());
+    };
+    // The rivals the heights scored level with the chosen plan: rigidity alone chose.
+    let ties = scored
+        .iter()
+        .filter(|(p, k)| *k == key && p.cost > chosen.cost)
+        .map(|(p, _)| (*p).clone())
+        .collect();
+    (chosen, ties)
 }
 
 /// Per frame, in the facing frame: forward from the hips to the mean of the extremities
