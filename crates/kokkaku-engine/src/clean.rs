@@ -231,7 +231,7 @@ fn finite_quat(q: DQuat) -> bool {
 /// orientation, about 4 MB) do not stay in the core's cache between passes, and reading them
 /// is most of the cost. So the body scale comes first from a few spread frames (with the
 /// validity rules applied locally there), then each sensor is read once, start to finish
-/// ([`sweep`]): dropouts, exact repeats, flips, the step sample and the few windows that could
+/// (`sweep`): dropouts, exact repeats, flips, the step sample and the few windows that could
 /// be lone spikes, which are decided once the typical step is known. Whether a repeat is a
 /// dropout depends on the other sensors (three or more repeating at once is a body held still
 /// in noise-free data); the sweep takes every repeat for a dropout, and the rare sensor with a

@@ -162,7 +162,7 @@ pub fn fmt_num(x: f64, decimals: usize) -> String {
 /// sections of BVH and CSV are millions of numbers.
 ///
 /// The text is exactly what `format!("{x:.decimals$}")` gives (the correctly rounded
-/// decimal, ties to even), minus the sign of a negative zero; [`fixed`] computes it with
+/// decimal, ties to even), minus the sign of a negative zero; `fixed` computes it with
 /// integer arithmetic for the numbers motion files hold, the standard formatter the rest.
 ///
 /// ```
