@@ -243,3 +243,32 @@ pub fn random_take(
     }
     rec
 }
+
+/// The full-length take of the text readers' benchmarks: 15 sensors named `S1`..`S15`
+/// swinging on circles (and, with `oriented`, turning), 5,000 frames at 120 Hz in the
+/// canonical frame — the issue's "5,000 frames × 15 sensors", smooth so that every writer
+/// takes it.
+///
+/// ```
+/// let take = kokkaku_readkit::testing::bench_take(false);
+/// assert_eq!((take.sensors.len(), take.frame_count()), (15, 5000));
+/// assert!(take.sensors[0].orientations.is_none());
+/// ```
+pub fn bench_take(oriented: bool) -> Recording {
+    let frames = 5000;
+    let mut rec = Recording::new(SourceFrame::canonical());
+    rec.frame_rate = Some(120.0);
+    for s in 0..15u32 {
+        let mut sensor = Sensor::new(format!("S{}", s + 1), frames, oriented);
+        for f in 0..frames {
+            let t = f as f64 / 120.0 + f64::from(s);
+            sensor.positions[f] =
+                DVec3::new(0.3 * t.sin(), 1.0 + 0.05 * f64::from(s), 0.3 * t.cos());
+            if let Some(o) = sensor.orientations.as_mut() {
+                o[f] = DQuat::from_rotation_y(t) * DQuat::from_rotation_x(0.5 * t);
+            }
+        }
+        rec.sensors.push(sensor);
+    }
+    rec
+}
