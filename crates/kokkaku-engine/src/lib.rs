@@ -14,6 +14,7 @@
 //!    and every warning, the cleaning counts, and (on request) a per-step trace.
 
 pub mod clean;
+pub mod determined;
 pub mod jointfit;
 mod linalg;
 mod paper;

@@ -5,6 +5,7 @@
 //! undetermined fails the noise-free test with the reason.
 #![allow(clippy::unwrap_used, clippy::print_stdout)]
 
+use kokkaku_engine::determined::undetermined;
 use kokkaku_engine::{Handedness, LabelOptions, clean, estimate_skeleton, label_clean};
 use kokkaku_model::{Part, Skeleton};
 use kokkaku_synth::{Artefacts, Motion, Take, TakeSpec, generate, joint_name};
@@ -53,48 +54,10 @@ fn joint_errors(take: &Take) -> (Vec<JointError>, Skeleton) {
         .map(|part| JointError {
             part,
             rms: (sums[part.index()] / n as f64).sqrt(),
-            undetermined: undetermined(&skeleton, part),
+            undetermined: undetermined(&skeleton, part, f64::INFINITY),
         })
         .collect();
     (errors, skeleton)
-}
-
-/// Why the take leaves a joint's world position undetermined: the joint spans a missing
-/// segment, or its fit has free directions that no anchor fixes (two or more; one on a
-/// shoulder or hip, which the engine does not anchor), or a joint above it is undetermined
-/// (world positions chain from the parent's, except below the root). The root is the
-/// midpoint of the legs' hip joints, determined where each is (a shin on the hips gives its
-/// hip by the missing-bone fit).
-fn undetermined(skeleton: &Skeleton, part: Part) -> Option<String> {
-    let Some(j) = skeleton.joint(part) else {
-        return skeleton
-            .children_of(Part::Hips)
-            .into_iter()
-            .filter(|c| c.side().is_some())
-            // A leg spanning a missing thigh still gives the hip (the missing-bone fit).
-            .filter(|c| {
-                skeleton
-                    .joint(*c)
-                    .is_some_and(|j| j.spans_missing.is_empty())
-            })
-            .find_map(|c| undetermined(skeleton, c))
-            .map(|why| format!("root from the legs: {why}"));
-    };
-    if !j.spans_missing.is_empty() {
-        return Some(format!("{part} spans a missing segment"));
-    }
-    let anchored = part == Part::Head || matches!(part.limb(), Some((_, 1 | 2)));
-    if j.free_axes >= 2 || (j.free_axes == 1 && !anchored) {
-        return Some(format!(
-            "{part} has {} free axes: the take turns it about the others by less than the floor (±1°, or 25 times the angle noise)",
-            j.free_axes
-        ));
-    }
-    if j.parent == Part::Hips {
-        None
-    } else {
-        undetermined(skeleton, j.parent).map(|why| format!("below {why}"))
-    }
 }
 
 /// The errors of one take, printed; every joint within `limit_m`, and, when `all_determined`,

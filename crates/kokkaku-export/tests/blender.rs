@@ -16,55 +16,11 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use glam::{DMat3, DVec3};
+use kokkaku_engine::determined::undetermined;
 use kokkaku_export::{BvhOptions, BvhUnit, Poses, up_rotation, write_bvh};
 use kokkaku_formats as _;
 use kokkaku_model::{Part, ReadOptions, Registry, Skeleton};
 use kokkaku_synth::{read_truth, truth_path};
-
-/// Why the take leaves a joint's world position undetermined, if it does (see the engine's
-/// skeleton test): the joint spans a missing segment, its fit leaves a residual over 1 cm (no
-/// single joint: the CMU spine is several), it has free directions no anchor fixes (two or
-/// more; one on a shoulder or hip), or a joint above it is undetermined (world positions
-/// chain from the parent's, except below the root, which is the midpoint of the legs' hip
-/// joints; a shin on the hips gives its hip by the missing-bone fit).
-fn undetermined(skeleton: &Skeleton, part: Part) -> Option<String> {
-    let Some(j) = skeleton.joint(part) else {
-        return skeleton
-            .children_of(Part::Hips)
-            .into_iter()
-            .filter(|c| c.side().is_some())
-            // A leg spanning a missing thigh still gives the hip (the missing-bone fit).
-            .filter(|c| {
-                skeleton
-                    .joint(*c)
-                    .is_some_and(|j| j.spans_missing.is_empty())
-            })
-            .find_map(|c| undetermined(skeleton, c))
-            .map(|why| format!("root from the legs: {why}"));
-    };
-    if !j.spans_missing.is_empty() {
-        let names: Vec<&str> = j.spans_missing.iter().map(|p| p.name()).collect();
-        return Some(format!("{part} spans the missing {}", names.join(", ")));
-    }
-    if j.rms >= 0.01 {
-        return Some(format!(
-            "{part} fits with a {:.1} mm residual: no single joint",
-            j.rms * 1e3
-        ));
-    }
-    let anchored = part == Part::Head || matches!(part.limb(), Some((_, 1 | 2)));
-    if j.free_axes >= 2 || (j.free_axes == 1 && !anchored) {
-        return Some(format!(
-            "{part} has {} free axes: the take turns it about the others by less than the floor (±1°, or 25 times the angle noise)",
-            j.free_axes
-        ));
-    }
-    if j.parent == Part::Hips {
-        None
-    } else {
-        undetermined(skeleton, j.parent).map(|why| format!("below {why}"))
-    }
-}
 
 struct Case {
     name: String,
@@ -282,7 +238,7 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
         for (&part, &(s, k)) in &per_joint {
             sq_all += s;
             n_all += k;
-            if let Some(why) = undetermined(&f.skeleton, part) {
+            if let Some(why) = undetermined(&f.skeleton, part, 0.01) {
                 free.push(format!("{part} {:.1} mm ({why})", rms((s, k)) * 1e3));
                 continue;
             }
