@@ -105,7 +105,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         UpChoice::Axis(a) => Some(a),
     };
     let frames = spread(&(0..take.frames()).collect::<Vec<_>>(), 600);
-    let (mut best, ties) = upright_choice(take, &result.plans, first.cost, &frames, forced);
+    let (mut best, ties, key) = upright_choice(take, &result.plans, first.cost, &frames, forced);
     for ci in 0..best.chains.len() {
         let hub = if ci < 2 { best.chest } else { best.hips };
         let reach = |a: usize, b: usize| dist[a * n + b].hi;
@@ -180,6 +180,16 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
             *c = c.min(gap / (gap + (POS_TIE - 1.0)));
         }
     }
+    // The chosen plan breaks a height cue in its own upright frames (a sensor above its head or
+    // below a foot, or the chest below the hips; one foot below the other is every plan's
+    // lot), or no frame is upright at all: the cheapest plans that rigidity offered all read
+    // the body wrongly somewhere (or nothing checked them), and the true plan may lie beyond
+    // the plans kept. No label of it deserves to pass the bulk review unseen.
+    if key.1 > 1 {
+        for c in &mut conf {
+            *c = c.min(HEIGHTS_BROKEN);
+        }
+    }
     confidence::warn_low(&parts, &conf, take, &mut warnings);
     MethodResult {
         parts,
@@ -245,6 +255,9 @@ fn uncross(take: &CleanTake<'_>, plan: &mut Plan, cost: &[f64], upright: &[usize
 /// Plans kept from the rigidity search: distance rigidity alone often ranks the true plan a
 /// few places down (a body held still is rigid everywhere), so heights choose among more.
 const POS_PLANS: usize = 192;
+/// The most confidence a label gets when the chosen plan breaks a height cue: under the bulk
+/// review threshold (0.1), as the side vote's cap where its cues disagree.
+const HEIGHTS_BROKEN: f64 = 0.05;
 /// Plans whose cost is within this factor of the best compete on heights.
 const POS_TIE: f64 = 1.25;
 
@@ -257,7 +270,7 @@ fn upright_choice(
     best_cost: f64,
     frames: &[usize],
     forced: Option<SignedAxis>,
-) -> (Plan, Vec<Plan>) {
+) -> (Plan, Vec<Plan>, (bool, usize)) {
     let n = take.sensors();
     let score = |p: &Plan| {
         let feet = [
@@ -294,7 +307,7 @@ fn upright_choice(
         .min_by(|a, b| a.1.cmp(&b.1).then(a.0.cost.total_cmp(&b.0.cost)))
         .map(|(p, k)| ((*p).clone(), *k))
     else {
-        return (plans[0].clone(), Vec::new());
+        return (plans[0].clone(), Vec::new(), (true, usize::MAX));
     };
     // The rivals the heights scored level with the chosen plan: rigidity alone chose.
     let ties = scored
@@ -302,7 +315,7 @@ fn upright_choice(
         .filter(|(p, k)| *k == key && p.cost > chosen.cost)
         .map(|(p, _)| (*p).clone())
         .collect();
-    (chosen, ties)
+    (chosen, ties, key)
 }
 
 /// Per frame, in the facing frame: forward from the hips to the mean of the extremities
