@@ -62,6 +62,117 @@ impl Sensor {
     }
 }
 
+/// The smallest squared length of a quaternion whose length is within `1e-6` of one, as
+/// `(q.length() - 1.0).abs() <= 1e-6` computes it in `f64`: `sqrt` and the subtraction are
+/// correctly rounded and monotone, so the lengths accepted are exactly the squared lengths from
+/// this bound to [`UNIT_LENGTH_SQUARED_MAX`] (the test `squared_bounds_match_the_length_test`
+/// walks the ulps around both).
+const UNIT_LENGTH_SQUARED_MIN: f64 = f64::from_bits(0x3fef_fffb_ce42_3b03);
+/// The largest squared length whose length is within `1e-6` of one (see
+/// [`UNIT_LENGTH_SQUARED_MIN`]).
+const UNIT_LENGTH_SQUARED_MAX: f64 = f64::from_bits(0x3ff0_0002_18df_05ae);
+
+/// `true` where `(q.length() - 1.0).abs() > 1e-6` is `false`, without the square root.
+#[inline]
+fn unit_enough(q: DQuat) -> bool {
+    unit_length_squared(q.length_squared())
+}
+
+/// `true` where `(l2.sqrt() - 1.0).abs() > 1e-6` is `false`: a NaN passes, as it passes that
+/// test.
+#[inline]
+fn unit_length_squared(l2: f64) -> bool {
+    l2.is_nan() || (UNIT_LENGTH_SQUARED_MIN..=UNIT_LENGTH_SQUARED_MAX).contains(&l2)
+}
+
+/// `DVec3::is_finite` without the short circuit, so that a loop over samples has no branch.
+#[inline]
+fn finite(p: DVec3) -> bool {
+    p.x.is_finite() & p.y.is_finite() & p.z.is_finite()
+}
+
+impl Sensor {
+    /// `true` when every channel holds `n` samples and every valid sample is sound (finite
+    /// position, unit orientation): one pass over the samples, no early exit, no branch.
+    fn plainly_sound(&self, n: usize) -> bool {
+        if self.positions.len() != n
+            || self.valid.len() != n
+            || self.status.as_ref().is_some_and(|st| st.len() != n)
+        {
+            return false;
+        }
+        let bad = match &self.orientations {
+            Some(o) if o.len() != n => return false,
+            Some(o) => self
+                .positions
+                .iter()
+                .zip(o)
+                .zip(&self.valid)
+                .fold(false, |bad, ((p, q), v)| {
+                    bad | (*v & !(finite(*p) & unit_enough(*q)))
+                }),
+            None => self
+                .positions
+                .iter()
+                .zip(&self.valid)
+                .fold(false, |bad, (p, v)| bad | (*v & !finite(*p))),
+        };
+        !bad
+    }
+
+    /// The invariants of [`Recording::check_invariants`] for this sensor, one after the other:
+    /// the first violation, described.
+    fn first_violation(&self, n: usize) -> Result<(), String> {
+        if self.positions.len() != n || self.valid.len() != n {
+            return Err(format!(
+                "sensor `{}` has {} frames, not {n}",
+                self.name,
+                self.frames()
+            ));
+        }
+        if let Some(o) = &self.orientations {
+            if o.len() != n {
+                return Err(format!(
+                    "sensor `{}` has {} orientations",
+                    self.name,
+                    o.len()
+                ));
+            }
+            if let Some(i) = o
+                .iter()
+                .zip(&self.valid)
+                .position(|(q, v)| *v && !unit_enough(*q))
+            {
+                return Err(format!(
+                    "sensor `{}` frame {i}: orientation not unit",
+                    self.name
+                ));
+            }
+        }
+        if let Some(st) = &self.status
+            && st.len() != n
+        {
+            return Err(format!(
+                "sensor `{}` has {} status bytes",
+                self.name,
+                st.len()
+            ));
+        }
+        if let Some(i) = self
+            .positions
+            .iter()
+            .zip(&self.valid)
+            .position(|(p, v)| *v && !p.is_finite())
+        {
+            return Err(format!(
+                "sensor `{}` frame {i}: valid but not finite",
+                self.name
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// What a reader converted from on the way to the canonical frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SourceFrame {
@@ -145,43 +256,11 @@ impl Recording {
     pub fn check_invariants(&self) -> Result<(), String> {
         let n = self.frame_count();
         for s in &self.sensors {
-            if s.positions.len() != n || s.valid.len() != n {
-                return Err(format!(
-                    "sensor `{}` has {} frames, not {n}",
-                    s.name,
-                    s.frames()
-                ));
-            }
-            if let Some(o) = &s.orientations {
-                if o.len() != n {
-                    return Err(format!("sensor `{}` has {} orientations", s.name, o.len()));
-                }
-                if let Some(i) = o
-                    .iter()
-                    .zip(&s.valid)
-                    .position(|(q, v)| *v && (q.length() - 1.0).abs() > 1e-6)
-                {
-                    return Err(format!(
-                        "sensor `{}` frame {i}: orientation not unit",
-                        s.name
-                    ));
-                }
-            }
-            if let Some(st) = &s.status
-                && st.len() != n
-            {
-                return Err(format!("sensor `{}` has {} status bytes", s.name, st.len()));
-            }
-            if let Some(i) = s
-                .positions
-                .iter()
-                .zip(&s.valid)
-                .position(|(p, v)| *v && !p.is_finite())
-            {
-                return Err(format!(
-                    "sensor `{}` frame {i}: valid but not finite",
-                    s.name
-                ));
+            // One branch-free pass over the samples decides whether the sensor is sound; only
+            // a sensor that is not goes through the step-by-step check that names the first
+            // violation, so the message is the same as ever.
+            if !s.plainly_sound(n) {
+                s.first_violation(n)?;
             }
         }
         Ok(())
@@ -251,6 +330,72 @@ mod tests {
         assert!(r.check_invariants().is_ok());
         let bytes = r.heap_bytes();
         assert!(bytes < 5_000_000, "{bytes} bytes");
+    }
+
+    #[test]
+    fn squared_bounds_match_the_length_test() {
+        // `!((l2.sqrt() - 1.0).abs() > 1e-6)`, the test as it was.
+        let by_length = |l2: f64| {
+            (l2.sqrt() - 1.0).abs().partial_cmp(&1e-6) != Some(std::cmp::Ordering::Greater)
+        };
+        for bound in [UNIT_LENGTH_SQUARED_MIN, UNIT_LENGTH_SQUARED_MAX] {
+            let bits = bound.to_bits();
+            for l2 in (bits - 1_000_000..bits + 1_000_000).map(f64::from_bits) {
+                assert_eq!(unit_length_squared(l2), by_length(l2), "{l2:e}");
+            }
+        }
+        let edges = [0.0, 0.5, 1.0, 2.0, f64::MAX, f64::INFINITY, f64::NAN];
+        for l2 in edges {
+            assert_eq!(unit_length_squared(l2), by_length(l2), "{l2:e}");
+        }
+        assert!(!unit_length_squared(UNIT_LENGTH_SQUARED_MIN.next_down()));
+        assert!(unit_length_squared(UNIT_LENGTH_SQUARED_MIN));
+        assert!(unit_length_squared(UNIT_LENGTH_SQUARED_MAX));
+        assert!(!unit_length_squared(UNIT_LENGTH_SQUARED_MAX.next_up()));
+        assert!(unit_enough(DQuat::from_xyzw(0.5, 0.5, 0.5, 0.5)));
+        assert!(!unit_enough(DQuat::from_xyzw(0.5, 0.5, 0.5, 0.501)));
+    }
+
+    #[test]
+    fn invariants_name_the_first_violation() {
+        let mut r = Recording::new(SourceFrame::canonical());
+        r.sensors.push(Sensor::new("a", 4, true));
+        r.sensors.push(Sensor::new("b", 4, true));
+        r.sensors.push(Sensor::new("c", 4, false));
+        assert!(r.check_invariants().is_ok());
+        r.sensors[2].positions[3].y = f64::INFINITY;
+        assert_eq!(
+            r.check_invariants().unwrap_err(),
+            "sensor `c` frame 3: valid but not finite"
+        );
+        r.sensors[2].valid[3] = false;
+        assert!(r.check_invariants().is_ok());
+        r.sensors[1].positions[1].x = f64::NAN;
+        r.sensors[1].orientations.as_mut().unwrap()[2] = DQuat::from_xyzw(0.0, 0.0, 0.0, 1.1);
+        assert_eq!(
+            r.check_invariants().unwrap_err(),
+            "sensor `b` frame 2: orientation not unit"
+        );
+        r.sensors[1].status = Some(vec![0; 3]);
+        assert_eq!(
+            r.check_invariants().unwrap_err(),
+            "sensor `b` frame 2: orientation not unit"
+        );
+        r.sensors[1].orientations.as_mut().unwrap()[2] = DQuat::IDENTITY;
+        assert_eq!(
+            r.check_invariants().unwrap_err(),
+            "sensor `b` has 3 status bytes"
+        );
+        r.sensors[1].status = None;
+        assert_eq!(
+            r.check_invariants().unwrap_err(),
+            "sensor `b` frame 1: valid but not finite"
+        );
+        r.sensors[0].orientations.as_mut().unwrap().pop();
+        assert_eq!(
+            r.check_invariants().unwrap_err(),
+            "sensor `a` has 3 orientations"
+        );
     }
 
     #[test]
