@@ -178,13 +178,32 @@ fn header(out: &mut String, width: f64, height: f64, title: &str, subtitle: &str
     let _ = writeln!(
         out,
         "<text x=\"12\" y=\"22\" font-size=\"15\" font-weight=\"bold\" fill=\"#222222\">{}</text>",
-        esc(title)
+        esc(&fit_line(title, width - 24.0, 15.0))
     );
     let _ = writeln!(
         out,
         "<text x=\"12\" y=\"42\" font-size=\"12\" fill=\"#444444\">{}</text>",
-        esc(subtitle)
+        esc(&fit_line(subtitle, width - 24.0, 12.0))
     );
+}
+
+/// `text` shortened in the middle with an ellipsis so that it fits `width` pixels at
+/// `font_size`: archive paths run to a hundred characters and more, and an SVG text line
+/// does not wrap, so a long one ran off the picture. The start (what the picture is) and
+/// the end (the file name) are what a reader needs; the width per character is a
+/// conservative average for the `DejaVu Sans` font, so a line that fits is never cut.
+fn fit_line(text: &str, width: f64, font_size: f64) -> String {
+    let max_chars = (width / (0.62 * font_size)).floor() as usize;
+    let chars: Vec<char> = text.chars().collect();
+    if chars.len() <= max_chars || max_chars < 16 {
+        return text.to_owned();
+    }
+    let head = 10;
+    let tail = max_chars - head - 1;
+    let mut fitted: String = chars[..head].iter().collect();
+    fitted.push('…');
+    fitted.extend(&chars[chars.len() - tail..]);
+    fitted
 }
 
 fn label(out: &mut String, (x, y): (f64, f64), part: Option<Part>, text: &str, bold: bool) {
@@ -445,4 +464,23 @@ pub fn render_step(
     );
     out.push_str("</svg>\n");
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fit_line;
+
+    #[test]
+    fn long_lines_are_cut_in_the_middle_and_short_ones_kept() {
+        let short = "kokkaku · take.bva";
+        assert_eq!(fit_line(short, 876.0, 15.0), short);
+        let long = format!(
+            "kokkaku · /archive/{}/bon-odori_take_017.bva",
+            "deep/".repeat(40)
+        );
+        let fitted = fit_line(&long, 876.0, 15.0);
+        assert!(fitted.chars().count() <= (876.0 / (0.62 * 15.0)) as usize);
+        assert!(fitted.starts_with("kokkaku · …"), "{fitted}");
+        assert!(fitted.ends_with("/bon-odori_take_017.bva"), "{fitted}");
+    }
 }

@@ -19,7 +19,7 @@ use glam::{DMat3, DVec3};
 use kokkaku_engine::determined::undetermined;
 use kokkaku_export::{BvhOptions, BvhUnit, Poses, up_rotation, write_bvh};
 use kokkaku_formats as _;
-use kokkaku_model::{Part, ReadOptions, Registry, Skeleton};
+use kokkaku_model::{Part, ReadOptions, Registry};
 use kokkaku_synth::{read_truth, truth_path};
 
 struct Case {
