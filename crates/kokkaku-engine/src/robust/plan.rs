@@ -89,6 +89,22 @@ struct Cand {
     len: usize,
 }
 
+impl Cand {
+    /// Sensors, then length, then places, packed so that integer order is their
+    /// lexicographic order (sensor indices are below 16, places below 4).
+    fn tiebreak(&self) -> u32 {
+        let s = (self.s[0] << 8 | self.s[1] << 4 | self.s[2]) as u32;
+        let p = (self.places[0] << 4 | self.places[1] << 2 | self.places[2]) as u32;
+        s << 16 | (self.len as u32) << 8 | p
+    }
+}
+
+/// An integer whose order is `f64::total_cmp`'s order of `x`.
+fn total_key(x: f64) -> i64 {
+    let b = x.to_bits().cast_signed();
+    b ^ ((b >> 63).cast_unsigned() >> 1).cast_signed()
+}
+
 struct Search<'a> {
     n: usize,
     joint: &'a [f64],
@@ -132,11 +148,20 @@ impl Search<'_> {
         }
     }
 
+    /// The cheapest parent edges of the sensors not in `used`, summed in sensor order.
     fn bound(&self, used: u32) -> f64 {
-        (0..self.n)
-            .filter(|&v| used & (1 << v) == 0)
-            .map(|v| self.min_in[v])
-            .sum()
+        // The unused sensors' bits, lowest first: the same sum as filtering `0..n`, without
+        // a branch per sensor.
+        let mut rest = !used & ((1u32 << self.n) - 1);
+        std::iter::from_fn(|| {
+            (rest != 0).then(|| {
+                let v = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                v
+            })
+        })
+        .map(|v| self.min_in[v])
+        .sum()
     }
 
     fn offer(&mut self, plan: Plan) {
@@ -195,7 +220,11 @@ impl Search<'_> {
                 }
             }
         }
-        out.sort_by(|a, b| a.excess.total_cmp(&b.excess).then(a.s.cmp(&b.s)));
+        // By excess, then sensors; candidates alike in both keep the order they were made in
+        // (two-sensor readings before the three-sensor chain, the proximal reading first):
+        // with that as the last key no two candidates compare equal, so an unstable sort
+        // gives the one order a stable sort would.
+        out.sort_unstable_by_key(|c| (total_key(c.excess), c.tiebreak()));
         let rc = std::rc::Rc::new(out);
         self.cands[hub] = Some(rc.clone());
         rc
@@ -211,7 +240,8 @@ impl Search<'_> {
                 }
             }
         }
-        pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // Made in (hips, chest) order: that order breaks cost ties, as a stable sort would.
+        pairs.sort_unstable_by_key(|&(cost, h, c)| (total_key(cost), h, c));
         for (hc, h, c) in pairs {
             let used = (1u32 << h) | (1 << c);
             // Neither hips nor chest needs a parent edge of its own beyond hips–chest.
@@ -226,7 +256,7 @@ impl Search<'_> {
                 })
                 .map(|e| (self.j(c, e), e))
                 .collect();
-            heads.sort_by(|a, b| a.0.total_cmp(&b.0));
+            heads.sort_unstable_by_key(|&(cost, e)| (total_key(cost), e));
             for (ce, e) in heads {
                 let used = used | (1 << e);
                 let cost = hc + ce;
@@ -333,7 +363,10 @@ pub(crate) fn allowed(n: usize, cost: &[f64], m: usize) -> Vec<u32> {
     (0..n)
         .map(|v| {
             let mut p: Vec<usize> = (0..n).filter(|&u| u != v).collect();
-            p.sort_by(|&a, &b| cost[a * n + v].total_cmp(&cost[b * n + v]).then(a.cmp(&b)));
+            // The index makes the key total: no two compare equal, so unstable is stable.
+            p.sort_unstable_by(|&a, &b| {
+                cost[a * n + v].total_cmp(&cost[b * n + v]).then(a.cmp(&b))
+            });
             let cheapest = p.first().map_or(f64::INFINITY, |&u| cost[u * n + v]);
             // The few cheapest, and any nearly as cheap: a sensor rigid with many others
             // (a chest with folded arms) has many cheap parents besides its true one.
