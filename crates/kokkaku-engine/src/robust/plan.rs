@@ -84,18 +84,31 @@ struct Cand {
     /// Up to three sensors; `len` of them used.
     /// The sensors as a bit set.
     mask: u32,
-    s: [usize; 3],
-    places: [usize; 3],
-    len: usize,
+    /// Sensor indices (below 16), small so that the search scans few cache lines.
+    s: [u8; 3],
+    places: [u8; 3],
+    len: u8,
 }
 
 impl Cand {
     /// Sensors, then length, then places, packed so that integer order is their
     /// lexicographic order (sensor indices are below 16, places below 4).
     fn tiebreak(&self) -> u32 {
-        let s = (self.s[0] << 8 | self.s[1] << 4 | self.s[2]) as u32;
-        let p = (self.places[0] << 4 | self.places[1] << 2 | self.places[2]) as u32;
-        s << 16 | (self.len as u32) << 8 | p
+        let [s0, s1, s2] = self.s.map(u32::from);
+        let [p0, p1, p2] = self.places.map(u32::from);
+        (s0 << 8 | s1 << 4 | s2) << 16 | u32::from(self.len) << 8 | (p0 << 4 | p1 << 2 | p2)
+    }
+
+    /// The sensors, proximal first.
+    fn sensors(&self) -> impl Iterator<Item = usize> + '_ {
+        self.s[..usize::from(self.len)]
+            .iter()
+            .map(|&v| usize::from(v))
+    }
+
+    /// The last sensor (hand or foot).
+    fn end(&self) -> usize {
+        usize::from(self.s[usize::from(self.len) - 1])
     }
 }
 
@@ -150,18 +163,16 @@ impl Search<'_> {
 
     /// The cheapest parent edges of the sensors not in `used`, summed in sensor order.
     fn bound(&self, used: u32) -> f64 {
-        // The unused sensors' bits, lowest first: the same sum as filtering `0..n`, without
-        // a branch per sensor.
+        // The unused sensors' bits, lowest first: the same sum as filtering `0..n` (and as
+        // `Iterator::sum`, which starts from -0.0), without a branch per sensor, the
+        // running sum in a register.
         let mut rest = !used & ((1u32 << self.n) - 1);
-        std::iter::from_fn(|| {
-            (rest != 0).then(|| {
-                let v = rest.trailing_zeros() as usize;
-                rest &= rest - 1;
-                v
-            })
-        })
-        .map(|v| self.min_in[v])
-        .sum()
+        let mut sum = -0.0;
+        while rest != 0 {
+            sum += self.min_in[rest.trailing_zeros() as usize];
+            rest &= rest - 1;
+        }
+        sum
     }
 
     fn offer(&mut self, plan: Plan) {
@@ -200,7 +211,7 @@ impl Search<'_> {
                         out.push(Cand {
                             excess,
                             mask: (1 << u) | (1 << w),
-                            s: [u, w, 0],
+                            s: [u as u8, w as u8, 0],
                             places: [place, 2, 0],
                             len: 2,
                         });
@@ -212,7 +223,7 @@ impl Search<'_> {
                         out.push(Cand {
                             excess: base + ex(self.j(w, x), x),
                             mask: (1 << u) | (1 << w) | (1 << x),
-                            s: [u, w, x],
+                            s: [u as u8, w as u8, x as u8],
                             places: [0, 1, 2],
                             len: 3,
                         });
@@ -224,7 +235,17 @@ impl Search<'_> {
         // (two-sensor readings before the three-sensor chain, the proximal reading first):
         // with that as the last key no two candidates compare equal, so an unstable sort
         // gives the one order a stable sort would.
-        out.sort_unstable_by_key(|c| (total_key(c.excess), c.tiebreak()));
+        // The keys are made once and sorted as integers, the position as the lowest bits.
+        let mut keys: Vec<u128> = out
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let excess = total_key(c.excess).cast_unsigned() ^ (1 << 63);
+                u128::from(excess) << 64 | u128::from(c.tiebreak()) << 32 | i as u128
+            })
+            .collect();
+        keys.sort_unstable();
+        let out: Vec<Cand> = keys.iter().map(|&k| out[k as u32 as usize]).collect();
         let rc = std::rc::Rc::new(out);
         self.cands[hub] = Some(rc.clone());
         rc
@@ -297,8 +318,11 @@ impl Search<'_> {
                         .iter()
                         .map(|(limb, k)| Chain {
                             limb: *limb,
-                            sensors: k.s[..k.len].to_vec(),
-                            places: k.places[..k.len].to_vec(),
+                            sensors: k.sensors().collect(),
+                            places: k.places[..usize::from(k.len)]
+                                .iter()
+                                .map(|&p| usize::from(p))
+                                .collect(),
                         })
                         .collect(),
                 };
@@ -318,7 +342,7 @@ impl Search<'_> {
         let allow_long = shorts_left < chains_left;
         // The second chain of a pair has a larger end sensor than the first.
         let min_end = if placed % 2 == 1 {
-            chains.last().map(|(_, k)| k.s[k.len - 1])
+            chains.last().map(|(_, k)| k.end())
         } else {
             None
         };
@@ -333,16 +357,12 @@ impl Search<'_> {
             if cand.mask & used != 0
                 || (long && !allow_long)
                 || (!long && !allow_short)
-                || min_end.is_some_and(|m| cand.s[cand.len - 1] <= m)
+                || min_end.is_some_and(|m| cand.end() <= m)
             {
                 continue;
             }
             let u = used | cand.mask;
-            let chain_cost = cand.excess
-                + cand.s[..cand.len]
-                    .iter()
-                    .map(|&s| self.min_in[s])
-                    .sum::<f64>();
+            let chain_cost = cand.excess + cand.sensors().map(|s| self.min_in[s]).sum::<f64>();
             let ncost = cost + chain_cost;
             chains.push((limb, *cand));
             self.limbs(h, c, e, u, ncost, chains);
