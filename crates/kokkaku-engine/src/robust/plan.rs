@@ -132,6 +132,8 @@ struct Search<'a> {
     budget: u64,
     /// A cutoff set from outside (iterative widening), on top of the kept plans' own.
     limit: f64,
+    /// The smallest value a cutoff test of this pass pruned at.
+    pruned_min: f64,
     /// Per sensor, the parents it may have (bit sets): its cheapest few by joint cost, and by
     /// skip cost. The true parent is almost always among them; the rest cannot make a
     /// competitive plan and only slow the search.
@@ -162,6 +164,15 @@ impl Search<'_> {
     }
 
     /// The cheapest parent edges of the sensors not in `used`, summed in sensor order.
+    /// `true` (prune) where `x` is at or above the cutoff; keeps the smallest such `x`.
+    fn prune(&mut self, x: f64) -> bool {
+        let pruned = x >= self.cutoff();
+        if pruned && x < self.pruned_min {
+            self.pruned_min = x;
+        }
+        pruned
+    }
+
     fn bound(&self, used: u32) -> f64 {
         // The unused sensors' bits, lowest first: the same sum as filtering `0..n` (and as
         // `Iterator::sum`, which starts from -0.0), without a branch per sensor, the
@@ -266,7 +277,7 @@ impl Search<'_> {
         for (hc, h, c) in pairs {
             let used = (1u32 << h) | (1 << c);
             // Neither hips nor chest needs a parent edge of its own beyond hips–chest.
-            if hc + self.bound(used) >= self.cutoff() {
+            if self.prune(hc + self.bound(used)) {
                 continue;
             }
             let mut heads: Vec<(f64, usize)> = (0..n)
@@ -281,7 +292,7 @@ impl Search<'_> {
             for (ce, e) in heads {
                 let used = used | (1 << e);
                 let cost = hc + ce;
-                if cost + self.bound(used) >= self.cutoff() {
+                if self.prune(cost + self.bound(used)) {
                     continue;
                 }
                 self.limbs(h, c, e, used, cost, &mut Vec::new());
@@ -349,7 +360,7 @@ impl Search<'_> {
         let bound = self.bound(used);
         let cands = self.candidates(hub);
         for cand in cands.iter() {
-            if cost + bound + cand.excess >= self.cutoff() {
+            if self.prune(cost + bound + cand.excess) {
                 // Sorted by excess: nothing later can beat the cutoff either.
                 break;
             }
@@ -445,6 +456,7 @@ pub(crate) fn search_without_heads(
         nodes: 0,
         budget: 3_000_000,
         limit: f64::INFINITY,
+        pruned_min: f64::INFINITY,
         cands: vec![None; n],
         forbid_head,
         allow_j: allowed(n, joint, PARENTS),
@@ -460,10 +472,20 @@ pub(crate) fn search_without_heads(
     let sum: f64 = s.min_in.iter().sum();
     let top = s.min_in.iter().copied().fold(0.0, f64::max);
     let lb = (sum - top).max(1e-300);
+    // A pass followed by another stopped short of `keep` plans, so its list was never full
+    // and its cutoff was its limit throughout: a wider limit no larger than every value that
+    // pass pruned at takes the very same steps, and is skipped.
+    let mut ran = false;
     for widen in [0.05, 0.2, 0.5, 1.0, 2.0, 5.0, f64::INFINITY] {
+        let limit = lb * (1.0 + widen);
+        if ran && limit <= s.pruned_min {
+            continue;
+        }
+        ran = true;
         s.best.clear();
         s.nodes = 0;
-        s.limit = lb * (1.0 + widen);
+        s.pruned_min = f64::INFINITY;
+        s.limit = limit;
         s.run();
         if s.best.len() >= s.keep || s.nodes > s.budget {
             break;
