@@ -4,7 +4,7 @@
 //! memory does not grow with the collection; results come back in the walk's order, so the
 //! summary and the outputs are the same whatever the thread count. Inputs are opened
 //! read-only; each output is written to a temporary file in its folder, flushed to disk and
-//! renamed into place (the flush and rename by the committer thread, [`commit`], so that the
+//! renamed into place (the flush and rename by the committer threads, [`commit`], so that the
 //! disk's latency does not hold up the next conversion), so an interrupted run leaves no half
 //! file (leftover temporaries are removed by the next run); an existing output is skipped
 //! unless `--force`, so a rerun converts only what is missing. A file that fails is reported
