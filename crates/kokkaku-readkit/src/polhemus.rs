@@ -1,6 +1,7 @@
 //! What the Polhemus dialects share: the FASTRAK output list (`O station,item,item,…`: which
 //! items a record carries, in order) and the guess of the length unit when none is said.
 
+use glam::DQuat;
 use kokkaku_model::LengthUnit;
 
 /// One item of an output list.
@@ -178,6 +179,29 @@ pub fn plausible_unit(reach: f64, default_name: &str) -> (LengthUnit, String) {
                 "no units said: inches assumed ({default_name}; positions reach {reach:.1}); `--reader-opt units=cm` to override"
             ),
         )
+    }
+}
+
+/// A decoded orientation made unit, and whether it is sane: finite, with a length in
+/// `[0.5, 2)` — a quaternion or matrix from the tracker is unit to its print precision, so one
+/// far off is a damaged record, and the sample is marked not sane (identity in its place)
+/// rather than turned into a guess. Every Polhemus reader applies this one rule.
+///
+/// ```
+/// use glam::DQuat;
+/// use kokkaku_readkit::polhemus::sane_orientation;
+///
+/// assert_eq!(sane_orientation(DQuat::from_xyzw(0.0, 0.0, 0.0, 1.1)), (DQuat::IDENTITY, true));
+/// assert_eq!(sane_orientation(DQuat::from_xyzw(0.0, 0.0, 0.0, 0.1)), (DQuat::IDENTITY, false));
+/// assert!(!sane_orientation(DQuat::from_xyzw(f64::NAN, 0.0, 0.0, 1.0)).1);
+/// ```
+#[inline]
+pub fn sane_orientation(q: DQuat) -> (DQuat, bool) {
+    let len = q.length();
+    if q.is_finite() && (0.5..2.0).contains(&len) {
+        (q * len.recip(), true)
+    } else {
+        (DQuat::IDENTITY, false)
     }
 }
 

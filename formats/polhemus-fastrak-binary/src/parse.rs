@@ -5,7 +5,7 @@
 //! CR LF items still emit their bytes.
 
 use glam::{DMat3, DQuat, DVec3};
-use kokkaku_readkit::polhemus::{Item, ListItem, lists_for_count};
+use kokkaku_readkit::polhemus::{Item, ListItem, lists_for_count, sane_orientation};
 use kokkaku_readkit::rotation::quat_from_euler_zyx_deg;
 use nom::Parser;
 use nom::bytes::complete::take;
@@ -170,13 +170,9 @@ impl Layout {
         };
         let mut sane = position.is_finite();
         let orientation = orientation.map(|q| {
-            let len = q.length();
-            if q.is_finite() && (0.5..2.0).contains(&len) {
-                q * len.recip()
-            } else {
-                sane = false;
-                DQuat::IDENTITY
-            }
+            let (q, ok) = sane_orientation(q);
+            sane &= ok;
+            q
         });
         Ok((
             rest,
@@ -270,13 +266,9 @@ impl Plan {
         };
         let mut sane = position.is_finite();
         let orientation = orientation.map(|q| {
-            let len = q.length();
-            if q.is_finite() && (0.5..2.0).contains(&len) {
-                q * len.recip()
-            } else {
-                sane = false;
-                DQuat::IDENTITY
-            }
+            let (q, ok) = sane_orientation(q);
+            sane &= ok;
+            q
         });
         Ok(Values {
             position,

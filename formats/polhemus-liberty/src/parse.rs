@@ -5,6 +5,7 @@
 //! IEEE floats and unsigned integers.
 
 use glam::{DQuat, DVec3};
+use kokkaku_readkit::polhemus::sane_orientation;
 use kokkaku_readkit::rotation::quat_from_euler_zyx_deg;
 use nom::Parser;
 use nom::bytes::complete::take;
@@ -232,13 +233,9 @@ pub(crate) fn payload<'a>(list: &[Item], input: &'a [u8]) -> PResult<'a, Payload
     }
     out.sane = out.position.is_finite();
     if let Some(q) = out.orientation {
-        let len = q.length();
-        if q.is_finite() && (0.5..2.0).contains(&len) {
-            out.orientation = Some(q * len.recip());
-        } else {
-            out.sane = false;
-            out.orientation = Some(DQuat::IDENTITY);
-        }
+        let (q, ok) = sane_orientation(q);
+        out.orientation = Some(q);
+        out.sane &= ok;
     }
     Ok((rest, out))
 }
@@ -332,13 +329,9 @@ impl Plan {
             sane: position.is_finite(),
         };
         if let Some(q) = out.orientation {
-            let len = q.length();
-            if q.is_finite() && (0.5..2.0).contains(&len) {
-                out.orientation = Some(q * len.recip());
-            } else {
-                out.sane = false;
-                out.orientation = Some(DQuat::IDENTITY);
-            }
+            let (q, ok) = sane_orientation(q);
+            out.orientation = Some(q);
+            out.sane &= ok;
         }
         Some(out)
     }
