@@ -99,13 +99,7 @@ pub fn pair_stats(take: &CleanTake<'_>) -> PairTable {
     let mut k = 0;
     for i in 0..n {
         for j in i + 1..n {
-            buf.clear();
-            buf.extend(
-                frames
-                    .iter()
-                    .filter(|&&t| take.valid(i, t) && take.valid(j, t))
-                    .map(|&t| take.position(i, t).distance(take.position(j, t))),
-            );
+            pair_distances(take, i, j, &frames, &mut buf);
             let med = median(&mut buf);
             for v in &mut buf {
                 *v = (*v - med).abs();
@@ -187,6 +181,24 @@ pub fn mean_heights(take: &CleanTake<'_>, up: DVec3, frames: Option<&[usize]>) -
             if c > 0 { s / c as f64 } else { f64::NAN }
         })
         .collect()
+}
+
+/// The distances between sensors `i` and `j` at the `frames` where both are valid, into `buf`
+/// (cleared first, so one buffer serves every pair without allocating).
+pub(crate) fn pair_distances(
+    take: &CleanTake<'_>,
+    i: usize,
+    j: usize,
+    frames: &[usize],
+    buf: &mut Vec<f64>,
+) {
+    buf.clear();
+    buf.extend(
+        frames
+            .iter()
+            .filter(|&&t| take.valid(i, t) && take.valid(j, t))
+            .map(|&t| take.position(i, t).distance(take.position(j, t))),
+    );
 }
 
 #[cfg(test)]

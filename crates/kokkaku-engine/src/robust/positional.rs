@@ -17,7 +17,7 @@ use kokkaku_model::{Axis, Part, SignedAxis};
 use super::plan::{self, Plan};
 use super::{apply_sides, confidence, undecided};
 use crate::clean::{CleanTake, spread};
-use crate::stats::mean_heights;
+use crate::stats::{mean_heights, pair_distances};
 use crate::trace::step;
 use crate::up::decide_up;
 use crate::{LabelOptions, MethodResult, UpChoice};
@@ -46,13 +46,7 @@ fn distances(take: &CleanTake<'_>, frames: &[usize]) -> Vec<Dist> {
     let mut buf = Vec::with_capacity(frames.len());
     for i in 0..n {
         for j in i + 1..n {
-            buf.clear();
-            buf.extend(
-                frames
-                    .iter()
-                    .filter(|&&t| take.valid(i, t) && take.valid(j, t))
-                    .map(|&t| take.position(i, t).distance(take.position(j, t))),
-            );
+            pair_distances(take, i, j, frames, &mut buf);
             if buf.is_empty() {
                 continue;
             }
