@@ -133,39 +133,29 @@ pub(crate) fn check_scaffold(root: &Path) -> anyhow::Result<()> {
             &["test", "-p", "kokkaku-format-scaffold-probe"],
             &[envs[0], ("INSTA_UPDATE", "no")],
         )?;
-        let out = std::process::Command::new(&cargo)
-            .args([
-                "run",
-                "--quiet",
-                "--profile",
-                "test",
-                "-p",
-                "kokkaku-cli",
-                "--",
-                "formats",
-            ])
-            .env("CARGO_TARGET_DIR", &target)
-            .current_dir(&copy)
-            .output()?;
+        // The CLI of the copy, from the test build the tests just made (no second profile).
+        let kokkaku = |args: &[&str]| {
+            std::process::Command::new(&cargo)
+                .args([
+                    "run",
+                    "--quiet",
+                    "--profile",
+                    "test",
+                    "-p",
+                    "kokkaku-cli",
+                    "--",
+                ])
+                .args(args)
+                .env("CARGO_TARGET_DIR", &target)
+                .current_dir(&copy)
+                .output()
+        };
+        let out = kokkaku(&["formats"])?;
         let listing = String::from_utf8_lossy(&out.stdout);
         if !out.status.success() || !listing.lines().any(|l| l.starts_with("scaffold-probe ")) {
             bail!("`kokkaku formats` does not list the scaffolded reader:\n{listing}");
         }
-        let inspect = std::process::Command::new(&cargo)
-            .args([
-                "run",
-                "--quiet",
-                "--profile",
-                "test",
-                "-p",
-                "kokkaku-cli",
-                "--",
-                "inspect",
-                "fixtures/scaffold-probe/ok/0001_example.spr",
-            ])
-            .env("CARGO_TARGET_DIR", &target)
-            .current_dir(&copy)
-            .output()?;
+        let inspect = kokkaku(&["inspect", "fixtures/scaffold-probe/ok/0001_example.spr"])?;
         if !inspect.status.success() {
             bail!(
                 "`kokkaku inspect` fails on the scaffold's example: {}",
