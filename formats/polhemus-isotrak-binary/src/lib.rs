@@ -14,9 +14,12 @@
 //! See `README.md` beside this crate for sources and the choices made where the sources are
 //! unconfirmed.
 
+mod assemble;
 mod error;
 mod parse;
 mod reader;
+#[cfg(test)]
+mod reference;
 mod sniff;
 mod writer;
 

@@ -123,7 +123,7 @@ pub(crate) fn pack(logical: &[u8; LOGICAL]) -> [u8; WIRE] {
 }
 
 /// One unpacked record.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub(crate) struct Record {
     pub(crate) station: u8,
     pub(crate) status: u8,
