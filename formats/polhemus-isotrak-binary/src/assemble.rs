@@ -16,54 +16,76 @@
 
 use glam::{DQuat, DVec3};
 use kokkaku_model::Sensor;
-use kokkaku_readkit::stations::{TrackLimit, orientation_to_canonical};
+use kokkaku_readkit::stations::TrackLimit;
 
-use crate::parse::{Record, WIRE, decode};
+use crate::parse::{Record, WIRE, decode_expecting, head};
 use crate::reader::fault;
 
 /// Records one fast block holds at most: every station of a frame (at most 15) times the
 /// frames that fit. 240 samples are 21 KB of buffers, within L1 beside the input.
 const BLOCK_RECORDS: usize = 240;
 
-/// A quaternion of counts shorter than this (half a unit; a zero one) is no orientation.
-const SHORTEST: f64 = 0.5 * 32767.0;
+/// A quaternion of counts at most half a unit long (a zero one) is no orientation. The
+/// reader took `sqrt(|q|²) > 0.5 · 32767` in floats; `|q|²` is an integer, and the roots of
+/// 268,419,072 and 268,419,073 lie 7.6e-6 below and 2.3e-5 above 16383.5, far outside
+/// rounding, so the test is exactly `|q|² > 268,419,072` in integers.
+const SHORTEST_SQUARED: i64 = 268_419_072;
 
-/// One record converted: canonical frame, metres, the raw quaternion not yet normalised.
+/// The identity as
+/// [`orientation_to_canonical`](kokkaku_readkit::stations::orientation_to_canonical) gives it (signed zeros and all).
+const CANONICAL_IDENTITY: DQuat = DQuat::from_xyzw(-0.0, -0.0, 0.0, 1.0);
+
+/// One record converted: canonical frame, metres; the quaternion turned to the canonical
+/// frame but not yet normalised.
 #[derive(Clone, Copy, Debug)]
 struct Raw {
     position: DVec3,
-    /// `(q1, q2, q3, q0)` in counts.
+    /// In counts, or [`CANONICAL_IDENTITY`] when too short to be an orientation.
     quaternion: DQuat,
+    /// The squared length of `quaternion` (exact: a sum of squared 16-bit integers).
+    squared: f64,
+    /// `false` for a fault status or no orientation.
+    valid: bool,
     status: u8,
 }
 
-/// A record's position in the canonical frame and metres, and its quaternion in counts:
-/// what the reader did before normalising.
+/// A record's position in the canonical frame and metres, its quaternion in the canonical
+/// frame in counts: what the reader computed before normalising.
+///
+/// Normalising after the axis turn gives the same bits as before it (the turn only moves
+/// and negates components, and rounding is symmetric), and a quaternion too short to
+/// normalise becomes the identity with length 1, which normalising leaves as it is; so the
+/// normalisation is one multiplication by `1 / sqrt(squared)` with no branch.
 #[inline]
 fn raw(r: &Record, per_metre: f64) -> Raw {
     let [x, y, z] = r.position.map(|c| f64::from(c) * per_metre);
-    let [w, qx, qy, qz] = r.quaternion.map(f64::from);
+    let [qw, qx, qy, qz] = r.quaternion;
+    let squared = [qw, qx, qy, qz]
+        .map(|c| i64::from(c) * i64::from(c))
+        .iter()
+        .sum::<i64>();
+    let sane = squared > SHORTEST_SQUARED;
+    let (quaternion, squared) = if sane {
+        let [qw, qx, qy, qz] = [qw, qx, qy, qz].map(f64::from);
+        // `orientation_to_canonical`, negating as floats (so that 0 becomes -0 as there).
+        (DQuat::from_xyzw(-qy, -qz, qx, qw), squared as f64)
+    } else {
+        (CANONICAL_IDENTITY, 1.0)
+    };
     Raw {
         // The tracker frame turned to the canonical one (`native_to_canonical_axes`).
         position: DVec3::new(-y, -z, x),
-        quaternion: DQuat::from_xyzw(qx, qy, qz, w),
+        quaternion,
+        squared,
+        valid: sane && !fault(r.status),
         status: r.status,
     }
 }
 
-/// The canonical orientation of a raw quaternion and whether it is one: normalised when at
-/// least half a unit long, else the identity. Written without a branch on the length, so
-/// that a loop of them overlaps its square roots and divisions.
+/// The unit quaternion of a [`Raw`] one: `q · (1 / |q|)`, as glam's `q * q.length().recip()`.
 #[inline]
-fn normalise(q: DQuat) -> (DQuat, bool) {
-    let len = q.length();
-    let sane = len > SHORTEST;
-    let q = if sane {
-        q * len.recip()
-    } else {
-        DQuat::IDENTITY
-    };
-    (orientation_to_canonical(q), sane)
+fn normalise(q: DQuat, squared: f64) -> DQuat {
+    q * squared.sqrt().recip()
 }
 
 /// One station's samples as they accumulate.
@@ -105,6 +127,8 @@ impl Track {
 struct Block {
     position: [DVec3; BLOCK_RECORDS],
     orientation: [DQuat; BLOCK_RECORDS],
+    /// Squared lengths, then their reciprocal square roots.
+    scale: [f64; BLOCK_RECORDS],
     valid: [bool; BLOCK_RECORDS],
     status: [u8; BLOCK_RECORDS],
 }
@@ -123,8 +147,9 @@ pub(crate) struct Assembly {
     /// How many records the input can hold at most, for reserving once the stations of the
     /// first frame are known.
     records_hint: usize,
-    /// `(track, station)` of the current frame's samples in the order they came.
-    order: Vec<(u8, u8)>,
+    /// The track of each of the current frame's samples in the order they came, and the
+    /// first two logical bytes a record of its station has (`parse::head`).
+    order: Vec<(u8, u16)>,
     /// Metres per count.
     per_metre: f64,
     block: Box<Block>,
@@ -165,6 +190,7 @@ impl Assembly {
             block: Box::new(Block {
                 position: [DVec3::ZERO; BLOCK_RECORDS],
                 orientation: [DQuat::IDENTITY; BLOCK_RECORDS],
+                scale: [0.0; BLOCK_RECORDS],
                 valid: [false; BLOCK_RECORDS],
                 status: [0; BLOCK_RECORDS],
             }),
@@ -175,7 +201,6 @@ impl Assembly {
     /// status flags a fault.
     pub(crate) fn push(&mut self, r: &Record) -> Result<bool, TrackLimit> {
         let raw = raw(r, self.per_metre);
-        let (orientation, sane) = normalise(raw.quaternion);
         let bad = fault(raw.status);
         let slot = self.index[usize::from(r.station)];
         let t = if slot == u8::MAX {
@@ -197,10 +222,13 @@ impl Assembly {
         }
         track.last_frame = frame;
         track.positions.push(raw.position);
-        track.orientations.push(orientation);
-        track.valid.push(!bad && sane);
+        track
+            .orientations
+            .push(normalise(raw.quaternion, raw.squared));
+        track.valid.push(raw.valid);
         track.status.push(raw.status);
-        self.order.push((t as u8, r.station));
+        self.order
+            .push((t as u8, head(r.station).unwrap_or(u16::MAX)));
         Ok(bad)
     }
 
@@ -266,22 +294,22 @@ impl Assembly {
         // Decode and convert, the quaternions left raw in the orientation buffer.
         'frames: while frames < most {
             let mut in_frame = 0;
-            for (k, &(_, station)) in self.order.iter().enumerate() {
-                let Some(r) = wires.next().and_then(decode) else {
+            for (k, &(_, head)) in self.order.iter().enumerate() {
+                let Some(r) = wires
+                    .next()
+                    .and_then(|w| w.first_chunk::<WIRE>())
+                    .and_then(|w| decode_expecting(w, head))
+                else {
                     fast.stopped = true;
                     break 'frames;
                 };
-                if r.station != station {
-                    fast.stopped = true;
-                    break 'frames;
-                }
                 let raw = raw(&r, per_metre);
                 let i = k * most + frames;
-                let bad = fault(raw.status);
-                in_frame += usize::from(bad);
+                in_frame += usize::from(fault(raw.status));
                 block.position[i] = raw.position;
                 block.orientation[i] = raw.quaternion;
-                block.valid[i] = !bad;
+                block.scale[i] = raw.squared;
+                block.valid[i] = raw.valid;
                 block.status[i] = raw.status;
             }
             // A frame stopped midway is left to the record-by-record path: only whole frames
@@ -299,13 +327,16 @@ impl Assembly {
         for (k, &(t, _)) in self.order.iter().enumerate() {
             let at = k * most;
             let span = at..at + frames;
-            for (q, valid) in block.orientation[span.clone()]
+            // Two loops the compiler vectorises: square roots and divisions two at a time,
+            // then the products.
+            for s in &mut block.scale[span.clone()] {
+                *s = s.sqrt().recip();
+            }
+            for (q, s) in block.orientation[span.clone()]
                 .iter_mut()
-                .zip(&mut block.valid[span.clone()])
+                .zip(&block.scale[span.clone()])
             {
-                let (o, sane) = normalise(*q);
-                *q = o;
-                *valid &= sane;
+                *q *= *s;
             }
             let track = &mut self.tracks[usize::from(t)];
             track.last_frame = self.frame;

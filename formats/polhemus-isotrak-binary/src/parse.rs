@@ -206,6 +206,47 @@ pub(crate) fn decode(input: &[u8]) -> Option<Record> {
     })
 }
 
+/// The first two logical bytes of a record of `station` as [`decode_expecting`] wants them:
+/// `0` and the station's (upper-case) character.
+pub(crate) fn head(station: u8) -> Option<u16> {
+    station_char(station).map(|c| u16::from_le_bytes([b'0', c]))
+}
+
+/// [`decode`] for a record expected to start with `head` (see [`head`]): `Some` only for a
+/// good record of that station written with that character, and then exactly what
+/// [`decode`] gives. One branch for the high bits and one for the two header bytes, for the
+/// reader's whole-frame path, which knows the station to come; anything else (a lower-case
+/// station letter included) is left to [`decode`] and the rules.
+#[inline]
+pub(crate) fn decode_expecting(w: &[u8; WIRE], head: u16) -> Option<Record> {
+    let word = |i: usize| {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(&w[i..i + 8]);
+        u64::from_le_bytes(b)
+    };
+    let high = 0x8080_8080_8080_8080u64;
+    let tail = u32::from_le_bytes([w[16], w[17], w[18], w[19]]);
+    if ((word(0) & high) ^ 0x80) | (word(8) & high) | u64::from(tail & 0x8080_8080) != 0 {
+        return None;
+    }
+    let (a, b, c) = unpack_groups(w);
+    if a as u16 != head {
+        return None;
+    }
+    let i = |v: u64| (v as u16).cast_signed();
+    Some(Record {
+        station: station_number((a >> 8) as u8).unwrap_or(0),
+        status: (a >> 16) as u8,
+        position: [i(a >> 24), i(a >> 40), i(b)],
+        quaternion: [
+            i(b >> 16),
+            i(b >> 32),
+            i((b >> 48) & 0xff | u64::from(c & 0xff) << 8),
+            i(u64::from(c >> 8)),
+        ],
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -261,6 +302,39 @@ mod tests {
                 .and_then(|(_, w)| logical_record(&unpack(w)).ok().map(|(_, r)| r));
             assert_eq!(decode(&w), by_rules, "{w:02x?}");
         }
+    }
+
+    #[test]
+    fn decode_expecting_a_station_is_decode_of_that_station() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut taken = 0;
+        for n in 0..40_000 {
+            let mut logical = [0u8; LOGICAL];
+            for b in &mut logical {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                *b = (x >> 29) as u8;
+            }
+            logical[0] = if x.is_multiple_of(11) { b'1' } else { b'0' };
+            logical[1] = b"123456789ABCDEFabcdefx"[(x >> 50) as usize % 22];
+            let mut wire = pack(&logical);
+            if n % 7 == 0 {
+                wire[(x >> 40) as usize % WIRE] ^= 0x80;
+            }
+            let expected = (x >> 20) as u8 % 16 + u8::from(n % 3 == 0);
+            let Some(h) = head(expected) else { continue };
+            let fast = decode_expecting(&wire, h);
+            let general = decode(&wire).filter(|r| r.station == expected);
+            if let Some(r) = fast {
+                taken += 1;
+                assert_eq!(Some(r), general, "{logical:02x?}");
+            } else {
+                // Refused only what decode refuses, or a lower-case letter.
+                assert!(general.is_none() || logical[1].is_ascii_lowercase());
+            }
+        }
+        assert!(taken > 1000, "{taken}");
     }
 
     #[test]

@@ -79,8 +79,11 @@ fn next_sync(input: &[u8], from: usize) -> Option<usize> {
 
 /// `true` for a status byte that flags a fault: a letter (as FASTRAK's BIT error codes);
 /// space, `@` and `*` (the stylus states vrpn knows) and digits are not.
+#[inline]
 pub(crate) fn fault(status: u8) -> bool {
-    status.is_ascii_alphabetic()
+    // `is_ascii_alphabetic` without its branches: setting bit 5 maps `A`-`Z` onto `a`-`z`
+    // and nothing else there.
+    (status | 0x20).wrapping_sub(b'a') < 26
 }
 
 /// The state of one pass over the records: the frames so far and the damage met.
@@ -351,6 +354,13 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_fault_is_a_letter() {
+        for b in 0..=u8::MAX {
+            assert_eq!(fault(b), b.is_ascii_alphabetic(), "{b}");
+        }
+    }
     use crate::parse::{LOGICAL, pack, station_char};
     use proptest::prelude::*;
 
