@@ -11,6 +11,7 @@
 //! from the hinges ([`sides`]). Positions-only takes fall back to positional cues
 //! ([`positional`]), and say so.
 
+pub(crate) mod anatomy;
 pub(crate) mod confidence;
 pub(crate) mod fits;
 pub(crate) mod plan;
@@ -189,6 +190,18 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         best = alt;
     }
     let (used_joint, used_skip) = (used_fits.joint_costs(), used_fits.skip_costs());
+    let mut heights_broken = false;
+    match anatomy::height_check(take, &used_joint, &used_skip, &best, &all_frames, forced) {
+        anatomy::HeightCheck::Sound => {}
+        anatomy::HeightCheck::Switch(alt, note) => {
+            warnings.push(note);
+            best = alt;
+        }
+        anatomy::HeightCheck::Broken(note) => {
+            warnings.push(note);
+            heights_broken = true;
+        }
+    }
     warnings.extend(order_short_chains(
         &mut best,
         &used_samples,
@@ -253,7 +266,12 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         ),
     ));
     let side_margin = [sides[0].margin, sides[1].margin];
-    let confidence = confidence::per_sensor(&result.plans, n, &best, side_margin);
+    let mut confidence = confidence::per_sensor(&result.plans, n, &best, side_margin);
+    if heights_broken {
+        for c in &mut confidence {
+            *c = c.min(anatomy::HEIGHTS_BROKEN);
+        }
+    }
     confidence::warn_low(&parts, &confidence, take, &mut warnings);
     trace.push(step(
         "up",
