@@ -498,7 +498,11 @@ impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
             self.counts.zero_records += 1;
             return;
         }
-        if t > 0 && self.raw[t - 1] == p && (!ORIENTED || self.ori[t - 1] == q) {
+        // A repeat of the previous record, or of the last valid one across a dropout: a
+        // tracker that re-sends stale data may send zeros in the middle of the run.
+        let stale = (t > 0 && self.raw[t - 1] == p && (!ORIENTED || self.ori[t - 1] == q))
+            || (self.count > 0 && self.b + 1 < t && self.s == p && (!ORIENTED || self.qs == q));
+        if stale {
             self.repeats.push(t);
             if self.at_once.is_none_or(|at| at[t] < 3) {
                 self.counts.frozen += 1;
@@ -923,6 +927,32 @@ mod tests {
         assert!(c.valid(1, 19) && !c.valid(1, 20) && !c.valid(1, 21));
         assert_eq!(c.counts[2].nan, 1);
         assert_eq!(c.counts[3].valid, 50);
+    }
+
+    #[test]
+    fn a_frozen_run_interrupted_by_zero_records_is_masked_whole() {
+        // The tracker re-sends sample 19 at 20 and 21, sends zeros at 22 and 23, and sample 19
+        // again at 24 and 25: the repeat after the zeros is as stale as the ones before.
+        let mut r = rec(50);
+        let (p, q) = (
+            r.sensors[1].positions[19],
+            r.sensors[1].orientations.as_ref().unwrap()[19],
+        );
+        for t in [20, 21, 24, 25] {
+            r.sensors[1].positions[t] = p;
+            r.sensors[1].orientations.as_mut().unwrap()[t] = q;
+        }
+        for t in [22, 23] {
+            r.sensors[1].positions[t] = DVec3::ZERO;
+            r.sensors[1].orientations.as_mut().unwrap()[t] = DQuat::IDENTITY;
+        }
+        let c = clean(&r, None, Handedness::Right);
+        assert_eq!(c.counts[1].zero_records, 2);
+        assert_eq!(c.counts[1].frozen, 4);
+        assert!(c.valid(1, 19) && c.valid(1, 26));
+        assert!((20..26).all(|t| !c.valid(1, t)));
+        // A genuine sample after a dropout stays.
+        assert_eq!(c.counts[0].valid, 50);
     }
 
     #[test]
