@@ -59,6 +59,43 @@ struct Damage {
     first: Option<ReadError>,
 }
 
+impl Damage {
+    /// One more damaged record; `strict` makes it the error. The diagnostic is built only
+    /// when it is kept (the first, or the error): building one locates it from the start of
+    /// the text and copies the text up to it, so building every one made a file of damaged
+    /// lines quadratic in its length.
+    fn hurt(
+        &mut self,
+        strict: bool,
+        diagnostic: impl FnOnce() -> ReadError,
+    ) -> Result<(), ReadError> {
+        if strict {
+            return Err(built(diagnostic()));
+        }
+        self.count += 1;
+        if self.first.is_none() {
+            self.first = Some(built(diagnostic()));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Text bytes the diagnostics built on this thread located and copied (a unit test
+    /// holds it to the input's length).
+    static DIAGNOSTIC_BYTES: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// A diagnostic just built (counted under test).
+fn built(e: ReadError) -> ReadError {
+    #[cfg(test)]
+    if let kokkaku_model::Location::Line { offset, .. } = e.location {
+        DIAGNOSTIC_BYTES.with(|b| b.set(b.get() + offset));
+    }
+    e
+}
+
 #[allow(
     clippy::too_many_lines,
     reason = "one pass over the lines, with the damage policy inline; splitting it scatters the state"
@@ -132,14 +169,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
     let mut flagged = 0usize;
     let mut offset = 0;
     let bytes = text.as_bytes();
-    let hurt = |damage: &mut Damage, e: ReadError| -> Result<(), ReadError> {
-        if opts.strict {
-            return Err(e);
-        }
-        damage.count += 1;
-        damage.first.get_or_insert(e);
-        Ok(())
-    };
+    let strict = opts.strict;
     while offset < bytes.len() {
         let end = memchr_newline(&bytes[offset..]).map_or(bytes.len(), |i| offset + i);
         let line = &bytes[offset..end];
@@ -161,8 +191,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
                 Err(_) if line.get(2).is_some_and(u8::is_ascii_alphabetic) => {
                     // Another command response: kept out of the samples.
                 }
-                Err(_) => hurt(
-                    &mut damage,
+                Err(_) => damage.hurt(strict, || {
                     located(
                         text,
                         origin,
@@ -170,15 +199,15 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
                         line,
                         line,
                         "a status record `2`, station, `S`, configuration code",
-                    ),
-                )?,
+                    )
+                })?,
             }
             continue;
         }
         let (body, (station, error)) = match record_header(line).finish() {
             Ok(x) => x,
             Err(e) => {
-                hurt(&mut damage, syntax(text, origin, start, line, &e))?;
+                damage.hurt(strict, || syntax(text, origin, start, line, &e))?;
                 continue;
             }
         };
@@ -192,43 +221,45 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
                     let n = needed_bytes(&l);
                     (&slot.insert((l, n)).0, n)
                 } else {
-                    let e = located(
-                        text,
-                        origin,
-                        start,
-                        line,
-                        body,
-                        "numbers of a known output list (position, then Euler angles, quaternion or direction cosines)",
-                    )
-                    .with_help("name the output list with `--reader-opt list=2,4,1`");
-                    hurt(&mut damage, e)?;
+                    damage.hurt(strict, || {
+                        located(
+                            text,
+                            origin,
+                            start,
+                            line,
+                            body,
+                            "numbers of a known output list (position, then Euler angles, quaternion or direction cosines)",
+                        )
+                        .with_help("name the output list with `--reader-opt list=2,4,1`")
+                    })?;
                     continue;
                 }
             }
         };
         if body.len() < needed {
             let at = start + line.len();
-            let e = ReadError::text(
-                ReadErrorKind::Truncated,
-                ID,
-                origin,
-                text,
-                at,
-                0,
-                format!(
-                    "record ends after {} of {} bytes; expected the rest of output list {}",
-                    body.len() + 3,
-                    needed + 3,
-                    list_text(&layout.items)
-                ),
-            );
-            hurt(&mut damage, e)?;
+            damage.hurt(strict, || {
+                ReadError::text(
+                    ReadErrorKind::Truncated,
+                    ID,
+                    origin,
+                    text,
+                    at,
+                    0,
+                    format!(
+                        "record ends after {} of {} bytes; expected the rest of output list {}",
+                        body.len() + 3,
+                        needed + 3,
+                        list_text(&layout.items)
+                    ),
+                )
+            })?;
             continue;
         }
         let values = match layout.values(body) {
             Ok(v) => v,
             Err(e) => {
-                hurt(&mut damage, syntax(text, origin, start, line, &e))?;
+                damage.hurt(strict, || syntax(text, origin, start, line, &e))?;
                 continue;
             }
         };
@@ -406,4 +437,65 @@ fn describe(rest: &[u8]) -> String {
     }
     let s: String = String::from_utf8_lossy(&rest[..rest.len().min(12)]).into_owned();
     format!("`{}`", s.trim_end())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `n` damaged records of every kind the lenient reader skips, each after a good frame.
+    fn damaged_take(n: usize) -> String {
+        let damage = [
+            "01   12.00   0.0#\u{7f} @@ 10.00   1.00  -1.00\r\n", // not a number
+            "02   12.00   2.00\r\n",                              // cut short
+            "0x   12.00   2.00 -15.00  10.00   1.00  -1.00\r\n",  // no station
+            "2Q1 broken status\r\n",                              // a status record's shape
+        ];
+        let mut text = String::new();
+        for i in 0..n {
+            text.push_str("01   10.00   0.00 -15.00   0.00   1.00  -1.00\r\n");
+            text.push_str("02   10.00   2.00 -15.00   0.00   1.00  -1.00\r\n");
+            text.push_str(damage[i % damage.len()]);
+        }
+        text
+    }
+
+    /// Work on diagnostics grows with the input, not with its square: over a sweep of sizes,
+    /// the text the diagnostics located and copied stays within one input length (every
+    /// damaged line built one, and each copied the text before it: 100 times the input at
+    /// 800 lines).
+    #[test]
+    fn damaged_lines_cost_linear_work() {
+        for n in [25, 100, 400, 1600] {
+            let text = damaged_take(n);
+            DIAGNOSTIC_BYTES.with(|b| b.set(0));
+            let rec = read(text.as_bytes(), "t", &ReadOptions::default()).unwrap();
+            let work = DIAGNOSTIC_BYTES.with(std::cell::Cell::get);
+            assert!(
+                work <= text.len(),
+                "{n} lines: {work} bytes for {}",
+                text.len()
+            );
+            let note = format!("skipped {n} damaged record(s), the first at 3:42");
+            assert!(rec.reader_notes.contains(&note), "{:?}", rec.reader_notes);
+            assert_eq!(rec.frame_count(), n);
+        }
+    }
+
+    #[test]
+    fn strict_reading_builds_the_first_diagnostic_only() {
+        let text = damaged_take(100);
+        DIAGNOSTIC_BYTES.with(|b| b.set(0));
+        let opts = ReadOptions {
+            strict: true,
+            ..ReadOptions::default()
+        };
+        let e = read(text.as_bytes(), "t", &opts).unwrap_err();
+        let kokkaku_model::Location::Line { line, offset, .. } = e.location else {
+            panic!("{:?}", e.location);
+        };
+        assert_eq!(line, 3);
+        // The error itself, and no other.
+        assert_eq!(DIAGNOSTIC_BYTES.with(std::cell::Cell::get), offset);
+    }
 }
