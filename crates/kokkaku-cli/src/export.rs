@@ -61,8 +61,8 @@ pub(crate) fn bvh_unit(u: BvhUnits) -> BvhUnit {
     }
 }
 
-/// The BVH text and the skeleton's warnings.
-pub(crate) fn bvh(fitted: &Fitted, unit: BvhUnit) -> Result<(String, Vec<String>), String> {
+/// The BVH text (bytes: it goes to a file as it is) and the skeleton's warnings.
+pub(crate) fn bvh(fitted: &Fitted, unit: BvhUnit) -> Result<(Vec<u8>, Vec<String>), String> {
     let skeleton = fitted.skeleton.as_ref().map_err(Clone::clone)?;
     let mut warnings = skeleton.warnings.clone();
     if fitted.recording.frame_rate.is_none() {
@@ -71,7 +71,7 @@ pub(crate) fn bvh(fitted: &Fitted, unit: BvhUnit) -> Result<(String, Vec<String>
             kokkaku_export::fmt_num(kokkaku_export::DEFAULT_FRAME_TIME, 8)
         ));
     }
-    let text = kokkaku_export::write_bvh(
+    let text = kokkaku_export::write_bvh_bytes(
         &fitted.recording,
         skeleton,
         &BvhOptions {

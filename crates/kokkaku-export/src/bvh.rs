@@ -27,7 +27,7 @@ use std::fmt::Write as _;
 use glam::{DQuat, DVec3};
 use kokkaku_model::{Part, Recording, SensorPose, SignedAxis, Skeleton};
 
-use crate::motion::{PoseStream, fmt_num, push_num_bytes};
+use crate::motion::{MotionText, PoseStream, fmt_num};
 
 /// Length unit of a BVH file.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -65,7 +65,8 @@ pub struct BvhOptions {
 pub const DEFAULT_FRAME_TIME: f64 = 1.0 / 30.0;
 
 /// Decimals of OFFSETs and positions (file units) and of angles (degrees): 1e-6 cm and
-/// 1e-6° keep the written skeleton within a micrometre of the estimate.
+/// 1e-6° keep the written skeleton within a micrometre of the estimate. The motion section's
+/// numbers are written by [`MotionText::num6`], which has this fixed.
 const DECIMALS: usize = 6;
 
 /// The joints of a skeleton in BVH order (depth first, children in [`Part::ALL`] order).
@@ -96,6 +97,15 @@ fn reference_frame(recording: &Recording, skeleton: &Skeleton) -> usize {
 /// Writes the BVH text of a labelled take: `recording` as cleaned for the labelling (see
 /// `kokkaku_engine::cleaned_recording`), its estimated `skeleton`.
 pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) -> String {
+    let bytes = write_bvh_bytes(recording, skeleton, opts);
+    // Valid UTF-8 by construction (ASCII numbers after a UTF-8 header); the lossy arm is
+    // never taken.
+    String::from_utf8(bytes).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
+}
+
+/// [`write_bvh`] as bytes, for a caller that writes them to a file: the text is ASCII after a
+/// UTF-8 header, and checking megabytes of it again only to make a `String` is wasted work.
+pub fn write_bvh_bytes(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) -> Vec<u8> {
     let mut poses = PoseStream::new(recording, opts.up);
     let t_ref = reference_frame(recording, skeleton);
     let scale = opts.unit.per_metre();
@@ -132,10 +142,13 @@ pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) 
 
     // The motion section as bytes (every number is ASCII), about ten bytes a channel: one
     // allocation for the whole file.
-    let mut out = head.into_bytes();
-    out.reserve(frames * (3 + 3 * order.len()) * 11);
-    let mut previous: Vec<[f64; 3]> = vec![[0.0; 3]; order.len()];
+    let channels = 3 + 3 * order.len();
+    let mut out = MotionText::new(head.into_bytes(), frames * channels * 11);
     let mut w = [DQuat::IDENTITY; 15];
+    // One frame's channels, written as one line; the angles stay there for the next frame's
+    // unwrapping.
+    let mut line = [0.0; 3 + 3 * 15];
+    let line = &mut line[..channels];
     let mut t = 0;
     while let Some(pose) = poses.next() {
         (rig.rotations)(pose, &mut w);
@@ -147,11 +160,7 @@ pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) 
         } else {
             rh * skeleton.root_offset + ph
         } * scale;
-        push_num_bytes(&mut out, root.x, DECIMALS);
-        for v in [root.y, root.z] {
-            out.push(b' ');
-            push_num_bytes(&mut out, v, DECIMALS);
-        }
+        line[..3].copy_from_slice(&[root.x, root.y, root.z]);
         for (k, &part) in order.iter().enumerate() {
             let local = match parents[k] {
                 None => w[part.index()],
@@ -159,20 +168,15 @@ pub fn write_bvh(recording: &Recording, skeleton: &Skeleton, opts: &BvhOptions) 
             };
             let (z, x, y) = zxy_deg(local.normalize());
             // Keep each channel continuous from frame to frame (the same rotation, ±360°).
-            let angles = [z, x, y];
-            for c in 0..3 {
-                let a = unwrap_deg(angles[c], previous[k][c], t > 0);
-                previous[k][c] = a;
-                out.push(b' ');
-                push_num_bytes(&mut out, a, DECIMALS);
+            let slots = &mut line[3 + 3 * k..6 + 3 * k];
+            for (slot, a) in slots.iter_mut().zip([z, x, y]) {
+                *slot = unwrap_deg(a, *slot, t > 0);
             }
         }
-        out.push(b'\n');
+        out.line6(line);
         t += 1;
     }
-    // Valid UTF-8 by construction (ASCII numbers after a UTF-8 header); the lossy arm is
-    // never taken.
-    String::from_utf8(out).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
+    out.into_bytes()
 }
 
 /// `EulerOrder::Zxy.angles_deg(q)` to the bit, for the one order BVH writes: glam's
@@ -216,7 +220,26 @@ fn unwrap_deg(a: f64, prev: f64, has_prev: bool) -> f64 {
     if !has_prev {
         return a;
     }
-    a + 360.0 * ((prev - a) / 360.0).round()
+    a + 360.0 * round_half_away((prev - a) / 360.0)
+}
+
+/// `v.round()` to the bit (half away from zero, the sign of a zero kept) without the library
+/// call `f64::round` is on a target without SSE4.1: truncating through an integer is exact
+/// below 2⁵², and the remainder `v − trunc(v)` is exact too.
+fn round_half_away(v: f64) -> f64 {
+    if v.is_nan() || v.abs() >= 4_503_599_627_370_496.0 {
+        // Already an integer, infinite or NaN.
+        return v.round();
+    }
+    let t = (v as i64 as f64).copysign(v);
+    let d = v - t;
+    if d >= 0.5 {
+        t + 1.0
+    } else if d <= -0.5 {
+        t - 1.0
+    } else {
+        t
+    }
 }
 
 /// What the motion section is drawn from: offsets (in the parent segment's rest frame,
@@ -386,6 +409,47 @@ fn write_joint(
 mod tests {
     use super::*;
     use kokkaku_model::EulerOrder;
+
+    #[test]
+    fn round_half_away_is_round_to_the_bit() {
+        let mut state = 5u64;
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -2.5,
+            0.499_999_999_999_999_94,
+            -0.499_999_999_999_999_94,
+            4_503_599_627_370_495.5,
+            -4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            9.0e15,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            -f64::from_bits(1),
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for i in 0..200_000 {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            values.push(match i % 3 {
+                0 => f64::from_bits(z),
+                // Half-turn counts of unwrapped angles, halves and near-halves among them.
+                1 => (z % 4001) as f64 / 2.0 - 1000.0,
+                _ => (z as f64 / u64::MAX as f64 - 0.5) * 20.0,
+            });
+        }
+        for v in values {
+            assert_eq!(round_half_away(v).to_bits(), v.round().to_bits(), "{v:e}");
+        }
+        assert!(round_half_away(f64::NAN).is_nan());
+    }
 
     #[test]
     fn zxy_angles_match_the_model_to_the_bit() {

@@ -189,17 +189,190 @@ pub fn push_num(out: &mut String, x: f64, decimals: usize) {
     }
 }
 
-/// [`push_num`] onto bytes: the BVH motion section is built as bytes, so that the millions of
-/// short numbers skip the UTF-8 check a `&str` of each would need.
-pub(crate) fn push_num_bytes(out: &mut Vec<u8>, x: f64, decimals: usize) {
-    let mut buf = [0u8; FIXED_MAX];
-    if let Some(start) = fixed(x, decimals, &mut buf) {
-        out.extend_from_slice(&buf[start..]);
-    } else {
-        let mut s = String::new();
-        push_num(&mut s, x, decimals);
-        out.extend_from_slice(s.as_bytes());
+/// Bytes [`MotionText::num6`] may touch past the end of the text: its fast path writes a
+/// number straight into a window this long, whatever the number's length (at most 18 bytes:
+/// sign, 10 integer digits, point, 6 decimals), so that no number checks its length twice.
+const WINDOW: usize = 24;
+
+/// Text built of many short numbers, written in place: the buffer is kept longer than the
+/// text (zeros past [`len`](Self::len)), so a number is written with plain stores into room
+/// made once per line, not appended byte run by byte run with a capacity check and a
+/// `memcpy` call each (the BVH motion section is 200,000 numbers a take).
+pub(crate) struct MotionText {
+    buf: Vec<u8>,
+    len: usize,
+    /// Bytes of room a line was promised ([`line6`](Self::line6)); a long fallback number makes
+    /// that much room again after itself.
+    line_room: usize,
+}
+
+impl MotionText {
+    /// Text starting with `head`, with room for about `expected` more bytes.
+    pub(crate) fn new(head: Vec<u8>, expected: usize) -> Self {
+        let len = head.len();
+        let mut buf = head;
+        buf.resize(len + expected + WINDOW, 0);
+        MotionText {
+            buf,
+            len,
+            line_room: 0,
+        }
     }
+
+    fn room(&mut self, n: usize) {
+        if self.buf.len() < self.len + n {
+            // Doubling: each byte is zeroed about once however the text grows.
+            let want = (self.buf.len() * 2).max(self.len + n);
+            self.buf.resize(want, 0);
+        }
+    }
+
+    /// Appends one line: `values` with 6 decimals (the text of [`push_num`]), separated by
+    /// spaces, and a newline. One call a line, so the room is made once and the number
+    /// formatting is inlined into one loop.
+    pub(crate) fn line6(&mut self, values: &[f64]) {
+        self.line_room = values.len() * 19 + WINDOW;
+        self.room(self.line_room);
+        for (k, &x) in values.iter().enumerate() {
+            if k > 0 {
+                self.buf[self.len] = b' ';
+                self.len += 1;
+            }
+            self.num6(x);
+        }
+        self.buf[self.len] = b'\n';
+        self.len += 1;
+    }
+
+    /// Appends `x` with 6 decimals within the line's room.
+    #[inline]
+    fn num6(&mut self, x: f64) {
+        let end = self.len + WINDOW;
+        if let Some(window) = self.buf.get_mut(self.len..end)
+            && let Ok(window) = <&mut [u8; WINDOW]>::try_from(window)
+            && let Some(n) = fixed6(x, window)
+        {
+            self.len += n;
+            return;
+        }
+        self.num6_slow(x);
+    }
+
+    #[cold]
+    fn num6_slow(&mut self, x: f64) {
+        let mut s = String::new();
+        push_num(&mut s, x, 6);
+        self.room(s.len() + self.line_room);
+        self.buf[self.len..self.len + s.len()].copy_from_slice(s.as_bytes());
+        self.len += s.len();
+    }
+
+    /// The text.
+    pub(crate) fn into_bytes(mut self) -> Vec<u8> {
+        self.buf.truncate(self.len);
+        self.buf
+    }
+}
+
+/// [`fixed`] for 6 decimals and |x| < 2³¹, written from the start of `out`; returns the
+/// length, or `None` outside that range.
+///
+/// The decimal is `n = x·10⁶` rounded half to even, as in [`fixed`], but found in floating
+/// point first: `y = x·10⁶` rounded is within `|y|·2⁻⁵³` of the exact product, so when `y`
+/// is further than that from the midpoint between two integers, the integer nearest `y`
+/// (`+ 2⁵² − 2⁵²` rounds to it) is the nearest to the exact product too. Only a number
+/// within about 10⁻⁷ of a tie at the sixth decimal (and every exact tie) takes the exact
+/// integer arithmetic of [`exact6`]. Then what the general formatter leaves to run time is
+/// fixed: the decimals are three digit pairs, an integer part under 1000 (every angle and
+/// most positions) is three digits' bytes shifted past its leading zeros, and the sign is
+/// always written and overwritten by the first digit when there is none.
+#[inline]
+fn fixed6(x: f64, out: &mut [u8; WINDOW]) -> Option<usize> {
+    const POW: u64 = 1_000_000;
+    /// 2⁵²: below it, `a + 2⁵² − 2⁵²` is `a` rounded to an integer, ties to even.
+    const ROUND: f64 = 4_503_599_627_370_496.0;
+    let a = x.abs();
+    if a.is_nan() || a >= 2_147_483_648.0 {
+        return None;
+    }
+    // |y| < 2³¹·10⁶ < 2⁵¹: the rounding trick and the conversion are exact.
+    let y = a * 1e6;
+    let shifted = y + ROUND;
+    let r = shifted - ROUND;
+    // y − r is exact (r is y's nearest integer); y·2⁻⁵⁰ is four times the product's error.
+    let n = if (y - r).abs() < 0.5 - y * (1.0 / 1_125_899_906_842_624.0) {
+        // 2⁵² + r: its fraction bits are r.
+        shifted.to_bits() - ROUND.to_bits()
+    } else {
+        exact6(a)
+    };
+    let negative = x.is_sign_negative();
+    let int = (n / POW) as u32;
+    let frac = (n % POW) as u32;
+    let sign = usize::from(negative && n != 0);
+    out[0] = b'-';
+    let digits = if int < 1000 {
+        let d = 1 + usize::from(int >= 10) + usize::from(int >= 100);
+        let pair = (int % 100) as usize * 2;
+        // "hhtu" little-endian, then the leading zeros shifted out; the fourth byte is
+        // overwritten by the point.
+        let word = u32::from(b'0' + (int / 100) as u8)
+            | u32::from(PAIRS[pair]) << 8
+            | u32::from(PAIRS[pair + 1]) << 16;
+        let word = word >> ((3 - d) * 8);
+        out[sign..sign + 4].copy_from_slice(&word.to_le_bytes());
+        d
+    } else {
+        let d = int.ilog10() as usize + 1;
+        let mut i = sign + d;
+        let mut v = int;
+        while v >= 100 {
+            let pair = (v % 100) as usize * 2;
+            v /= 100;
+            i -= 2;
+            out[i..i + 2].copy_from_slice(&PAIRS[pair..pair + 2]);
+        }
+        if v >= 10 {
+            let pair = v as usize * 2;
+            out[i - 2..i].copy_from_slice(&PAIRS[pair..pair + 2]);
+        } else {
+            out[i - 1] = b'0' + v as u8;
+        }
+        d
+    };
+    let p = sign + digits;
+    out[p] = b'.';
+    let (a, b, c) = (
+        (frac / 10_000) as usize * 2,
+        (frac / 100 % 100) as usize * 2,
+        (frac % 100) as usize * 2,
+    );
+    out[p + 1..p + 3].copy_from_slice(&PAIRS[a..a + 2]);
+    out[p + 3..p + 5].copy_from_slice(&PAIRS[b..b + 2]);
+    out[p + 5..p + 7].copy_from_slice(&PAIRS[c..c + 2]);
+    Some(p + 7)
+}
+
+/// `a·10⁶` rounded half to even, exactly, for `0 ≤ a < 2³¹`: `a = m·2^−shift`, so the
+/// product is the integer `m·10⁶` shifted right, and the bits shifted out round it (`+ half −
+/// 1 + odd` carries into the result exactly when they are above half, or half and the result
+/// is odd).
+#[cold]
+fn exact6(a: f64) -> u64 {
+    let bits = a.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as u32;
+    if biased < 1023 - 21 {
+        // a < 2⁻²¹ < 0.5·10⁻⁶ (zeros and subnormals too): rounds to zero.
+        return 0;
+    }
+    let m = (bits & ((1u64 << 52) - 1)) | (1u64 << 52);
+    // shift in 22..=73 for 2⁻²¹ ≤ a < 2³¹; the product is below 2⁷³.
+    let shift = 1075 - biased;
+    let product = u128::from(m) * 1_000_000;
+    let odd = (product >> shift) & 1;
+    let half = 1u128 << (shift - 1);
+    // Below 2³¹·10⁶ + 1 < 2⁵¹.
+    ((product + half - 1 + odd) >> shift) as u64
 }
 
 /// Room for the longest [`fixed`] text: sign, 10 integer digits, point, 9 decimals.
@@ -321,19 +494,86 @@ mod tests {
     }
 
     fn check(x: f64, decimals: usize) {
-        let mut bytes = b"x".to_vec();
-        push_num_bytes(&mut bytes, x, decimals);
-        assert_eq!(
-            bytes[1..],
-            *reference(x, decimals).as_bytes(),
-            "bytes of {x:e}"
-        );
+        if decimals == 6 {
+            check6(&[x]);
+        }
         assert_eq!(
             fmt_num(x, decimals),
             reference(x, decimals),
             "{x:e} ({:#x}) at {decimals}",
             x.to_bits()
         );
+    }
+
+    /// `MotionText` with `xs` as one line, separated by spaces, against the reference.
+    fn check6(xs: &[f64]) {
+        let mut text = MotionText::new(b"x".to_vec(), 0);
+        text.line6(xs);
+        text.line6(&[]);
+        let mut want = String::from("x");
+        for (k, &x) in xs.iter().enumerate() {
+            if k > 0 {
+                want.push(' ');
+            }
+            want.push_str(&reference(x, 6));
+        }
+        want.push_str("\n\n");
+        let got = text.into_bytes();
+        assert_eq!(
+            String::from_utf8_lossy(&got),
+            want,
+            "{:?}",
+            xs.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        );
+    }
+
+    #[test]
+    fn motion_text_matches_the_standard_formatter_and_grows() {
+        let mut state = 3;
+        for i in 0..100_000 {
+            let r = next(&mut state);
+            let x = match i % 5 {
+                0 => f64::from_bits(r),
+                // Angles and centimetres.
+                1 => (r as f64 / u64::MAX as f64 - 0.5) * 720.0,
+                // Every integer-part length, up to past the fast range (2³¹).
+                2 => (r as f64 / u64::MAX as f64 - 0.5) * 10f64.powi(i % 23 - 6),
+                // Ties and near-ties at the sixth decimal.
+                3 => ((r % 2_000_001) as f64 - 1e6) / 1e6 + 5e-7 * ((r >> 40) % 3) as f64,
+                _ => f64::from((r as u32).cast_signed()) / 1024.0,
+            };
+            check6(&[x]);
+        }
+        // The edges of each path, alone and in long lines (the room made per line, a long
+        // fallback number in the middle of one, a buffer that starts without room).
+        let edges = [
+            0.0,
+            -0.0,
+            4.9e-7,
+            -4.9e-7,
+            5e-7,
+            -5e-7,
+            4.768_371_582_031_25e-7,
+            -4.768_371_582_031_25e-7,
+            0.999_999_5,
+            9.999_999_5,
+            99.999_999_5,
+            999.999_999_5,
+            -999.999_999_4,
+            1000.0,
+            2_147_483_647.999_999,
+            2_147_483_648.0,
+            -2_147_483_648.0,
+            f64::MAX,
+            f64::MIN,
+            f64::NAN,
+            f64::INFINITY,
+            f64::from_bits(1),
+        ];
+        for &x in &edges {
+            check6(&[x]);
+        }
+        check6(&edges.repeat(40));
     }
 
     #[test]

@@ -65,7 +65,7 @@ impl Converter {
                 report
                     .warnings
                     .extend(warnings.into_iter().map(|w| format!("skeleton: {w}")));
-                text.into_bytes()
+                text
             }
             OutputKind::Csv => crate::export::csv(&fitted).into_bytes(),
         };
