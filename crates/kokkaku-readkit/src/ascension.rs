@@ -76,3 +76,434 @@ pub fn quaternion_words(words: &[i16], at: usize, inverse: bool) -> (DQuat, bool
         (DQuat::IDENTITY, false)
     }
 }
+
+/// Frames a [`Batch`] holds: 64, so that a batch of the longest record (12 words) and its
+/// scratch take about 3 KiB, well inside the first cache level.
+pub const BATCH: usize = 64;
+
+/// `Z_DOWN * DVec3::new(x, y, z)` for position counts, where `Z_DOWN` is
+/// `AxisConvention::TRACKER_Z_DOWN.matrix()` with every zero +0 (the constant the Ascension
+/// readers multiply by): bit for bit, signs of zero included, without the nine products. The
+/// matrix only permutes and negates, and a sum of products by zero and one exact value is
+/// that value, or, when every term is zero, −0 exactly when every term is −0.
+///
+/// ```
+/// use glam::{DMat3, DVec3};
+/// use kokkaku_readkit::ascension::z_down_counts;
+///
+/// let z_down = DMat3::from_cols(DVec3::Z, DVec3::NEG_X, DVec3::NEG_Y);
+/// let p = z_down * DVec3::new(-3.0, 0.0, -2.0);
+/// assert_eq!(z_down_counts(-3, 0, -2).to_array().map(f64::to_bits), p.to_array().map(f64::to_bits));
+/// ```
+#[inline]
+pub fn z_down_counts(x: i16, y: i16, z: i16) -> DVec3 {
+    // x' = 0·x − y + 0·z, y' = 0·x + 0·y − z, z' = x + 0·y + 0·z; 0·v is −0 for v < 0, and
+    // −y is −0 for y = 0 (the conversion of 0 is +0, then negated).
+    let sign = |negative_zero: bool| u64::from(negative_zero) << 63;
+    let nx = f64::from(-i32::from(y)).to_bits() | sign(y == 0 && x < 0 && z < 0);
+    let ny = f64::from(-i32::from(z)).to_bits() | sign(z == 0 && x < 0 && y < 0);
+    DVec3::new(f64::from_bits(nx), f64::from_bits(ny), f64::from(x))
+}
+
+/// One sensor's records of up to [`BATCH`] frames, decoded by the dialect's reader word by
+/// word (`words[i][f]`: word `i` of frame `f`), and turned into the sensor's samples in the
+/// canonical frame by stages that each run over the whole batch: loops with no branch per
+/// record, which the compiler vectorises (the quaternions' square roots and divisions
+/// among them). Every value is bit for bit what [`orientation`] and
+/// `Z_DOWN * counts * scale` give per record (a test holds them equal).
+pub struct Batch<const W: usize> {
+    /// The words, word by word, for frames `0..len`.
+    pub words: [[i16; BATCH]; W],
+    /// Frames in the batch (at most [`BATCH`]).
+    len: usize,
+    /// Whether each record's orientation was usable (from [`Batch::extend_orientations`]).
+    usable: [bool; BATCH],
+    length: [f64; BATCH],
+    recip: [f64; BATCH],
+}
+
+impl<const W: usize> Default for Batch<W> {
+    fn default() -> Self {
+        Batch {
+            words: [[0; BATCH]; W],
+            len: 0,
+            usable: [true; BATCH],
+            length: [0.0; BATCH],
+            recip: [0.0; BATCH],
+        }
+    }
+}
+
+impl<const W: usize> Batch<W> {
+    /// Starts a batch of `len` frames (at most [`BATCH`]) whose words the caller fills in;
+    /// every orientation counts as usable until [`Batch::extend_orientations`] says.
+    #[inline]
+    pub fn start(&mut self, len: usize) {
+        self.len = len.min(BATCH);
+        self.usable = [true; BATCH];
+    }
+
+    /// Frames in the batch.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// `true` for a batch of no frames.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Appends the positions (position words first) at `scale` metres per count:
+    /// `Z_DOWN * counts * scale` (see [`z_down_counts`]), bit for bit.
+    #[inline]
+    pub fn extend_positions(&self, out: &mut Vec<DVec3>, scale: f64) {
+        let n = self.len;
+        let [x, y, z] = [0, 1, 2].map(|i| &self.words[i.min(W - 1)][..n]);
+        out.extend((0..n).map(|f| z_down_counts(x[f], y[f], z[f]) * scale));
+    }
+
+    /// Appends the orientations (sensor to canonical: `rotate_quat(Z_DOWN, _)` of what
+    /// [`orientation`] gives) of orientation words of `kind` starting at word `at`, and notes
+    /// which were usable for [`Batch::extend_valid`].
+    pub fn extend_orientations(
+        &mut self,
+        kind: OrientationWords,
+        out: &mut Vec<DQuat>,
+        at: usize,
+        inverse: bool,
+    ) {
+        let n = self.len;
+        let word = |i: usize| &self.words[(at + i).min(W - 1)][..n];
+        match kind {
+            OrientationWords::Angles => {
+                let t = CountAngles::get();
+                let (a, b, c) = (word(0), word(1), word(2));
+                out.extend((0..n).map(|f| z_down_quat(t.quat_zyx(a[f], b[f], c[f]))));
+            }
+            OrientationWords::Matrix => {
+                let usable = &mut self.usable[..n];
+                let words = &self.words;
+                out.extend((0..n).map(|f| {
+                    let w: [i16; 9] = std::array::from_fn(|i| words[(at + i).min(W - 1)][f]);
+                    let (q, ok) = matrix_words(&w, 0, inverse);
+                    usable[f] = ok;
+                    z_down_quat(q)
+                }));
+            }
+            OrientationWords::Quaternion => {
+                // What `quaternion_words` computes, a stage at a time over the batch: the
+                // length, its reciprocal (`DQuat::normalize` multiplies by it), then the
+                // quaternion.
+                let (q0, q1, q2, q3) = (word(0), word(1), word(2), word(3));
+                let unit = |f: usize| {
+                    let u = |v: i16| f64::from(v) / 32768.0;
+                    DQuat::from_xyzw(u(q1[f]), u(q2[f]), u(q3[f]), u(q0[f]))
+                };
+                let length = &mut self.length[..n];
+                let recip = &mut self.recip[..n];
+                for (f, l) in length.iter_mut().enumerate() {
+                    *l = unit(f).length_squared().sqrt();
+                }
+                for (r, l) in recip.iter_mut().zip(length.iter()) {
+                    *r = l.recip();
+                }
+                let usable = &mut self.usable[..n];
+                let (length, recip) = (&*length, &*recip);
+                out.extend((0..n).map(|f| {
+                    let ok = length[f] > 0.5;
+                    usable[f] = ok;
+                    let q = if ok {
+                        let q = DQuat::from_vec4(glam::DVec4::from(unit(f)) * recip[f]);
+                        if inverse { q.conjugate() } else { q }
+                    } else {
+                        DQuat::IDENTITY
+                    };
+                    z_down_quat(q)
+                }));
+            }
+        }
+    }
+
+    /// Appends each record's validity: some word non-zero (a record of zeros is Ascension's
+    /// dropout) and its orientation usable.
+    #[inline]
+    pub fn extend_valid(&self, out: &mut Vec<bool>) {
+        let n = self.len;
+        let mut any = [0i16; BATCH];
+        for w in &self.words {
+            for (a, v) in any[..n].iter_mut().zip(&w[..n]) {
+                *a |= *v;
+            }
+        }
+        out.extend(
+            any[..n]
+                .iter()
+                .zip(&self.usable[..n])
+                .map(|(a, ok)| *a != 0 && *ok),
+        );
+    }
+
+    /// A mask per record, −1 where its first `words` words are not all zero (a record the
+    /// full-scale choice counts), 0 where they are, into `live`.
+    #[inline]
+    pub fn live(&self, words: usize, live: &mut [i16; BATCH]) {
+        let n = self.len;
+        let live = &mut live[..n];
+        live.fill(0);
+        for w in self.words.iter().take(words) {
+            for (a, v) in live.iter_mut().zip(&w[..n]) {
+                *a |= *v;
+            }
+        }
+        for a in live.iter_mut() {
+            *a = -i16::from(*a != 0);
+        }
+    }
+
+    /// Adds the batch's position counts (the first three words) of the records whose `live`
+    /// mask is −1 (see [`Batch::live`]) to the per-frame `bounds` of the full-scale choice;
+    /// `true` when some record was live. Masks, not branches or `bool`s, so that the loops
+    /// vectorise.
+    pub fn add_bounds(&self, live: &[i16; BATCH], bounds: &mut FrameBounds) -> bool {
+        let n = self.len;
+        let live = &live[..n];
+        for k in 0..3 {
+            let w = &self.words[k.min(W - 1)][..n];
+            let lo = &mut bounds.lo[k][..n];
+            for ((l, v), m) in lo.iter_mut().zip(w).zip(live) {
+                *l = (*l).min((v & m) | (i16::MAX & !m));
+            }
+            let hi = &mut bounds.hi[k][..n];
+            for ((h, v), m) in hi.iter_mut().zip(w).zip(live) {
+                *h = (*h).max((v & m) | (i16::MIN & !m));
+            }
+        }
+        for (c, m) in bounds.count[..n].iter_mut().zip(live) {
+            *c = c.wrapping_sub(m.cast_unsigned());
+        }
+        let [x, y, z] = [0, 1, 2].map(|k| &self.words[k.min(W - 1)][..n]);
+        let mut top = 0u32;
+        for f in 0..n {
+            // Exact in 32 bits: at most 3 · 2³⁰.
+            let square = [x[f], y[f], z[f]]
+                .iter()
+                .map(|&v| (i32::from(v) * i32::from(v)).cast_unsigned())
+                .sum::<u32>();
+            top = top.max(square & i32::from(live[f]).cast_unsigned());
+        }
+        bounds.top = bounds.top.max(u64::from(top));
+        live.iter().fold(0, |acc, m| acc | m) != 0
+    }
+}
+
+/// The full-scale choice's statistics of up to [`BATCH`] frames, gathered bird by bird with
+/// [`Batch::add_bounds`]: each frame's bounds of its records' position counts and how many
+/// records it has, and the largest square norm.
+pub struct FrameBounds {
+    lo: [[i16; BATCH]; 3],
+    hi: [[i16; BATCH]; 3],
+    count: [u16; BATCH],
+    /// The largest integer square norm so far (exact: at most 3 · 2³⁰).
+    pub top: u64,
+}
+
+impl Default for FrameBounds {
+    fn default() -> Self {
+        FrameBounds {
+            lo: [[i16::MAX; BATCH]; 3],
+            hi: [[i16::MIN; BATCH]; 3],
+            count: [0; BATCH],
+            top: 0,
+        }
+    }
+}
+
+impl FrameBounds {
+    /// Appends the span (the largest extent over the axes) of each of the first `frames`
+    /// frames that has two records or more, and clears the bounds for the next batch (the
+    /// largest square norm stays).
+    pub fn finish(&mut self, frames: usize, spans: &mut Vec<i32>) {
+        for f in 0..frames.min(BATCH) {
+            if self.count[f] > 1 {
+                let extent = |k: usize| i32::from(self.hi[k][f]) - i32::from(self.lo[k][f]);
+                spans.push(extent(0).max(extent(1)).max(extent(2)));
+            }
+        }
+        let top = self.top;
+        *self = FrameBounds {
+            top,
+            ..FrameBounds::default()
+        };
+    }
+}
+
+/// `rotate_quat(Z_DOWN, q)`: the vector part turned into the canonical frame.
+#[inline]
+fn z_down_quat(q: DQuat) -> DQuat {
+    crate::stations::rotate_quat(Z_DOWN, q)
+}
+
+/// `AxisConvention::TRACKER_Z_DOWN.matrix()` as a constant with +0 for every zero (a test
+/// holds them equal as numbers), what the Ascension readers have always multiplied by: the
+/// compiler folds its ones and keeps the products by zero (and the signs of zero they give).
+const Z_DOWN: DMat3 = DMat3::from_cols(
+    DVec3::new(0.0, 0.0, 1.0),
+    DVec3::new(-1.0, 0.0, 0.0),
+    DVec3::new(0.0, -1.0, 0.0),
+);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stations::rotate_quat;
+    use kokkaku_model::AxisConvention;
+
+    fn bits3(v: DVec3) -> [u64; 3] {
+        v.to_array().map(f64::to_bits)
+    }
+
+    fn bits4(q: DQuat) -> [u64; 4] {
+        q.to_array().map(f64::to_bits)
+    }
+
+    #[test]
+    fn the_constant_is_the_tracker_frame() {
+        assert_eq!(Z_DOWN, AxisConvention::TRACKER_Z_DOWN.matrix());
+    }
+
+    #[test]
+    fn z_down_counts_is_the_matrix_product_bit_for_bit() {
+        let m = Z_DOWN;
+        let values = [i16::MIN, -9100, -4, -1, 0, 1, 4, 8192, i16::MAX];
+        for x in values {
+            for y in values {
+                for z in values {
+                    let want = m * DVec3::new(f64::from(x), f64::from(y), f64::from(z));
+                    assert_eq!(bits3(z_down_counts(x, y, z)), bits3(want), "{x} {y} {z}");
+                }
+            }
+        }
+    }
+
+    /// Random records of 12 words with zero records, zero words and unusable orientations
+    /// mixed in.
+    fn records(seed: u64) -> Vec<[i16; 12]> {
+        let mut x = seed | 1;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        (0..3 * BATCH + 5)
+            .map(|i| {
+                let kind = next() % 8;
+                std::array::from_fn(|k| match kind {
+                    0 => 0,
+                    1 if k % 3 == 0 => 0,
+                    2 => (next() % 200) as i16 - 100,
+                    _ if i % 11 == 0 && k > 2 => 0,
+                    _ => next() as i16,
+                })
+            })
+            .collect()
+    }
+
+    fn batch(chunk: &[[i16; 12]]) -> Batch<12> {
+        let mut b = Batch::<12>::default();
+        b.start(chunk.len());
+        for (f, w) in chunk.iter().enumerate() {
+            for (word, v) in b.words.iter_mut().zip(w) {
+                word[f] = *v;
+            }
+        }
+        b
+    }
+
+    #[test]
+    fn the_batch_decoders_are_the_per_record_ones_bit_for_bit() {
+        let m = Z_DOWN;
+        for seed in 1..20u64 {
+            let recs = records(seed);
+            for chunk in recs.chunks(BATCH) {
+                let mut b = batch(chunk);
+                let mut positions = Vec::new();
+                b.extend_positions(&mut positions, 0.001);
+                for (p, w) in positions.iter().zip(chunk) {
+                    let c = |i: usize| f64::from(w[i]);
+                    let want = m * DVec3::new(c(0), c(1), c(2)) * 0.001;
+                    assert_eq!(bits3(*p), bits3(want));
+                }
+                for (kind, at) in [
+                    (OrientationWords::Angles, 3),
+                    (OrientationWords::Matrix, 3),
+                    (OrientationWords::Quaternion, 3),
+                    (OrientationWords::Quaternion, 0),
+                ] {
+                    for inverse in [false, true] {
+                        let mut out = Vec::new();
+                        b.start(chunk.len());
+                        b.extend_orientations(kind, &mut out, at, inverse);
+                        assert_eq!(out.len(), chunk.len());
+                        let mut valid = Vec::new();
+                        b.extend_valid(&mut valid);
+                        for (i, w) in chunk.iter().enumerate() {
+                            let (q, ok) = orientation(kind, w, at, inverse);
+                            assert_eq!(bits4(out[i]), bits4(rotate_quat(m, q)), "{kind:?} {w:?}");
+                            assert_eq!(valid[i], ok && w.iter().any(|v| *v != 0));
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn frame_bounds_are_the_per_frame_extents_of_the_live_records() {
+        // Four birds of 60 frames; bird k's records are live when its first `words` words
+        // are not all zero.
+        for words in [3, 7] {
+            let birds: Vec<Vec<[i16; 12]>> =
+                (0..4).map(|k| records(100 + k)[..60].to_vec()).collect();
+            let mut bounds = FrameBounds::default();
+            let mut spans = Vec::new();
+            let mut seen = [false; 4];
+            for (k, recs) in birds.iter().enumerate() {
+                let b = batch(recs);
+                let mut live = [0; BATCH];
+                b.live(words, &mut live);
+                seen[k] = b.add_bounds(&live, &mut bounds);
+            }
+            bounds.finish(60, &mut spans);
+            let live = |w: &[i16; 12]| w[..words].iter().any(|v| *v != 0);
+            let mut want = Vec::new();
+            let mut top = 0u64;
+            for f in 0..60 {
+                let (mut lo, mut hi, mut n) = ([i32::MAX; 3], [i32::MIN; 3], 0);
+                for recs in &birds {
+                    let w = &recs[f];
+                    if !live(w) {
+                        continue;
+                    }
+                    n += 1;
+                    for k in 0..3 {
+                        lo[k] = lo[k].min(i32::from(w[k]));
+                        hi[k] = hi[k].max(i32::from(w[k]));
+                    }
+                    let sq: i64 = w[..3].iter().map(|&v| i64::from(v) * i64::from(v)).sum();
+                    top = top.max(sq.cast_unsigned());
+                }
+                if n > 1 {
+                    want.push((0..3).map(|k| hi[k] - lo[k]).max().unwrap_or(0));
+                }
+            }
+            assert_eq!(spans, want);
+            assert_eq!(bounds.top, top);
+            for (k, recs) in birds.iter().enumerate() {
+                assert_eq!(seen[k], recs.iter().any(live));
+            }
+        }
+    }
+}

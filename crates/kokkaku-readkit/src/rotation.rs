@@ -174,24 +174,39 @@ pub fn euler_zyx_deg_to_quats(angles: &[[f64; 3]], out: &mut Vec<DQuat>) {
 /// Half-angle sines and cosines of every 16-bit angle word (180° full scale, two's
 /// complement: count · 180 / 32768 degrees), for [`CountAngles::quat_zyx`].
 pub struct CountAngles {
-    /// `[sin, cos]` of half the angle, indexed by the word's bits as `u16`.
-    half: Box<[[f64; 2]]>,
+    /// `[sin, cos]` of half the angle, at [`CountAngles::index`] of the word's bits. A fixed
+    /// length, so that a `u16` index needs no bounds check.
+    half: Box<[[f64; 2]; 1 << 16]>,
 }
 
 impl CountAngles {
     /// The table, built on first use (65,536 libm calls, about a millisecond) and shared.
     pub fn get() -> &'static CountAngles {
         static TABLE: OnceLock<CountAngles> = OnceLock::new();
-        TABLE.get_or_init(|| CountAngles {
-            half: (0..=u16::MAX)
-                .map(|bits| {
+        TABLE.get_or_init(|| {
+            let half: Box<[[f64; 2]]> = (0..=u16::MAX)
+                .map(|at| {
                     // The same expression as quat_from_euler_deg, so the bits agree.
+                    let bits = at.rotate_left(2);
                     let deg = f64::from(bits.cast_signed()) * 180.0 / 32768.0;
                     let (s, c) = (deg.to_radians() * 0.5).sin_cos();
                     [s, c]
                 })
-                .collect(),
+                .collect();
+            CountAngles {
+                half: half
+                    .try_into()
+                    .unwrap_or_else(|_| unreachable!("65,536 entries")),
+            }
         })
+    }
+
+    /// Where a word's entry is: its bits turned right by two. The Bird protocol's 14-bit
+    /// words (low two bits zero) then share the first quarter of the table, 256 KiB that a
+    /// core's cache holds, instead of one 64-byte line per word spread over 1 MiB.
+    #[inline]
+    fn index(count: i16) -> usize {
+        usize::from(count.cast_unsigned().rotate_right(2))
     }
 
     /// The degrees a word means.
@@ -212,9 +227,9 @@ impl CountAngles {
     /// ```
     #[inline]
     pub fn quat_zyx(&self, a: i16, b: i16, c: i16) -> DQuat {
-        let [sa, ca] = self.half[usize::from(a.cast_unsigned())];
-        let [sb, cb] = self.half[usize::from(b.cast_unsigned())];
-        let [sc, cc] = self.half[usize::from(c.cast_unsigned())];
+        let [sa, ca] = self.half[Self::index(a)];
+        let [sb, cb] = self.half[Self::index(b)];
+        let [sc, cc] = self.half[Self::index(c)];
         compose(sa, ca, sb, cb, sc, cc)
     }
 }

@@ -7,7 +7,9 @@ use kokkaku_model::{
     AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
     ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
 };
-use kokkaku_readkit::ascension::{angle_words, matrix_words, quaternion_words};
+use kokkaku_readkit::ascension::{
+    BATCH, Batch, FrameBounds, OrientationWords, angle_words, matrix_words, quaternion_words,
+};
 use kokkaku_readkit::stations::rotate_quat;
 
 use crate::error::{ID, at, file};
@@ -405,27 +407,21 @@ fn read_clean(
     }
     let cycle = bird_cycle(input, layout)?;
     let birds = cycle.len();
-    let address_at = len - 1;
     let frames = n.div_ceil(birds);
     if frames > opts.max_frames || birds > opts.max_sensors {
         return None;
     }
     let mode = layout.mode;
-    let words = 2 * mode.words();
+    let records = &input[..n * len];
     let scale = if mode.has_position() {
         p.scale.map_or_else(
             || {
-                choose_scale(input.chunks_exact(len).enumerate().map(|(i, r)| {
-                    // A zero record: every word's 14 bits zero.
-                    let zero = r[..words].iter().all(|b| b.trailing_zeros() >= 7);
-                    let w = [
-                        parse::word(r[0], r[1]),
-                        parse::word(r[2], r[3]),
-                        parse::word(r[4], r[5]),
-                    ];
-                    let address = if layout.group { r[address_at] } else { 1 };
-                    ((!zero).then_some(w), address, (i / birds) as u32)
-                }))
+                pick_scale(match mode.words() {
+                    6 => clean_scale_stats::<6>(records, len, &cycle),
+                    7 => clean_scale_stats::<7>(records, len, &cycle),
+                    12 => clean_scale_stats::<12>(records, len, &cycle),
+                    _ => clean_scale_stats::<3>(records, len, &cycle),
+                })
             },
             |s| (s, Chosen::Param),
         )
@@ -450,23 +446,20 @@ fn read_clean(
             status: layout.button.then(|| Vec::with_capacity(frames)),
         })
         .collect();
-    let pos_scale = scale.0 / 32768.0 * LengthUnit::Inches.metres();
     let fill = Fill {
-        input,
         layout,
-        slot: &slot,
-        pos_scale,
+        pos_scale: scale.0 / 32768.0 * LengthUnit::Inches.metres(),
         inverse: p.inverse,
     };
     // One loop per record length, so that the word decoding unrolls.
     let sensors = &mut recording.sensors;
     match mode.words() {
-        3 => fill.run::<3>(sensors),
-        4 => fill.run::<4>(sensors),
-        6 => fill.run::<6>(sensors),
-        7 => fill.run::<7>(sensors),
-        9 => fill.run::<9>(sensors),
-        _ => fill.run::<12>(sensors),
+        3 => fill.run::<3>(records, &slot, sensors),
+        4 => fill.run::<4>(records, &slot, sensors),
+        6 => fill.run::<6>(records, &slot, sensors),
+        7 => fill.run::<7>(records, &slot, sensors),
+        9 => fill.run::<9>(records, &slot, sensors),
+        _ => fill.run::<12>(records, &slot, sensors),
     }
     // Birds missing from a last, incomplete frame: what the general path leaves there.
     for s in &mut recording.sensors {
@@ -481,6 +474,66 @@ fn read_clean(
     }
     describe(&mut recording, layout, scale, p.rate);
     Some((recording, tail))
+}
+
+/// [`choose_scale`]'s statistics over the whole records of `W` words of a clean stream
+/// (`cycle` the birds of every frame), straight from the bytes, a batch of frames at a time:
+/// each frame's span of the non-zero records' position counts, the largest square norm, and
+/// how many birds have a non-zero record.
+fn clean_scale_stats<const W: usize>(records: &[u8], len: usize, cycle: &[u8]) -> ScaleStats {
+    let mut stats = ScaleStats::default();
+    let mut seen = vec![false; cycle.len()];
+    let frame = len * cycle.len();
+    let mut batch = Batch::<3>::default();
+    let mut bounds = FrameBounds::default();
+    let mut live = [0i16; BATCH];
+    for chunk in records.chunks(BATCH * frame) {
+        // The last frame may be incomplete: its birds have one record fewer.
+        let frames = chunk.len().div_ceil(frame);
+        for (j, seen) in seen.iter_mut().enumerate() {
+            let Some(bytes) = chunk.get(j * len..) else {
+                break;
+            };
+            let n = (bytes.len() / len).div_ceil(cycle.len()).min(frames);
+            batch.start(n);
+            for (f, r) in bytes.chunks(frame).take(n).enumerate() {
+                let w = words_of::<3>(r);
+                for (i, v) in w.into_iter().enumerate() {
+                    batch.words[i][f] = v;
+                }
+                // A zero record (every word's 14 bits zero) says nothing about the body.
+                live[f] = -i16::from(r[..2 * W].iter().fold(0, |acc, b| acc | b) & 0x7f != 0);
+            }
+            *seen |= batch.add_bounds(&live, &mut bounds);
+        }
+        bounds.finish(frames, &mut stats.spans);
+    }
+    stats.max_square = bounds.top;
+    let mut addresses = [false; 128];
+    for (a, seen) in cycle.iter().zip(&seen) {
+        addresses[usize::from(a & 0x7f)] |= *seen;
+    }
+    stats.birds = addresses.iter().filter(|b| **b).count();
+    stats
+}
+
+/// The square norm of position counts, exact in 32 bits (at most 3 · 2³⁰).
+#[inline]
+fn square(q: [i16; 3]) -> u32 {
+    q.iter()
+        .map(|&v| (i32::from(v) * i32::from(v)).cast_unsigned())
+        .sum()
+}
+
+/// The first `W` words of a record whose phasing is right.
+#[inline(always)]
+#[allow(
+    clippy::inline_always,
+    reason = "the clean-stream loops decode a record per iteration; a call would cost more than the decoding"
+)]
+fn words_of<const W: usize>(r: &[u8]) -> [i16; W] {
+    let b = &r[..2 * W];
+    std::array::from_fn(|k| parse::word(b[2 * k], b[2 * k + 1]))
 }
 
 /// How many bytes have bit 7 set, eight bytes at a time: each byte's bit 7 shifted to its
@@ -526,35 +579,86 @@ fn bird_cycle(input: &[u8], layout: Layout) -> Option<Vec<u8>> {
     Some(cycle)
 }
 
-/// What the clean-stream loop needs, and the loop itself.
-struct Fill<'a> {
-    input: &'a [u8],
+/// What the clean-stream passes need, and the passes.
+///
+/// The records are taken a chunk of [`BATCH`] frames at a time, and within a chunk one bird
+/// at a time: its words are decoded into a small array, and readkit's batch decoders append
+/// each field with `Vec::extend` over an iterator of known length (one reservation, no
+/// capacity check per sample, no intermediate struct per record). The values are those of
+/// [`decode`] bit for bit (readkit's tests hold the batch decoders to the per-record ones).
+struct Fill {
     layout: Layout,
-    slot: &'a [usize],
     pos_scale: f64,
     inverse: bool,
 }
 
-impl Fill<'_> {
-    /// Decodes every whole record of `W` words into `sensors` (reserved, in frame order).
-    fn run<const W: usize>(&self, sensors: &mut [Sensor]) {
-        let (layout, m) = (self.layout, TRACKER_MATRIX);
-        let birds = self.slot.len();
-        let mut j = 0;
-        for rec in self.input.chunks_exact(layout.len()) {
-            let words: [i16; W] = std::array::from_fn(|k| parse::word(rec[2 * k], rec[2 * k + 1]));
-            let button = if layout.button { rec[2 * W] } else { 0 };
-            let s = &mut sensors[self.slot[j]];
-            j = if j + 1 == birds { 0 } else { j + 1 };
-            let (pos, rot, valid) = decode(&words, layout.mode, self.inverse);
-            s.positions.push(m * pos * self.pos_scale);
-            if let (Some(o), Some(q)) = (s.orientations.as_mut(), rot) {
-                o.push(rotate_quat(m, q));
+impl Fill {
+    /// Decodes the `records` (whole records of `W` words, frame after frame, the last frame
+    /// perhaps incomplete) into `sensors` (reserved; `slot[j]` the sensor of the j-th bird).
+    fn run<const W: usize>(&self, records: &[u8], slot: &[usize], sensors: &mut [Sensor]) {
+        let len = self.layout.len();
+        let frame = len * slot.len();
+        let whole = records.len() / frame * frame;
+        let mut batch = Batch::<W>::default();
+        for chunk in records[..whole].chunks(BATCH * frame) {
+            let frames = chunk.len() / frame;
+            for (j, &s) in slot.iter().enumerate() {
+                let bytes = &chunk[j * len..];
+                self.bird(bytes, frame, frames, &mut sensors[s], &mut batch);
             }
-            s.valid.push(valid);
-            if let Some(st) = s.status.as_mut() {
-                st.push(button);
+        }
+        // A last, incomplete frame: its birds get one sample each.
+        let rest = &records[whole..];
+        for (j, &s) in slot.iter().enumerate().take(rest.len() / len) {
+            let bytes = &rest[j * len..];
+            self.bird(bytes, frame, 1, &mut sensors[s], &mut batch);
+        }
+    }
+
+    /// Appends `frames` samples (at most [`BATCH`]) to `s` from the records at `bytes`,
+    /// `stride` bytes apart (the first at the start of `bytes`), through `batch`.
+    #[inline(always)]
+    #[allow(
+        clippy::inline_always,
+        reason = "inlined into each record length's loop so that the mode checks fold"
+    )]
+    fn bird<const W: usize>(
+        &self,
+        bytes: &[u8],
+        stride: usize,
+        frames: usize,
+        s: &mut Sensor,
+        batch: &mut Batch<W>,
+    ) {
+        let mode = self.layout.mode;
+        batch.start(frames);
+        let frames = batch.len();
+        for (f, r) in bytes.chunks(stride).take(frames).enumerate() {
+            let w = words_of::<W>(r);
+            for (i, v) in w.into_iter().enumerate() {
+                batch.words[i][f] = v;
             }
+        }
+        if mode.has_position() {
+            batch.extend_positions(&mut s.positions, self.pos_scale);
+        } else {
+            // What the general path computes for a record without position words.
+            let origin = TRACKER_MATRIX * DVec3::ZERO * self.pos_scale;
+            s.positions.extend(std::iter::repeat_n(origin, frames));
+        }
+        let at = if mode.has_position() { 3 } else { 0 };
+        let kind = match mode {
+            Mode::Position => None,
+            Mode::Angles | Mode::PositionAngles => Some(OrientationWords::Angles),
+            Mode::Matrix | Mode::PositionMatrix => Some(OrientationWords::Matrix),
+            Mode::Quaternion | Mode::PositionQuaternion => Some(OrientationWords::Quaternion),
+        };
+        if let (Some(kind), Some(o)) = (kind, s.orientations.as_mut()) {
+            batch.extend_orientations(kind, o, at, self.inverse);
+        }
+        batch.extend_valid(&mut s.valid);
+        if let Some(st) = s.status.as_mut() {
+            st.extend(bytes.chunks(stride).take(frames).map(|r| r[2 * W]));
         }
     }
 }
@@ -608,24 +712,19 @@ enum Chosen {
 /// `records` gives each record's position words (`None` for a zero record), bird address and
 /// frame.
 fn choose_scale(records: impl Iterator<Item = (Option<[i16; 3]>, u8, u32)>) -> (f64, Chosen) {
-    // In integer counts, exactly: the spans are differences of integers, and the largest
-    // norm is the square root of the largest integer square norm (the squares and their sum
-    // are exact in f64, and the square root is monotonic), so no float work per record.
-    let mut spans: Vec<f64> = Vec::new();
-    let mut max_square = 0u64;
+    let mut stats = ScaleStats::default();
     let mut birds = [false; 128];
     let (mut lo, mut hi) = ([i32::MAX; 3], [i32::MIN; 3]);
     let mut current = u32::MAX;
     let mut count = 0;
-    let span =
-        |lo: [i32; 3], hi: [i32; 3]| f64::from((0..3).map(|k| hi[k] - lo[k]).fold(0, i32::max));
+    let span = |lo: [i32; 3], hi: [i32; 3]| (0..3).map(|k| hi[k] - lo[k]).fold(0, i32::max);
     for (words, address, f) in records {
         let Some(w) = words else {
             continue;
         };
         if f != current {
             if count > 1 {
-                spans.push(span(lo, hi));
+                stats.spans.push(span(lo, hi));
             }
             (lo, hi, count, current) = ([i32::MAX; 3], [i32::MIN; 3], 0, f);
         }
@@ -635,23 +734,37 @@ fn choose_scale(records: impl Iterator<Item = (Option<[i16; 3]>, u8, u32)>) -> (
             hi[k] = hi[k].max(p[k]);
         }
         count += 1;
-        let square = p
-            .iter()
-            .map(|&v| (i64::from(v) * i64::from(v)).cast_unsigned())
-            .sum();
-        max_square = max_square.max(square);
+        stats.max_square = stats.max_square.max(u64::from(square(w)));
         birds[usize::from(address & 0x7f)] = true;
     }
     if count > 1 {
-        spans.push(span(lo, hi));
+        stats.spans.push(span(lo, hi));
     }
-    let max_norm = (max_square as f64).sqrt();
-    let bird_count = birds.iter().filter(|b| **b).count();
-    if bird_count < 3 || spans.is_empty() {
+    stats.birds = birds.iter().filter(|b| **b).count();
+    pick_scale(stats)
+}
+
+/// What the full-scale choice needs of a take, in integer counts: each frame's span (the
+/// largest extent over the axes of its non-zero records, for frames with two or more), the
+/// largest integer square norm, and how many birds have a non-zero record.
+#[derive(Default)]
+struct ScaleStats {
+    spans: Vec<i32>,
+    max_square: u64,
+    birds: usize,
+}
+
+/// [`choose_scale`] from the statistics. Exact in integer counts: the spans are differences
+/// of integers, and the largest norm is the square root of the largest integer square norm
+/// (the squares and their sum are exact in f64, and the square root is monotonic), so no
+/// float work per record; the median is selected, not sorted for.
+fn pick_scale(mut stats: ScaleStats) -> (f64, Chosen) {
+    let max_norm = (stats.max_square as f64).sqrt();
+    if stats.birds < 3 || stats.spans.is_empty() {
         return (SCALES[0], Chosen::Default);
     }
-    spans.sort_by(f64::total_cmp);
-    let span = spans[spans.len() / 2];
+    let mid = stats.spans.len() / 2;
+    let span = f64::from(*stats.spans.select_nth_unstable(mid).1);
     let metres = |scale: f64, counts: f64| counts * scale / 32768.0 * LengthUnit::Inches.metres();
     let mut best: Option<(f64, f64, f64)> = None;
     for s in SCALES {
