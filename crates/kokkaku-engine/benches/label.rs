@@ -4,15 +4,24 @@
 //! Before criterion runs, a best-of-N in-process timing is printed for the whole call and for
 //! its two halves (cleaning, then labelling the cleaned take): the best of many runs is the
 //! number least disturbed by the other processes of a shared machine. Under `--profile-time`
-//! (e.g. `perf record … --bench --profile-time 8 "label robust"`) it is skipped.
+//! (e.g. `perf record … --bench --profile-time 8 "label robust"`) it is skipped. Three takes
+//! of the bulk collection (`cargo xtask bench bulk`: 15, 13 and 11 sensors, missing segments,
+//! 3,000–4,600 frames) are timed beside it, as their labelling costs more than the bench
+//! take's.
+//!
+//! `KOKKAKU_LABEL_ONCE=bench` (or `bulk0`, `bulk1`, `bulk2`) labels that one take once and
+//! exits, for instruction counts that other processes cannot disturb:
+//! `KOKKAKU_LABEL_ONCE=bench valgrind --tool=callgrind --toggle-collect='kokkaku_engine::label'
+//! target/release/deps/label-…`.
 // The bench prints its in-process numbers: that is its output.
 #![allow(missing_docs, clippy::unwrap_used, clippy::print_stdout)]
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group};
 use kokkaku_engine::{Handedness, LabelOptions, Method, clean, label, label_clean};
+use kokkaku_model::Part;
 use kokkaku_synth::{Motion, TakeSpec, generate};
 
 fn take() -> kokkaku_model::Recording {
@@ -20,6 +29,28 @@ fn take() -> kokkaku_model::Recording {
     s.frames = 4576;
     s.shuffle = true;
     generate(&s).recording
+}
+
+/// Take `i` of the bulk collection, as `xtask/src/bench.rs` specifies it (before a dialect
+/// writes it): every third take has 15, 13 and 11 sensors.
+fn bulk_take(i: usize) -> kokkaku_model::Recording {
+    let missing_sets: [&[Part]; 3] = [
+        &[],
+        &[Part::LeftForearm, Part::RightShin],
+        &[
+            Part::LeftUpperArm,
+            Part::RightForearm,
+            Part::LeftThigh,
+            Part::RightShin,
+        ],
+    ];
+    let mut spec = TakeSpec::new(Motion::ALL[i % Motion::ALL.len()], 10_000 + i as u64);
+    spec.frames = 3000 + (i * 797) % 1601;
+    spec.rate_hz = [60.0, 100.0, 120.0][i % 3];
+    spec.height_m = 1.45 + 0.45 * ((i * 37) % 100) as f64 / 100.0;
+    spec.missing = missing_sets[i % 3].to_vec();
+    spec.shuffle = true;
+    generate(&spec).recording
 }
 
 /// Best wall time of `runs` calls of `f`.
@@ -61,6 +92,24 @@ fn in_process(rec: &kokkaku_model::Recording, opts: &LabelOptions) {
     );
 }
 
+/// Best-of-N totals of three bulk takes.
+fn in_process_bulk(opts: &LabelOptions) {
+    const RUNS: usize = 50;
+    for i in 0..3 {
+        let rec = bulk_take(i);
+        let total = best_of(RUNS, || {
+            black_box(label(black_box(&rec), opts).unwrap());
+        });
+        println!(
+            "label {} bulk take {i} ({}x{}), best of {RUNS}: total {:.3} ms",
+            opts.method.name(),
+            rec.sensors.len(),
+            rec.sensors.first().map_or(0, kokkaku_model::Sensor::frames),
+            total.as_secs_f64() * 1e3,
+        );
+    }
+}
+
 fn bench(c: &mut Criterion) {
     let rec = take();
     let robust = LabelOptions::default();
@@ -73,6 +122,7 @@ fn bench(c: &mut Criterion) {
     if !std::env::args().any(|a| a == "--profile-time") {
         in_process(&rec, &robust);
         in_process(&rec, &paper);
+        in_process_bulk(&robust);
     }
     c.bench_function("label robust 15x4576", |b| {
         b.iter(|| label(&rec, &robust).unwrap());
@@ -90,4 +140,18 @@ criterion_group! {
     config = Criterion::default().sample_size(20);
     targets = bench
 }
-criterion_main!(benches);
+
+fn main() {
+    // One labelling and out, for an instruction count of exactly that call.
+    if let Ok(which) = std::env::var("KOKKAKU_LABEL_ONCE") {
+        let rec = match which.strip_prefix("bulk") {
+            Some(i) => bulk_take(i.parse().unwrap()),
+            None => take(),
+        };
+        let o = label(&rec, &LabelOptions::default()).unwrap();
+        println!("{} labelled", o.labeling.sensors.len());
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}
