@@ -13,6 +13,18 @@
 //! cheapest possible parent edge (every sensor but the hips has exactly one). Chains of a pair
 //! are unordered (a canonical order by end sensor), so no plan is found twice, and the search
 //! is independent of sensor order up to exact cost ties.
+//!
+//! The cutoff starts just above the lowest bound and widens until enough plans are found;
+//! each wider pass resumes only the nodes the last one pruned (in depth-first order, so the
+//! plans and their order are a single depth-first pass's). The legs are placed last, and
+//! looked up by the sensors left rather than scanned: the second leg must hold exactly the
+//! sensors left, the first must leave a second leg's, and the second arm must leave two
+//! legs'. The plain search (every pass from the root, every candidate scanned) is kept for
+//! the test that holds this one to it.
+
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+use std::rc::Rc;
 
 use kokkaku_model::Limb;
 
@@ -91,6 +103,16 @@ struct Cand {
 }
 
 impl Cand {
+    /// A placeholder where a hub has no candidates (never reached: a chain is placed only
+    /// from its hub's list).
+    const NONE: Cand = Cand {
+        excess: 0.0,
+        mask: 0,
+        s: [0; 3],
+        places: [2, 0, 0],
+        len: 1,
+    };
+
     /// Sensors, then length, then places, packed so that integer order is their
     /// lexicographic order (sensor indices are below 16, places below 4).
     fn tiebreak(&self) -> u32 {
@@ -108,7 +130,7 @@ impl Cand {
 
     /// The last sensor (hand or foot).
     fn end(&self) -> usize {
-        usize::from(self.s[usize::from(self.len) - 1])
+        usize::from(self.s[usize::from(self.len).max(1) - 1])
     }
 }
 
@@ -116,6 +138,139 @@ impl Cand {
 fn total_key(x: f64) -> i64 {
     let b = x.to_bits().cast_signed();
     b ^ ((b >> 63).cast_unsigned() >> 1).cast_signed()
+}
+
+/// The candidates of one hub, and an index of them by sensor set.
+struct HubCands {
+    /// By excess, then sensors (see [`Search::candidates`]).
+    list: Vec<Cand>,
+    n: usize,
+    /// The candidates by sensor set, built the first time the hub is the hips (only legs are
+    /// looked up by set).
+    index: std::cell::OnceCell<MaskIndex>,
+}
+
+/// The candidates of a hub by sensor set.
+struct MaskIndex {
+    /// (sensor set, position in the list) packed as `set << 16 | position`, sorted: each
+    /// set's candidates in list order.
+    by_mask: Vec<u32>,
+    /// Bit `m` set where some candidate has the sensor set `m`.
+    has: Vec<u64>,
+    /// Whether two candidates' disjoint sensor sets make up a set (both legs): bit `m` of
+    /// the first half says whether set `m` was asked, of the second the answer.
+    pairs: std::cell::RefCell<Vec<u64>>,
+}
+
+impl HubCands {
+    fn index(&self) -> &MaskIndex {
+        self.index.get_or_init(|| {
+            // Sets are below 2^15 and positions below 2^16 (at most 15·14·13 + 2·15·14
+            // candidates): one integer sorts both.
+            let mut by_mask: Vec<u32> = self
+                .list
+                .iter()
+                .enumerate()
+                .map(|(i, c)| c.mask << 16 | i as u32)
+                .collect();
+            by_mask.sort_unstable();
+            let mut has = vec![0u64; (1usize << self.n).div_ceil(64)];
+            for c in &self.list {
+                has[(c.mask >> 6) as usize] |= 1 << (c.mask & 63);
+            }
+            MaskIndex {
+                by_mask,
+                has,
+                pairs: std::cell::RefCell::new(Vec::new()),
+            }
+        })
+    }
+
+    fn has(&self, mask: u32) -> bool {
+        bit(&self.index().has, mask)
+    }
+
+    /// Whether two of the candidates can hold exactly the sensors of `mask`.
+    fn pairable(&self, mask: u32) -> bool {
+        let index = self.index();
+        let mut memo = index.pairs.borrow_mut();
+        let words = index.has.len();
+        if memo.is_empty() {
+            memo.resize(2 * words, 0);
+        }
+        let (w, b) = ((mask >> 6) as usize, mask & 63);
+        if memo[w] >> b & 1 == 0 {
+            let mut m = mask;
+            let mut ok = false;
+            while m != 0 && !ok {
+                m = (m - 1) & mask;
+                ok = bit(&index.has, m) && bit(&index.has, mask ^ m);
+            }
+            memo[w] |= 1 << b;
+            memo[words + w] |= u64::from(ok) << b;
+        }
+        memo[words + w] >> b & 1 != 0
+    }
+
+    /// Positions of the candidates whose sensor set is exactly `mask`, ascending.
+    fn with_mask(&self, mask: u32) -> impl Iterator<Item = u16> + '_ {
+        let by_mask = &self.index().by_mask;
+        let lo = by_mask.partition_point(|&k| k >> 16 < mask);
+        by_mask[lo..]
+            .iter()
+            .take_while(move |&&k| k >> 16 == mask)
+            .map(|&k| k as u16)
+    }
+}
+
+/// A hash of small integer keys (sensor sets): one multiply, its high half folded down.
+#[derive(Default)]
+struct MaskHash(u64);
+
+impl Hasher for MaskHash {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u32(u32::from(b));
+        }
+    }
+
+    fn write_u32(&mut self, v: u32) {
+        let x = (self.0 ^ u64::from(v)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        self.0 = x ^ x >> 32;
+    }
+}
+
+/// Bit `m` of a bit set over sensor sets.
+fn bit(bits: &[u64], m: u32) -> bool {
+    bits[(m >> 6) as usize] >> (m & 63) & 1 != 0
+}
+
+/// Where [`Node::head`] marks a (hips, chest) pair whose heads are still to be tried.
+const PAIR: u8 = u8::MAX;
+/// Where [`Node::placed`] marks a head not yet tested against the cutoff.
+const HEAD: u8 = u8::MAX;
+
+/// A node of the search pruned under a pass's limit, kept to be resumed by a wider pass.
+#[derive(Clone, Copy)]
+struct Node {
+    /// The value it was pruned at (a lower bound of every plan below it).
+    x: f64,
+    /// Cost of the edges placed so far.
+    cost: f64,
+    used: u32,
+    /// Index into [`Search::pairs`].
+    pair: u16,
+    /// The head sensor, or [`PAIR`].
+    head: u8,
+    /// Chains placed so far (or [`HEAD`]); theirs are positions in their hub's candidate list.
+    placed: u8,
+    chains: [u16; 3],
+    /// The first candidate position of the next chain still to try.
+    from: u16,
 }
 
 struct Search<'a> {
@@ -141,8 +296,19 @@ struct Search<'a> {
     allow_k: Vec<u32>,
     /// Sensors that may not be the head.
     forbid_head: u32,
+    /// (hips–chest cost, hips, chest), cheapest first.
+    pairs: Vec<(f64, usize, usize)>,
     /// Chain candidates per hub, built on first use.
-    cands: Vec<Option<std::rc::Rc<Vec<Cand>>>>,
+    cands: Vec<Option<Rc<HubCands>>>,
+    /// The nodes this pass pruned under its limit (while fewer than `keep` plans were kept),
+    /// in depth-first order.
+    frontier: Vec<Node>,
+    /// First-leg candidate positions per (hips, sensors left): a range of `legs`.
+    first_legs: HashMap<u32, (usize, usize), BuildHasherDefault<MaskHash>>,
+    legs: Vec<u16>,
+    /// `false` for the plain search the tests hold this one to: every pass from the root,
+    /// every candidate scanned.
+    fast: bool,
 }
 
 impl Search<'_> {
@@ -163,27 +329,37 @@ impl Search<'_> {
         }
     }
 
-    /// The cheapest parent edges of the sensors not in `used`, summed in sensor order.
-    /// `true` (prune) where `x` is at or above the cutoff; keeps the smallest such `x`.
-    fn prune(&mut self, x: f64) -> bool {
+    /// `true` (prune) where `x` is at or above the cutoff; keeps the smallest such `x`, and
+    /// where the pass's limit (not a full list) pruned, keeps the node for the next pass.
+    fn prune(&mut self, x: f64, node: impl FnOnce() -> Node) -> bool {
         let pruned = x >= self.cutoff();
-        if pruned && x < self.pruned_min {
-            self.pruned_min = x;
+        if pruned {
+            if x < self.pruned_min {
+                self.pruned_min = x;
+            }
+            if self.fast && self.best.len() < self.keep {
+                self.frontier.push(Node { x, ..node() });
+            }
         }
         pruned
     }
 
+    /// The cheapest parent edges of the sensors not in `used`, summed in sensor order.
     fn bound(&self, used: u32) -> f64 {
         // The unused sensors' bits, lowest first: the same sum as filtering `0..n` (and as
         // `Iterator::sum`, which starts from -0.0), without a branch per sensor, the
         // running sum in a register.
-        let mut rest = !used & ((1u32 << self.n) - 1);
+        let mut rest = !used & self.all();
         let mut sum = -0.0;
         while rest != 0 {
             sum += self.min_in[rest.trailing_zeros() as usize];
             rest &= rest - 1;
         }
         sum
+    }
+
+    fn all(&self) -> u32 {
+        (1u32 << self.n) - 1
     }
 
     fn offer(&mut self, plan: Plan) {
@@ -198,7 +374,7 @@ impl Search<'_> {
 
     /// Every chain candidate from `hub`, sorted by excess (cost over its sensors' cheapest
     /// parent edges), built once per hub and filtered during the search.
-    fn candidates(&mut self, hub: usize) -> std::rc::Rc<Vec<Cand>> {
+    fn candidates(&mut self, hub: usize) -> Rc<HubCands> {
         if let Some(c) = &self.cands[hub] {
             return c.clone();
         }
@@ -257,12 +433,17 @@ impl Search<'_> {
             .collect();
         keys.sort_unstable();
         let out: Vec<Cand> = keys.iter().map(|&k| out[k as u32 as usize]).collect();
-        let rc = std::rc::Rc::new(out);
+        let rc = Rc::new(HubCands {
+            list: out,
+            n,
+            index: std::cell::OnceCell::new(),
+        });
         self.cands[hub] = Some(rc.clone());
         rc
     }
 
-    fn run(&mut self) {
+    /// The (hips, chest) pairs, cheapest first.
+    fn make_pairs(&mut self) {
         let n = self.n;
         let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
         for h in 0..n {
@@ -274,115 +455,306 @@ impl Search<'_> {
         }
         // Made in (hips, chest) order: that order breaks cost ties, as a stable sort would.
         pairs.sort_unstable_by_key(|&(cost, h, c)| (total_key(cost), h, c));
-        for (hc, h, c) in pairs {
-            let used = (1u32 << h) | (1 << c);
-            // Neither hips nor chest needs a parent edge of its own beyond hips–chest.
-            if self.prune(hc + self.bound(used)) {
-                continue;
+        self.pairs = pairs;
+    }
+
+    /// A pass from the root: every (hips, chest) pair.
+    fn run(&mut self) {
+        for pair in 0..self.pairs.len() {
+            self.pair(pair as u16);
+            if self.nodes > self.budget {
+                return;
             }
-            let mut heads: Vec<(f64, usize)> = (0..n)
-                .filter(|&e| {
-                    used & (1 << e) == 0
-                        && self.allow_j[e] & (1 << c) != 0
-                        && self.forbid_head & (1 << e) == 0
-                })
-                .map(|e| (self.j(c, e), e))
-                .collect();
-            heads.sort_unstable_by_key(|&(cost, e)| (total_key(cost), e));
-            for (ce, e) in heads {
-                let used = used | (1 << e);
-                let cost = hc + ce;
-                if self.prune(cost + self.bound(used)) {
-                    continue;
+        }
+    }
+
+    /// Goes on from a node a narrower pass pruned, as the depth-first search would have.
+    fn resume(&mut self, node: Node) {
+        if node.head == PAIR {
+            self.pair(node.pair);
+        } else if node.placed == HEAD {
+            self.head(node.pair, usize::from(node.head));
+        } else {
+            let mut chains = [0u16; 4];
+            chains[..3].copy_from_slice(&node.chains);
+            let (_, h, c) = self.pairs[usize::from(node.pair)];
+            let at = Placed {
+                pair: node.pair,
+                h,
+                c,
+                e: usize::from(node.head),
+                used: node.used,
+                cost: node.cost,
+            };
+            self.limbs(at, &mut chains, usize::from(node.placed), node.from);
+        }
+    }
+
+    /// One (hips, chest) pair and its heads.
+    fn pair(&mut self, pair: u16) {
+        let n = self.n;
+        let (hc, h, c) = self.pairs[usize::from(pair)];
+        let used = (1u32 << h) | (1 << c);
+        // Neither hips nor chest needs a parent edge of its own beyond hips–chest.
+        let node = Node {
+            x: 0.0,
+            cost: hc,
+            used,
+            pair,
+            head: PAIR,
+            placed: 0,
+            chains: [0; 3],
+            from: 0,
+        };
+        if self.prune(hc + self.bound(used), || node) {
+            return;
+        }
+        let mut heads: Vec<(f64, usize)> = (0..n)
+            .filter(|&e| {
+                used & (1 << e) == 0
+                    && self.allow_j[e] & (1 << c) != 0
+                    && self.forbid_head & (1 << e) == 0
+            })
+            .map(|e| (self.j(c, e), e))
+            .collect();
+        heads.sort_unstable_by_key(|&(cost, e)| (total_key(cost), e));
+        for (_, e) in heads {
+            self.head(pair, e);
+            if self.nodes > self.budget {
+                return;
+            }
+        }
+    }
+
+    /// One head of a (hips, chest) pair, and the limbs below.
+    fn head(&mut self, pair: u16, e: usize) {
+        let (hc, h, c) = self.pairs[usize::from(pair)];
+        let used = (1u32 << h) | (1 << c) | (1 << e);
+        let cost = hc + self.j(c, e);
+        let node = Node {
+            x: 0.0,
+            cost,
+            used,
+            pair,
+            head: e as u8,
+            placed: HEAD,
+            chains: [0; 3],
+            from: 0,
+        };
+        if self.prune(cost + self.bound(used), || node) {
+            return;
+        }
+        let at = Placed {
+            pair,
+            h,
+            c,
+            e,
+            used,
+            cost,
+        };
+        self.limbs(at, &mut [0; 4], 0, 0);
+    }
+
+    /// The hub of chain `k` (arms from the chest first, then legs from the hips).
+    fn hub(at: &Placed, k: usize) -> (Limb, usize) {
+        if k < 2 {
+            (Limb::Arm, at.c)
+        } else {
+            (Limb::Leg, at.h)
+        }
+    }
+
+    /// Places the remaining chains: arms (from the chest) first, then legs (from the hips).
+    /// `chains[..placed]` are placed (positions in their hubs' candidate lists); the next
+    /// chain's candidates are tried from position `from`.
+    fn limbs(&mut self, at: Placed, chains: &mut [u16; 4], placed: usize, from: u16) {
+        self.nodes += 1;
+        if self.nodes > self.budget {
+            return;
+        }
+        if placed == 4 {
+            if at.used.count_ones() as usize == self.n {
+                self.finish(&at, *chains);
+            }
+            return;
+        }
+        let (_, hub) = Self::hub(&at, placed);
+        let cands = self.candidates(hub);
+        let mut shorts_used = 0;
+        for (k, &pos) in chains[..placed].iter().enumerate() {
+            let (_, hk) = Self::hub(&at, k);
+            shorts_used += usize::from(self.cand_at(hk, pos).len == 2);
+        }
+        let shorts_left = self.short - shorts_used;
+        let chains_left = 4 - placed;
+        let rules = Rules {
+            allow_short: shorts_left > 0,
+            allow_long: shorts_left < chains_left,
+            // The second chain of a pair has a larger end sensor than the first.
+            min_end: if placed % 2 == 1 {
+                let (_, hp) = Self::hub(&at, placed - 1);
+                Some(self.cand_at(hp, chains[placed - 1]).end())
+            } else {
+                None
+            },
+            bound: self.bound(at.used),
+            legs: (self.fast && placed == 1).then(|| self.candidates(at.h)),
+        };
+        let rest = !at.used & self.all();
+        if self.fast && placed == 3 {
+            // The last chain must hold every sensor left: only candidates of exactly that set.
+            for pos in cands.with_mask(rest) {
+                if pos >= from && self.step(&at, chains, placed, &cands, pos, &rules) {
+                    return;
                 }
-                self.limbs(h, c, e, used, cost, &mut Vec::new());
-                if self.nodes > self.budget {
+            }
+        } else if self.fast && placed == 2 {
+            // The first leg leaves the second leg's sensors: only sets whose rest is a
+            // candidate too, tried in list order. Many nodes leave the same legs to place.
+            let (start, end) = self.first_legs(at.h, &cands, rest);
+            for k in start..end {
+                let pos = self.legs[k];
+                if pos >= from && self.step(&at, chains, placed, &cands, pos, &rules) {
+                    break;
+                }
+            }
+        } else {
+            for pos in usize::from(from)..cands.list.len() {
+                if self.step(&at, chains, placed, &cands, pos as u16, &rules) {
                     return;
                 }
             }
         }
     }
 
-    /// Places the remaining chains: arms (from the chest) first, then legs (from the hips).
-    fn limbs(
-        &mut self,
-        h: usize,
-        c: usize,
-        e: usize,
-        used: u32,
-        cost: f64,
-        chains: &mut Vec<(Limb, Cand)>,
-    ) {
-        self.nodes += 1;
-        if self.nodes > self.budget {
-            return;
+    /// The positions (ascending) of the candidates from `hips` that hold some of `rest` and
+    /// leave a candidate's sensor set, as a range of `self.legs`.
+    fn first_legs(&mut self, hips: usize, cands: &HubCands, rest: u32) -> (usize, usize) {
+        let key = (hips as u32) << 16 | rest;
+        if let Some(&r) = self.first_legs.get(&key) {
+            return r;
         }
-        let placed = chains.len();
-        if placed == 4 {
-            if used.count_ones() as usize == self.n {
-                let plan = Plan {
-                    cost,
-                    hips: h,
-                    chest: c,
-                    head: e,
-                    chains: chains
-                        .iter()
-                        .map(|(limb, k)| Chain {
-                            limb: *limb,
-                            sensors: k.sensors().collect(),
-                            places: k.places[..usize::from(k.len)]
-                                .iter()
-                                .map(|&p| usize::from(p))
-                                .collect(),
-                        })
-                        .collect(),
-                };
-                self.offer(plan);
-            }
-            return;
-        }
-        let (limb, hub) = if placed < 2 {
-            (Limb::Arm, c)
-        } else {
-            (Limb::Leg, h)
-        };
-        let shorts_used = chains.iter().filter(|(_, k)| k.len == 2).count();
-        let shorts_left = self.short - shorts_used;
-        let chains_left = 4 - placed;
-        let allow_short = shorts_left > 0;
-        let allow_long = shorts_left < chains_left;
-        // The second chain of a pair has a larger end sensor than the first.
-        let min_end = if placed % 2 == 1 {
-            chains.last().map(|(_, k)| k.end())
-        } else {
-            None
-        };
-        let bound = self.bound(used);
-        let cands = self.candidates(hub);
-        for cand in cands.iter() {
-            if self.prune(cost + bound + cand.excess) {
-                // Sorted by excess: nothing later can beat the cutoff either.
-                break;
-            }
-            let long = cand.len == 3;
-            if cand.mask & used != 0
-                || (long && !allow_long)
-                || (!long && !allow_short)
-                || min_end.is_some_and(|m| cand.end() <= m)
-            {
-                continue;
-            }
-            let u = used | cand.mask;
-            let chain_cost = cand.excess + cand.sensors().map(|s| self.min_in[s]).sum::<f64>();
-            let ncost = cost + chain_cost;
-            chains.push((limb, *cand));
-            self.limbs(h, c, e, u, ncost, chains);
-            chains.pop();
-            if self.nodes > self.budget {
-                return;
+        let start = self.legs.len();
+        let mut m = rest;
+        while m != 0 {
+            m = (m - 1) & rest;
+            // Every candidate holds two or three sensors: `has` tests the size too.
+            if cands.has(m) && cands.has(rest ^ m) {
+                self.legs.extend(cands.with_mask(m));
             }
         }
+        self.legs[start..].sort_unstable();
+        let r = (start, self.legs.len());
+        self.first_legs.insert(key, r);
+        r
     }
+
+    fn cand_at(&self, hub: usize, pos: u16) -> Cand {
+        self.cands[hub]
+            .as_ref()
+            .map_or(Cand::NONE, |c| c.list[usize::from(pos)])
+    }
+
+    /// Tries candidate `pos` as chain `placed`; `true` where the node is done (the cutoff
+    /// pruned it, or the budget ran out).
+    fn step(
+        &mut self,
+        at: &Placed,
+        chains: &mut [u16; 4],
+        placed: usize,
+        cands: &HubCands,
+        pos: u16,
+        rules: &Rules,
+    ) -> bool {
+        let cand = cands.list[usize::from(pos)];
+        let node = || {
+            let mut kept = [0u16; 3];
+            kept.copy_from_slice(&chains[..3]);
+            Node {
+                x: 0.0,
+                cost: at.cost,
+                used: at.used,
+                pair: at.pair,
+                head: at.e as u8,
+                placed: placed as u8,
+                chains: kept,
+                from: pos,
+            }
+        };
+        if self.prune(at.cost + rules.bound + cand.excess, node) {
+            // Sorted by excess: nothing later can beat the cutoff either.
+            return true;
+        }
+        let long = cand.len == 3;
+        if cand.mask & at.used != 0
+            || (long && !rules.allow_long)
+            || (!long && !rules.allow_short)
+            || rules.min_end.is_some_and(|m| cand.end() <= m)
+            || rules
+                .legs
+                .as_ref()
+                .is_some_and(|legs| !legs.pairable(!(at.used | cand.mask) & self.all()))
+        {
+            return false;
+        }
+        let chain_cost = cand.excess + cand.sensors().map(|s| self.min_in[s]).sum::<f64>();
+        let next = Placed {
+            used: at.used | cand.mask,
+            cost: at.cost + chain_cost,
+            ..*at
+        };
+        chains[placed] = pos;
+        self.limbs(next, chains, placed + 1, 0);
+        self.nodes > self.budget
+    }
+
+    /// Offers the complete plan of `chains`.
+    fn finish(&mut self, at: &Placed, chains: [u16; 4]) {
+        let plan = Plan {
+            cost: at.cost,
+            hips: at.h,
+            chest: at.c,
+            head: at.e,
+            chains: chains
+                .iter()
+                .enumerate()
+                .map(|(k, &pos)| {
+                    let (limb, hub) = Self::hub(at, k);
+                    let cand = self.cand_at(hub, pos);
+                    Chain {
+                        limb,
+                        sensors: cand.sensors().collect(),
+                        places: cand.places[..usize::from(cand.len)]
+                            .iter()
+                            .map(|&p| usize::from(p))
+                            .collect(),
+                    }
+                })
+                .collect(),
+        };
+        self.offer(plan);
+    }
+}
+
+/// Hips, chest, head and the sensors and cost placed so far.
+#[derive(Clone, Copy)]
+struct Placed {
+    pair: u16,
+    h: usize,
+    c: usize,
+    e: usize,
+    used: u32,
+    cost: f64,
+}
+
+/// What the next chain of a node may be, and the node's bound.
+struct Rules {
+    allow_short: bool,
+    allow_long: bool,
+    min_end: Option<usize>,
+    bound: f64,
+    /// For the second arm (fast search): the hips' candidates, which must hold the rest.
+    legs: Option<Rc<HubCands>>,
 }
 
 /// Parents considered per sensor.
@@ -430,6 +802,21 @@ pub(crate) fn search_without_heads(
     keep: usize,
     forbid_head: u32,
 ) -> PlanSearch {
+    search_with(n, joint, skip, keep, forbid_head, true)
+}
+
+/// Each wider pass's limit over the last (and over the lowest value it pruned at).
+const WIDEN: f64 = 1.25;
+
+/// The search, `fast` or plain (see [`Search::fast`]): the same plans in the same order.
+fn search_with(
+    n: usize,
+    joint: &[f64],
+    skip: &[f64],
+    keep: usize,
+    forbid_head: u32,
+    fast: bool,
+) -> PlanSearch {
     debug_assert!((11..=15).contains(&n));
     let min_in = (0..n)
         .map(|v| {
@@ -465,13 +852,62 @@ pub(crate) fn search_without_heads(
         } else {
             vec![0; n]
         },
+        pairs: Vec::new(),
+        frontier: Vec::new(),
+        first_legs: HashMap::default(),
+        legs: Vec::new(),
+        fast,
     };
+    s.make_pairs();
     // Iterative widening: search under a cutoff just above the lower bound of any plan, and
     // widen it until enough plans are found. Each pass prunes hard; the first plans a wide
     // search finds are poor and would let almost everything through.
     let sum: f64 = s.min_in.iter().sum();
     let top = s.min_in.iter().copied().fold(0.0, f64::max);
     let lb = (sum - top).max(1e-300);
+    if fast {
+        widen_resuming(&mut s, lb);
+    } else {
+        widen_restarting(&mut s, lb);
+    }
+    PlanSearch {
+        exhaustive: s.nodes <= s.budget,
+        plans: s.best,
+    }
+}
+
+/// Each pass goes on only from the nodes the last one pruned under its limit, in
+/// depth-first order, keeping the plans found: the plans and their order are those of a
+/// search from the root under the last limit. A plan an earlier pass found costs less than
+/// that pass's limit, and one found later at least as much (a pruned node's value bounds
+/// every plan below it), so no tie between passes reorders; within a pass the nodes go in
+/// the order a full pass would reach them, and the kept plans only prune what a full pass
+/// prunes once it has found them. The one difference: a full pass counts again the nodes of
+/// the earlier ones against the budget.
+fn widen_resuming(s: &mut Search<'_>, lb: f64) {
+    s.limit = lb * 1.05;
+    s.run();
+    while s.best.len() < s.keep && s.nodes <= s.budget && !s.frontier.is_empty() {
+        let todo = std::mem::take(&mut s.frontier);
+        let low = todo.iter().map(|v| v.x).fold(f64::INFINITY, f64::min);
+        if low == f64::INFINITY {
+            // No cutoff passes an infinite value: nothing below these nodes can be kept.
+            break;
+        }
+        // Any limit above the `keep`-th plan's cost gives the same plans: grow it in small
+        // steps (each pass is cheap) and never to a pass with nothing to do.
+        s.limit = (s.limit * WIDEN).max(low * WIDEN);
+        for node in todo {
+            s.resume(node);
+            if s.nodes > s.budget {
+                break;
+            }
+        }
+    }
+}
+
+/// The plain widening: every pass from the root, under limits from a fixed schedule.
+fn widen_restarting(s: &mut Search<'_>, lb: f64) {
     // A pass followed by another stopped short of `keep` plans, so its list was never full
     // and its cutoff was its limit throughout: a wider limit no larger than every value that
     // pass pruned at takes the very same steps, and is skipped.
@@ -490,10 +926,6 @@ pub(crate) fn search_without_heads(
         if s.best.len() >= s.keep || s.nodes > s.budget {
             break;
         }
-    }
-    PlanSearch {
-        exhaustive: s.nodes <= s.budget,
-        plans: s.best,
     }
 }
 
@@ -563,5 +995,103 @@ mod tests {
             })
             .collect();
         check(&parts);
+    }
+
+    /// Costs around a random body plan of `n` sensors in random order: true edges cheap,
+    /// every other pair anywhere from as cheap to fifty times dearer, symmetric; with
+    /// `coarse`, rounded to multiples of 1/256, so that many plans tie exactly and every sum
+    /// and difference of costs is exact (a bound then never rounds above a plan's cost, as
+    /// it can by an ulp between plans within an ulp of each other).
+    fn random_costs(n: usize, seed: u64, coarse: bool) -> (Vec<f64>, Vec<f64>) {
+        let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        // One of the middle two parts dropped from as many chains as sensors are missing.
+        let mut drop = Vec::new();
+        for (k, pair) in [
+            [Part::LeftUpperArm, Part::LeftForearm],
+            [Part::RightUpperArm, Part::RightForearm],
+            [Part::LeftThigh, Part::LeftShin],
+            [Part::RightThigh, Part::RightShin],
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if k < 15 - n {
+                drop.push(pair[usize::from(next() < 0.5)]);
+            }
+        }
+        let mut parts: Vec<Part> = Part::ALL
+            .into_iter()
+            .filter(|p| !drop.contains(p))
+            .collect();
+        for i in (1..n).rev() {
+            parts.swap(i, (next() * (i + 1) as f64) as usize % (i + 1));
+        }
+        let (mut j, mut k) = costs(&parts);
+        let round = |x: f64| {
+            if coarse {
+                (x * 256.0).round() / 256.0
+            } else {
+                x
+            }
+        };
+        for a in 0..n {
+            for b in a + 1..n {
+                let (ja, ka) = (j[a * n + b], k[a * n + b]);
+                let jv = round(if ja < 1.0 {
+                    0.01 + 0.02 * next()
+                } else {
+                    0.01 + 0.5 * next()
+                });
+                let kv = round(if ka < 1.0 {
+                    0.01 + 0.02 * next()
+                } else {
+                    0.01 + 0.5 * next()
+                });
+                for (m, v) in [(&mut j, jv), (&mut k, kv)] {
+                    m[a * n + b] = v;
+                    m[b * n + a] = v;
+                }
+            }
+        }
+        (j, k)
+    }
+
+    /// The search that resumes pruned nodes and looks up the last chains by sensor set finds
+    /// the same plans, in the same order, to the bit, as the plain search from the root.
+    #[test]
+    fn the_fast_search_finds_the_plain_searchs_plans() {
+        let cases: u64 = std::env::var("KOKKAKU_PLAN_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(150);
+        let mut compared = 0;
+        for seed in 0..cases {
+            let n = 11 + (seed % 5) as usize;
+            let (j, k) = random_costs(n, seed, seed % 3 == 0);
+            for (keep, forbid) in [(6, 0), (1, 1u32 << (seed % n as u64))] {
+                let fast = search_with(n, &j, &k, keep, forbid, true);
+                let plain = search_with(n, &j, &k, keep, forbid, false);
+                assert_eq!(fast.exhaustive, plain.exhaustive, "seed {seed}");
+                assert_eq!(fast.plans.len(), plain.plans.len(), "seed {seed}");
+                for (a, b) in fast.plans.iter().zip(&plain.plans) {
+                    assert_eq!(
+                        a.cost.to_bits(),
+                        b.cost.to_bits(),
+                        "seed {seed} keep {keep}\n{:?}\n{:?}",
+                        fast.plans.iter().map(|p| p.cost).collect::<Vec<_>>(),
+                        plain.plans.iter().map(|p| p.cost).collect::<Vec<_>>()
+                    );
+                    assert_eq!(a, b, "seed {seed}");
+                }
+                compared += fast.plans.len();
+            }
+        }
+        assert!(compared as u64 >= 6 * cases, "the searches must find plans");
     }
 }
