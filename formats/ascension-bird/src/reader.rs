@@ -1057,4 +1057,70 @@ mod tests {
         }
         assert_eq!(count_phasing_bits(&[0xff; 4096]), 4096);
     }
+
+    /// One read's outcome, comparable: the recording, or the error's kind and message.
+    fn outcome(r: Result<Recording, ReadError>) -> Result<Recording, String> {
+        r.map_err(|e| format!("{:?} {e} {:?}", e.kind, e.help))
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(200))]
+
+        /// Random valid streams of every mode, then damaged (bytes overwritten, a run cut
+        /// out, junk put in, the end cut off): the fast path gives what the general path
+        /// gives, recording or error, strict or not.
+        #[test]
+        fn the_fast_path_is_the_general_path_on_damaged_streams(
+            sensors in 1usize..6,
+            frames in 1usize..90,
+            seed in proptest::prelude::any::<u64>(),
+            mode in proptest::sample::select(vec![
+                "position", "angles", "matrix", "position-angles", "position-matrix",
+                "quaternion", "position-quaternion",
+            ]),
+            a in proptest::sample::select(vec!["0", "1"]),
+            b in proptest::sample::select(vec!["0", "1"]),
+            edits in proptest::collection::vec(
+                (proptest::prelude::any::<proptest::sample::Index>(), proptest::prelude::any::<u8>()),
+                0..4,
+            ),
+            cut_out in proptest::option::of((proptest::prelude::any::<proptest::sample::Index>(), 1usize..30)),
+            junk in proptest::option::of((proptest::prelude::any::<proptest::sample::Index>(), proptest::collection::vec(proptest::prelude::any::<u8>(), 1..20))),
+            cut in proptest::prelude::any::<proptest::sample::Index>(),
+            strict in proptest::prelude::any::<bool>(),
+        ) {
+            let wopts = kokkaku_model::WriteOptions {
+                params: [
+                    ("mode".to_owned(), mode.to_owned()),
+                    ("button".to_owned(), a.to_owned()),
+                    ("group".to_owned(), b.to_owned()),
+                ]
+                .into(),
+                ..kokkaku_model::WriteOptions::default()
+            };
+            let mut rec = take(sensors, frames, seed);
+            rec.sensors[0].valid[frames / 2] = false;
+            let Ok(mut bytes) = crate::writer::write(&rec, &wopts) else {
+                return Ok(());
+            };
+            for (at, v) in &edits {
+                let i = at.index(bytes.len());
+                bytes[i] = *v;
+            }
+            if let Some((at, n)) = cut_out {
+                let i = at.index(bytes.len());
+                bytes.drain(i..(i + n).min(bytes.len()));
+            }
+            if let Some((at, j)) = &junk {
+                let i = at.index(bytes.len() + 1);
+                bytes.splice(i..i, j.iter().copied());
+            }
+            let keep = cut.index(bytes.len() + 1).max(bytes.len() * 3 / 4);
+            bytes.truncate(keep);
+            let opts = ReadOptions { strict, ..ReadOptions::default() };
+            let fast = outcome(read_with(&bytes, "t", &opts, true));
+            let general = outcome(read_with(&bytes, "t", &opts, false));
+            proptest::prop_assert_eq!(fast, general);
+        }
+    }
 }

@@ -6,7 +6,9 @@ use kokkaku_model::{
     AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
     ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
 };
-use kokkaku_readkit::ascension::{angle_words, matrix_words, quaternion_words};
+use kokkaku_readkit::ascension::{
+    BATCH, Batch, FrameBounds, OrientationWords, angle_words, matrix_words, quaternion_words,
+};
 use kokkaku_readkit::stations::rotate_quat;
 
 use crate::error::{ID, at, file};
@@ -202,6 +204,16 @@ fn resync(input: &[u8], pos: usize) -> Option<usize> {
 }
 
 fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
+    read_with(input, origin, opts, true)
+}
+
+/// [`read`], with the fast path for clean logs allowed or not (the tests compare both).
+fn read_with(
+    input: &[u8],
+    origin: &str,
+    opts: &ReadOptions,
+    fast: bool,
+) -> Result<Recording, ReadError> {
     if input.is_empty() {
         return Err(file(
             ReadErrorKind::Empty,
@@ -221,6 +233,21 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             format!("expected a BirdNet packet header: {}", e.expected),
         ));
     }
+    if let Some((mut recording, s)) = read_clean(input, &p, opts).filter(|_| fast) {
+        notes(&mut recording, &s);
+        return Ok(recording);
+    }
+    read_general(input, origin, opts, &p)
+}
+
+/// The general path: the packet scan with resynchronisation, then the frames assembled from
+/// the block list; every error is reported here.
+fn read_general(
+    input: &[u8],
+    origin: &str,
+    opts: &ReadOptions,
+    p: &Params,
+) -> Result<Recording, ReadError> {
     let s = scan(input, origin, opts.strict)?;
     if s.frames.is_empty() && s.truncated_tail > 0 {
         return Err(at(
@@ -253,7 +280,13 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             ),
         ));
     }
-    let mut recording = assemble(&s, &p, origin, opts)?;
+    let mut recording = assemble(&s, p, origin, opts)?;
+    notes(&mut recording, &s);
+    Ok(recording)
+}
+
+/// The notes every reading ends with: what the scan skipped, cut or found lost.
+fn notes(recording: &mut Recording, s: &Scan) {
     if s.resyncs > 0 {
         recording.reader_notes.push(format!(
             "resynchronised {} on a packet header, skipping {} bytes",
@@ -284,7 +317,6 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             times(gaps)
         ));
     }
-    Ok(recording)
 }
 
 fn assemble(
@@ -326,15 +358,7 @@ fn assemble(
     let scale = p
         .scale
         .map_or_else(|| choose_scale(s), |v| (v, Chosen::Param));
-    let mut recording = Recording::new(SourceFrame {
-        unit: LengthUnit::Inches,
-        axes: AxisConvention::TRACKER_Z_DOWN,
-        declared: false,
-        description: format!(
-            "x forward, y right, z down, inches (Ascension transmitter frame, full scale {} in)",
-            scale.0
-        ),
-    });
+    let mut recording = recording_for(scale.0);
     let mut slot = [usize::MAX; 128];
     for (i, a) in addresses.iter().enumerate() {
         slot[usize::from(*a)] = i;
@@ -373,6 +397,33 @@ fn assemble(
             }
         }
     }
+    describe(&mut recording, &formats, &orders, scale, p.rate, &s.frames);
+    Ok(recording)
+}
+
+/// An empty recording in the Ascension transmitter frame at full scale `scale` inches.
+fn recording_for(scale: f64) -> Recording {
+    Recording::new(SourceFrame {
+        unit: LengthUnit::Inches,
+        axes: AxisConvention::TRACKER_Z_DOWN,
+        declared: false,
+        description: format!(
+            "x forward, y right, z down, inches (Ascension transmitter frame, full scale {scale} \
+             in)"
+        ),
+    })
+}
+
+/// The metadata and the scale note: the formats and nibble orders seen (in order of first
+/// appearance), the full scale, the start time and the frame rate.
+fn describe(
+    recording: &mut Recording,
+    formats: &[Format],
+    orders: &[Nibbles],
+    scale: (f64, Chosen),
+    rate_param: Option<f64>,
+    frames: &[FramePacket],
+) {
     let formats: Vec<&str> = formats.iter().map(|f| f.name()).collect();
     let orders: Vec<&str> = orders
         .iter()
@@ -381,14 +432,13 @@ fn assemble(
             Nibbles::CountHigh => "count high",
         })
         .collect();
-    recording.frame_rate = p.rate.or_else(|| rate(&s.frames));
+    recording.frame_rate = rate_param.or_else(|| rate(frames));
     let md = &mut recording.metadata;
     md.insert("formats".into(), formats.join(", "));
     md.insert("nibble_order".into(), orders.join(", "));
     md.insert("full_scale_in".into(), scale.0.to_string());
-    md.insert("start_time_s".into(), format!("{:.3}", s.frames[0].time));
+    md.insert("start_time_s".into(), format!("{:.3}", frames[0].time));
     scale_note(&mut recording.reader_notes, scale);
-    Ok(recording)
 }
 
 /// The note saying where the full scale came from.
@@ -479,11 +529,7 @@ enum Chosen {
 /// The full scale that makes the take a body near the transmitter: median per-packet extent
 /// closest to 1.7 m, sensors beyond 3 m penalised; fewer than three birds: 36 in.
 fn choose_scale(s: &Scan) -> (f64, Chosen) {
-    // In integer counts, exactly: spans are differences of integers, and the largest norm is
-    // the square root of the largest integer square norm (squares and sums exact in f64, the
-    // square root monotonic), so no float work per block.
-    let mut spans = Vec::new();
-    let mut max_square = 0u64;
+    let mut stats = ScaleStats::default();
     let mut birds = [false; 128];
     for fp in &s.frames {
         let (mut lo, mut hi, mut n) = ([i32::MAX; 3], [i32::MIN; 3], 0);
@@ -501,19 +547,40 @@ fn choose_scale(s: &Scan) -> (f64, Chosen) {
                 .iter()
                 .map(|&v| (i64::from(v) * i64::from(v)).cast_unsigned())
                 .sum();
-            max_square = max_square.max(square);
+            stats.max_square = stats.max_square.max(square);
             birds[usize::from(b.address)] = true;
         }
         if n > 1 {
-            spans.push(f64::from((0..3).map(|k| hi[k] - lo[k]).fold(0, i32::max)));
+            stats
+                .spans
+                .push((0..3).map(|k| hi[k] - lo[k]).fold(0, i32::max));
         }
     }
-    let max_norm = (max_square as f64).sqrt();
-    if birds.iter().filter(|b| **b).count() < 3 || spans.is_empty() {
+    stats.birds = birds.iter().filter(|b| **b).count();
+    pick_scale(stats)
+}
+
+/// What the full-scale choice needs of a take, in integer counts: each packet's span (the
+/// largest extent over the axes of its non-zero positioned blocks, for packets with two or
+/// more), the largest integer square norm, and how many birds have such a block.
+#[derive(Default)]
+struct ScaleStats {
+    spans: Vec<i32>,
+    max_square: u64,
+    birds: usize,
+}
+
+/// [`choose_scale`] from the statistics. Exact in integer counts: spans are differences of
+/// integers, and the largest norm is the square root of the largest integer square norm
+/// (squares and sums exact in f64, the square root monotonic), so no float work per block;
+/// the median is selected, not sorted for.
+fn pick_scale(mut stats: ScaleStats) -> (f64, Chosen) {
+    let max_norm = (stats.max_square as f64).sqrt();
+    if stats.birds < 3 || stats.spans.is_empty() {
         return (SCALES[0], Chosen::Default);
     }
-    spans.sort_by(f64::total_cmp);
-    let span = spans[spans.len() / 2];
+    let mid = stats.spans.len() / 2;
+    let span = f64::from(*stats.spans.select_nth_unstable(mid).1);
     let metres = |scale: f64, counts: f64| counts * scale / 32768.0 * LengthUnit::Inches.metres();
     let mut best: Option<(f64, f64, f64)> = None;
     for sc in SCALES {
@@ -528,6 +595,270 @@ fn choose_scale(s: &Scan) -> (f64, Chosen) {
         Some((sc, score, m)) if score < 1.0 => (sc, Chosen::Plausible(m)),
         _ => (SCALES[0], Chosen::Default),
     }
+}
+
+/// One bird's block in every packet of a clean log: where it starts and what it holds.
+struct BirdBlock {
+    /// Offset of the block's address byte from the packet start.
+    at: usize,
+    address: u8,
+    format: Format,
+}
+
+/// The layout of a log whose packets are all like its first: the first packet's blocks, each
+/// bird's block, the packet length, the number of whole packets and the bytes after them.
+struct CleanLog {
+    blocks: Vec<Block>,
+    birds: Vec<BirdBlock>,
+    len: usize,
+    n: usize,
+    tail: usize,
+}
+
+/// The first packet's layout, when the fast path can take the log: a data packet with blocks,
+/// no address twice, within the limits, and the bytes after the whole packets a last packet
+/// cut short as the scan sees it (fewer bytes than a header, or a header whose packet runs
+/// past the end; anything else there is for the general path).
+fn clean_layout(input: &[u8], opts: &ReadOptions) -> Option<CleanLog> {
+    let mut blocks = Vec::new();
+    let (_, first) = parse::packet(input, &mut blocks).ok()?;
+    let len = HEADER_LEN + usize::from(first.size);
+    if !first.is_data() || blocks.is_empty() {
+        return None;
+    }
+    let mut seen = [false; 128];
+    let mut birds = Vec::with_capacity(blocks.len());
+    let mut at = HEADER_LEN;
+    for b in &blocks {
+        if std::mem::replace(&mut seen[usize::from(b.address)], true) {
+            return None;
+        }
+        birds.push(BirdBlock {
+            at,
+            address: b.address,
+            format: b.format,
+        });
+        at += 2 + 2 * b.format.words() + if input[at] & 0x80 != 0 { 2 } else { 0 };
+    }
+    let n = input.len() / len;
+    let tail = input.len() % len;
+    if n > opts.max_frames || birds.len() > opts.max_sensors || (tail > 0 && opts.strict) {
+        return None;
+    }
+    if tail >= HEADER_LEN {
+        let (_, h) = parse::header(&input[n * len..]).ok()?;
+        if HEADER_LEN + usize::from(h.size) <= tail {
+            return None;
+        }
+    }
+    Some(CleanLog {
+        blocks,
+        birds,
+        len,
+        n,
+        tail,
+    })
+}
+
+/// Every whole packet's header fields, when each has the first packet's type class (data),
+/// protocol and size, and every block's address and format bytes as in the first packet: the
+/// grammar then reads each packet as it read the first.
+fn clean_frames(input: &[u8], log: &CleanLog) -> Option<Vec<FramePacket>> {
+    let template: Vec<(usize, [u8; 2])> = log
+        .birds
+        .iter()
+        .map(|b| (b.at, [input[b.at], input[b.at + 1]]))
+        .collect();
+    let size = input[14..16].to_owned();
+    let birds = log.birds.len();
+    let mut frames = Vec::with_capacity(log.n);
+    for (k, packet) in input.chunks_exact(log.len).enumerate() {
+        let same = matches!(packet[8], parse::DATA_MULTI | parse::DATA_SINGLE)
+            && packet[10] == parse::PROTOCOL
+            && packet[14..16] == size[..]
+            && template
+                .iter()
+                .all(|(at, b)| packet[*at] == b[0] && packet[*at + 1] == b[1]);
+        if !same {
+            return None;
+        }
+        let (_, h) = parse::header(packet).ok()?;
+        frames.push(FramePacket {
+            blocks: k * birds..(k + 1) * birds,
+            time: h.time(),
+            error: h.error,
+            sequence: h.sequence,
+        });
+    }
+    Some(frames)
+}
+
+/// The fast path for the common log, packets all alike: data packets (type 210 or 212) of
+/// one size, each with the same birds' blocks in the same order, address and format bytes
+/// equal, no address twice, and at most a last packet cut short. Decodes straight from the
+/// bytes into the sensors' arrays, a batch of packets per bird (no block list, no pre-filled
+/// arrays), with exactly the values the general path gives (a test compares them); `None`
+/// sends anything else to the general path, which also reports the errors. Returns the
+/// recording (without the scan's notes) and what the scan would have found.
+fn read_clean(input: &[u8], p: &Params, opts: &ReadOptions) -> Option<(Recording, Scan)> {
+    let log = clean_layout(input, opts)?;
+    let frames = clean_frames(input, &log)?;
+    let CleanLog {
+        blocks,
+        birds,
+        len,
+        n,
+        tail,
+    } = log;
+    let packets = &input[..n * len];
+    let scale = p.scale.map_or_else(
+        || pick_scale(clean_scale_stats(packets, len, &birds)),
+        |v| (v, Chosen::Param),
+    );
+    let mut recording = recording_for(scale.0);
+    let mut order: Vec<usize> = (0..birds.len()).collect();
+    order.sort_by_key(|&j| birds[j].address);
+    let status: Vec<u8> = frames.iter().map(|f| f.error).collect();
+    let pos_scale = scale.0 / 32768.0 * LengthUnit::Inches.metres();
+    for &j in &order {
+        let bird = &birds[j];
+        let mut sensor = Sensor {
+            name: bird.address.to_string(),
+            positions: Vec::with_capacity(n),
+            orientations: bird.format.has_orientation().then(|| Vec::with_capacity(n)),
+            valid: Vec::with_capacity(n),
+            status: Some(status.clone()),
+        };
+        let column = Column {
+            bytes: &packets[bird.at + 2..],
+            stride: len,
+            n,
+            format: bird.format,
+            pos_scale,
+            inverse: p.inverse,
+        };
+        match bird.format.words() {
+            0 => {
+                // No data: what the general path computes for a block without words.
+                let origin = TRACKER_MATRIX * DVec3::ZERO * pos_scale;
+                sensor.positions.resize(n, origin);
+                sensor.valid.resize(n, false);
+            }
+            3 => column.fill::<3>(&mut sensor),
+            4 => column.fill::<4>(&mut sensor),
+            6 => column.fill::<6>(&mut sensor),
+            7 => column.fill::<7>(&mut sensor),
+            9 => column.fill::<9>(&mut sensor),
+            _ => column.fill::<12>(&mut sensor),
+        }
+        recording.sensors.push(sensor);
+    }
+    // Formats and nibble orders in order of first appearance: every packet has the first's
+    // blocks.
+    let mut formats: Vec<Format> = Vec::new();
+    let mut orders: Vec<Nibbles> = Vec::new();
+    for b in &blocks {
+        if !formats.contains(&b.format) {
+            formats.push(b.format);
+        }
+        if b.format != Format::None && !orders.contains(&b.nibbles) {
+            orders.push(b.nibbles);
+        }
+    }
+    describe(&mut recording, &formats, &orders, scale, p.rate, &frames);
+    let scan = Scan {
+        frames,
+        truncated_tail: tail,
+        ..Scan::default()
+    };
+    Some((recording, scan))
+}
+
+/// The big-endian words of a block, `W` of them from the start of `r`.
+#[inline(always)]
+#[allow(
+    clippy::inline_always,
+    reason = "the clean-log loops decode a block per iteration; a call would cost more than the decoding"
+)]
+fn words_of<const W: usize>(r: &[u8]) -> [i16; W] {
+    let b = &r[..2 * W];
+    std::array::from_fn(|k| i16::from_be_bytes([b[2 * k], b[2 * k + 1]]))
+}
+
+/// One bird's blocks in a clean log: its words at `bytes`, one packet (`stride` bytes)
+/// apart, `n` packets.
+struct Column<'a> {
+    bytes: &'a [u8],
+    stride: usize,
+    n: usize,
+    format: Format,
+    pos_scale: f64,
+    inverse: bool,
+}
+
+impl Column<'_> {
+    /// Appends the bird's `n` samples to `sensor` (reserved), a batch of packets at a time
+    /// through readkit's batch decoders: the values of [`decode`], bit for bit.
+    fn fill<const W: usize>(&self, sensor: &mut Sensor) {
+        let (format, stride) = (self.format, self.stride);
+        let mut batch = Batch::<W>::default();
+        let at = if format.has_position() { 3 } else { 0 };
+        let kind = match format {
+            Format::None | Format::Position => None,
+            Format::Angles | Format::PositionAngles => Some(OrientationWords::Angles),
+            Format::Matrix | Format::PositionMatrix => Some(OrientationWords::Matrix),
+            Format::Quaternion | Format::PositionQuaternion => Some(OrientationWords::Quaternion),
+        };
+        for (c, chunk) in self.bytes.chunks(BATCH * stride).enumerate() {
+            let frames = (self.n - c * BATCH).min(BATCH);
+            batch.start(frames);
+            for (f, r) in chunk.chunks(stride).take(frames).enumerate() {
+                for (i, v) in words_of::<W>(r).into_iter().enumerate() {
+                    batch.words[i][f] = v;
+                }
+            }
+            if format.has_position() {
+                batch.extend_positions(&mut sensor.positions, self.pos_scale);
+            } else {
+                let origin = TRACKER_MATRIX * DVec3::ZERO * self.pos_scale;
+                sensor.positions.extend(std::iter::repeat_n(origin, frames));
+            }
+            if let (Some(kind), Some(o)) = (kind, sensor.orientations.as_mut()) {
+                batch.extend_orientations(kind, o, at, self.inverse);
+            }
+            batch.extend_valid(&mut sensor.valid);
+        }
+    }
+}
+
+/// [`choose_scale`]'s statistics over the `packets` of a clean log (`len` bytes each, `birds`
+/// their blocks), a batch of packets at a time.
+fn clean_scale_stats(packets: &[u8], len: usize, birds: &[BirdBlock]) -> ScaleStats {
+    let mut stats = ScaleStats::default();
+    let mut seen = vec![false; birds.len()];
+    let mut batch = Batch::<3>::default();
+    let mut bounds = FrameBounds::default();
+    let mut live = [0i16; BATCH];
+    for chunk in packets.chunks(BATCH * len) {
+        let frames = chunk.len() / len;
+        for (bird, seen) in birds.iter().zip(seen.iter_mut()) {
+            if !bird.format.has_position() {
+                continue;
+            }
+            batch.start(frames);
+            for (f, r) in chunk[bird.at + 2..].chunks(len).take(frames).enumerate() {
+                for (i, v) in words_of::<3>(r).into_iter().enumerate() {
+                    batch.words[i][f] = v;
+                }
+            }
+            batch.live(3, &mut live);
+            *seen |= batch.add_bounds(&live, &mut bounds);
+        }
+        bounds.finish(frames, &mut stats.spans);
+    }
+    stats.max_square = bounds.top;
+    stats.birds = seen.iter().filter(|s| **s).count();
+    stats
 }
 
 #[cfg(test)]
@@ -571,6 +902,83 @@ mod tests {
         assert_eq!(rate(&frames[..1]), None);
     }
 
+    /// A take of `n` sensors named `2`, `5`, … with random positions and orientations.
+    fn take(n: usize, frames: usize, seed: u64) -> Recording {
+        let mut rec = Recording::new(SourceFrame::canonical());
+        let mut x = seed | 1;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for s in 0..n {
+            let mut sensor = Sensor::new((s * 3 + 2).to_string(), frames, true);
+            for f in 0..frames {
+                sensor.positions[f] = DVec3::new(next() - 0.5, next() * 1.8 - 0.9, next() - 0.5);
+                sensor.orientations.as_mut().expect("oriented")[f] =
+                    DQuat::from_euler(glam::EulerRot::YXZ, next() * 6.3, next() * 3.1, next())
+                        .normalize();
+            }
+            rec.sensors.push(sensor);
+        }
+        rec
+    }
+
+    #[test]
+    fn the_clean_log_path_reads_what_the_general_path_reads() {
+        use kokkaku_model::WriteOptions;
+        let mut cases = 0;
+        for (k, mode) in [
+            "position",
+            "angles",
+            "matrix",
+            "position-angles",
+            "position-matrix",
+            "quaternion",
+            "position-quaternion",
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            for (nibbles, buttons, sensors) in [
+                ("format-high", "0", 1),
+                ("count-high", "1", 3),
+                ("format-high", "1", 4),
+                ("count-high", "0", 5),
+            ] {
+                let opts = WriteOptions {
+                    params: [
+                        ("mode".to_owned(), mode.to_owned()),
+                        ("nibbles".to_owned(), nibbles.to_owned()),
+                        ("buttons".to_owned(), buttons.to_owned()),
+                    ]
+                    .into(),
+                    ..WriteOptions::default()
+                };
+                let mut rec = take(sensors, 70, 11 + k as u64);
+                rec.sensors[0].valid[3] = false; // a zero block
+                let bytes = crate::writer::write(&rec, &opts).expect("writes");
+                let len = bytes.len() / 70;
+                for cut in [0, 5, len - 3] {
+                    let input = &bytes[..bytes.len() - cut];
+                    let read_opts = ReadOptions::default();
+                    let p = params(&read_opts, "t").expect("options");
+                    assert!(
+                        read_clean(input, &p, &read_opts).is_some(),
+                        "{mode} {nibbles} {buttons} cut {cut}: the fast path declined"
+                    );
+                    let fast = read_with(input, "t", &read_opts, true).expect("reads");
+                    let general = read_with(input, "t", &read_opts, false).expect("reads");
+                    assert_eq!(fast, general, "{mode} {nibbles} {buttons} cut {cut}");
+                    assert!(fast.sensors[0].valid.contains(&false));
+                    cases += 1;
+                }
+            }
+        }
+        assert_eq!(cases, 84);
+    }
+
     #[test]
     fn empty_blocks_are_dropouts() {
         let b = Block {
@@ -581,5 +989,71 @@ mod tests {
             buttons: [0; 2],
         };
         assert!(!decode(&b, true).2);
+    }
+
+    /// One read's outcome, comparable: the recording, or the error's kind and message.
+    fn outcome(r: Result<Recording, ReadError>) -> Result<Recording, String> {
+        r.map_err(|e| format!("{:?} {e} {:?}", e.kind, e.help))
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(200))]
+
+        /// Random valid streams of every mode, then damaged (bytes overwritten, a run cut
+        /// out, junk put in, the end cut off): the fast path gives what the general path
+        /// gives, recording or error, strict or not.
+        #[test]
+        fn the_fast_path_is_the_general_path_on_damaged_streams(
+            sensors in 1usize..6,
+            frames in 1usize..90,
+            seed in proptest::prelude::any::<u64>(),
+            mode in proptest::sample::select(vec![
+                "position", "angles", "matrix", "position-angles", "position-matrix",
+                "quaternion", "position-quaternion",
+            ]),
+            a in proptest::sample::select(vec!["format-high", "count-high"]),
+            b in proptest::sample::select(vec!["0", "1"]),
+            edits in proptest::collection::vec(
+                (proptest::prelude::any::<proptest::sample::Index>(), proptest::prelude::any::<u8>()),
+                0..4,
+            ),
+            cut_out in proptest::option::of((proptest::prelude::any::<proptest::sample::Index>(), 1usize..30)),
+            junk in proptest::option::of((proptest::prelude::any::<proptest::sample::Index>(), proptest::collection::vec(proptest::prelude::any::<u8>(), 1..20))),
+            cut in proptest::prelude::any::<proptest::sample::Index>(),
+            strict in proptest::prelude::any::<bool>(),
+        ) {
+            let wopts = kokkaku_model::WriteOptions {
+                params: [
+                    ("mode".to_owned(), mode.to_owned()),
+                    ("nibbles".to_owned(), a.to_owned()),
+                    ("buttons".to_owned(), b.to_owned()),
+                ]
+                .into(),
+                ..kokkaku_model::WriteOptions::default()
+            };
+            let mut rec = take(sensors, frames, seed);
+            rec.sensors[0].valid[frames / 2] = false;
+            let Ok(mut bytes) = crate::writer::write(&rec, &wopts) else {
+                return Ok(());
+            };
+            for (at, v) in &edits {
+                let i = at.index(bytes.len());
+                bytes[i] = *v;
+            }
+            if let Some((at, n)) = cut_out {
+                let i = at.index(bytes.len());
+                bytes.drain(i..(i + n).min(bytes.len()));
+            }
+            if let Some((at, j)) = &junk {
+                let i = at.index(bytes.len() + 1);
+                bytes.splice(i..i, j.iter().copied());
+            }
+            let keep = cut.index(bytes.len() + 1).max(bytes.len() * 3 / 4);
+            bytes.truncate(keep);
+            let opts = ReadOptions { strict, ..ReadOptions::default() };
+            let fast = outcome(read_with(&bytes, "t", &opts, true));
+            let general = outcome(read_with(&bytes, "t", &opts, false));
+            proptest::prop_assert_eq!(fast, general);
+        }
     }
 }
