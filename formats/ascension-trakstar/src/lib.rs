@@ -19,6 +19,8 @@
 mod error;
 mod parse;
 mod reader;
+#[cfg(test)]
+mod reference;
 mod sniff;
 mod writer;
 

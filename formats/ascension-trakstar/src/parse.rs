@@ -35,17 +35,24 @@ impl Record {
 
     /// Plausible as a tracker record: finite, positions within 5 m even in millimetres,
     /// angles within ±180° (elevation ±90°), a time that is not negative nor beyond year 2286.
+    ///
+    /// Written as seven comparisons joined without short cuts (one branch in the scan, not
+    /// ten): a bound on `abs` is false for NaN and infinities, so it says "finite" too.
+    #[inline]
+    #[allow(
+        clippy::needless_bitwise_bool,
+        reason = "every comparison is cheap; branches on each were the cost"
+    )]
     pub(crate) fn plausible(&self) -> bool {
         let [x, y, z, a, e, r] = self.values;
-        [x, y, z].iter().all(|v| v.is_finite() && v.abs() <= 5000.0)
-            && a.is_finite()
-            && a.abs() <= 180.001
-            && e.is_finite()
-            && e.abs() <= 90.001
-            && r.is_finite()
-            && r.abs() <= 180.001
-            && self.time.is_finite()
-            && (0.0..1e10).contains(&self.time)
+        (x.abs() <= 5000.0)
+            & (y.abs() <= 5000.0)
+            & (z.abs() <= 5000.0)
+            & (a.abs() <= 180.001)
+            & (e.abs() <= 90.001)
+            & (r.abs() <= 180.001)
+            & (self.time >= 0.0)
+            & (self.time < 1e10)
     }
 }
 
@@ -150,6 +157,58 @@ mod tests {
         assert!((r.time - 1.5e9).abs() < 1e-3 && r.quality == 7);
         assert!(r.plausible() && !r.is_zero());
         assert!(record(PADDED)(&b[..60]).is_err());
+    }
+
+    #[test]
+    fn plausibility_is_the_finite_and_bounded_rule() {
+        let rule = |r: &Record| {
+            let [x, y, z, a, e, rr] = r.values;
+            [x, y, z].iter().all(|v| v.is_finite() && v.abs() <= 5000.0)
+                && a.is_finite()
+                && a.abs() <= 180.001
+                && e.is_finite()
+                && e.abs() <= 90.001
+                && rr.is_finite()
+                && rr.abs() <= 180.001
+                && r.time.is_finite()
+                && (0.0..1e10).contains(&r.time)
+        };
+        let specials = [
+            0.0,
+            -0.0,
+            1.0,
+            -90.001,
+            90.001,
+            90.0011,
+            180.001,
+            -180.0011,
+            5000.0,
+            -5000.0001,
+            1e10,
+            -1e-300,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..50_000 {
+            let mut pick = || {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                if x.is_multiple_of(3) {
+                    f64::from_bits(x)
+                } else {
+                    specials[(x >> 20) as usize % specials.len()]
+                }
+            };
+            let r = Record {
+                values: [pick(), pick(), pick(), pick(), pick(), pick()],
+                time: pick(),
+                quality: 0,
+            };
+            assert_eq!(r.plausible(), rule(&r), "{r:?}");
+        }
     }
 
     #[test]

@@ -1,11 +1,12 @@
 //! [`AscensionTrakstarReader`]: ATC3DG binary records to a [`Recording`] in the canonical
 //! frame, sensors interleaved frame by frame.
 
+use glam::{DQuat, DVec3};
 use kokkaku_model::{
     AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
     ReadOptions, Recording, Sensor, SourceFrame, WriteError, WriteOptions,
 };
-use kokkaku_readkit::rotation::quat_from_euler_zyx_deg;
+use kokkaku_readkit::rotation::euler_zyx_deg_to_quats;
 use kokkaku_readkit::stations::rotate_quat;
 
 use crate::error::{ID, at, file};
@@ -95,12 +96,32 @@ fn params(opts: &ReadOptions, origin: &str) -> Result<Params, ReadError> {
     })
 }
 
-/// The records read, each with a flag for "first after a resynchronisation".
+/// The records found: each one's offset in the input, with a flag for "first after a
+/// resynchronisation". Only offsets are kept: the records are read again from the input
+/// when they are written out, which costs less than writing and reading back a copy of the
+/// whole take (its 72 bytes a record were a sixth of the read).
 struct Scan {
-    records: Vec<(Record, bool)>,
+    records: Vec<(usize, bool)>,
+    /// Each record's time stamp, for the placement.
+    times: Vec<f64>,
     skipped: usize,
     resyncs: usize,
     tail: usize,
+    /// The largest coordinate magnitude of any record, for the unit.
+    reach: f64,
+}
+
+/// The record at `offset`, one the scan found (so at least [`PACKED`] bytes are there).
+#[inline]
+fn record_at(input: &[u8], offset: usize) -> Record {
+    input
+        .get(offset..)
+        .and_then(parse::quick)
+        .unwrap_or(Record {
+            values: [0.0; 6],
+            time: 0.0,
+            quality: 0,
+        })
 }
 
 fn scan(input: &[u8], stride: usize, origin: &str, strict: bool) -> Result<Scan, ReadError> {
@@ -108,51 +129,63 @@ fn scan(input: &[u8], stride: usize, origin: &str, strict: bool) -> Result<Scan,
     let ok_at = |j: usize| parse(&input[j..]).ok().is_some_and(|(_, r)| r.plausible());
     let mut s = Scan {
         records: Vec::with_capacity(input.len() / stride),
+        times: Vec::with_capacity(input.len() / stride),
         skipped: 0,
         resyncs: 0,
         tail: 0,
+        reach: 0.0,
     };
+    let mut reach = 0.0f64;
     let mut pos = 0;
     let mut after_resync = false;
     while pos + stride <= input.len() {
         // Fast path: a whole plausible record.
-        if let Some(r) = parse::quick(&input[pos..pos + stride]).filter(Record::plausible) {
-            s.records.push((r, after_resync));
-            after_resync = false;
-            pos += stride;
-            continue;
-        }
-        let Ok((_, r)) = parse(&input[pos..]) else {
-            break;
+        let r = match parse::quick(&input[pos..pos + stride]).filter(Record::plausible) {
+            Some(r) => r,
+            None => match parse(&input[pos..]) {
+                Ok((_, r)) if r.plausible() => r,
+                Ok(_) => {
+                    if strict {
+                        return Err(at(
+                            ReadErrorKind::Syntax,
+                            origin,
+                            pos,
+                            format!(
+                                "expected a plausible {stride}-byte record (finite numbers, \
+                                 positions within 5000, angles within ±180°, a time from 0 s): \
+                                 record {} is not",
+                                s.records.len()
+                            ),
+                        )
+                        .with_help(
+                            "without --strict the reader skips to the next plausible record",
+                        ));
+                    }
+                    // The next offset where this record and the following one are plausible.
+                    let next = (pos + 1..=input.len() - stride)
+                        .find(|&j| ok_at(j) && (j + 2 * stride > input.len() || ok_at(j + stride)))
+                        .unwrap_or(input.len());
+                    s.skipped += next - pos;
+                    s.resyncs += 1;
+                    after_resync = true;
+                    pos = next;
+                    continue;
+                }
+                Err(_) => break,
+            },
         };
-        if r.plausible() {
-            s.records.push((r, after_resync));
-            after_resync = false;
-            pos += stride;
-            continue;
+        // The unit's plausibility: max is exact, so the order of the records is moot, and
+        // plausible coordinates are finite, so a plain comparison does (no NaN handling).
+        for v in &r.values[..3] {
+            let v = v.abs();
+            reach = if v > reach { v } else { reach };
         }
-        if strict {
-            return Err(at(
-                ReadErrorKind::Syntax,
-                origin,
-                pos,
-                format!(
-                    "expected a plausible {stride}-byte record (finite numbers, positions within \
-                     5000, angles within ±180°, a time from 0 s): record {} is not",
-                    s.records.len()
-                ),
-            )
-            .with_help("without --strict the reader skips to the next plausible record"));
-        }
-        // The next offset where this record and the following one are plausible.
-        let next = (pos + 1..=input.len() - stride)
-            .find(|&j| ok_at(j) && (j + 2 * stride > input.len() || ok_at(j + stride)))
-            .unwrap_or(input.len());
-        s.skipped += next - pos;
-        s.resyncs += 1;
-        after_resync = true;
-        pos = next;
+        s.records.push((pos, after_resync));
+        s.times.push(r.time);
+        after_resync = false;
+        pos += stride;
     }
+    s.reach = reach;
     if pos < input.len() {
         if strict {
             return Err(at(
@@ -232,7 +265,15 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             ),
         ));
     }
-    let (n, shared) = sensor_count(&s.records, p.sensors, opts.max_sensors);
+    let (n, shared) = sensor_count(&s.times, p.sensors, opts.max_sensors);
+    if n == 0 {
+        // Only `ReadOptions::max_sensors = 0` gives none; placing records would divide by it.
+        return Err(file(
+            ReadErrorKind::Limit,
+            origin,
+            "more than 0 sensors: the reader limit allows none",
+        ));
+    }
     if n > s.records.len() {
         return Err(file(
             ReadErrorKind::Inconsistent,
@@ -240,8 +281,22 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             format!("{n} sensors but only {} records", s.records.len()),
         ));
     }
-    let placed = place(&s.records, n, shared);
-    let frames = placed.last().map_or(0, |(f, _)| f + 1);
+    // The frames and each one's time (its first record's) from the placement alone, so that
+    // the arrays are sized before any record is written; and whether every sensor gets every
+    // frame in order (the usual case): then the arrays are filled by pushing, not written
+    // over defaults.
+    let mut times = Vec::new();
+    let mut next = vec![0usize; n];
+    let mut in_order = true;
+    place(&s.records, &s.times, n, shared, |k, f, i| {
+        if times.len() == f {
+            times.push(s.times[k]);
+        }
+        in_order &= next[i] == f;
+        next[i] = f + 1;
+    });
+    let frames = times.len();
+    let dense = in_order && next.iter().all(|c| *c == frames);
     if frames > opts.max_frames {
         return Err(file(
             ReadErrorKind::Limit,
@@ -260,30 +315,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             unit.short_name()
         ),
     });
-    for i in 0..n {
-        let mut sensor = Sensor::new(i.to_string(), frames, true);
-        sensor.valid.fill(false);
-        sensor.status = Some(vec![0; frames]);
-        recording.sensors.push(sensor);
-    }
-    let m = TRACKER_MATRIX;
-    let scale = unit.metres();
-    let mut times = Vec::with_capacity(frames);
-    for ((r, _), (f, i)) in s.records.iter().zip(&placed) {
-        let sensor = &mut recording.sensors[*i];
-        let [x, y, z, a, e, roll] = r.values;
-        sensor.positions[*f] = m * glam::DVec3::new(x, y, z) * scale;
-        if let Some(o) = sensor.orientations.as_mut() {
-            o[*f] = rotate_quat(m, quat_from_euler_zyx_deg(a, e, roll));
-        }
-        sensor.valid[*f] = !r.is_zero();
-        if let Some(st) = sensor.status.as_mut() {
-            st[*f] = r.quality.min(255) as u8;
-        }
-        if times.len() == *f {
-            times.push(r.time);
-        }
-    }
+    recording.sensors = sensors(input, &s, n, shared, frames, dense, unit.metres());
     recording.frame_rate = p.rate.or_else(|| rate(&times));
     recording
         .metadata
@@ -300,6 +332,49 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         unit_note,
     );
     Ok(recording)
+}
+
+/// The `n` sensors of `frames` frames with every record of the scan in its place (`dense`:
+/// each sensor gets every frame in order), positions scaled by `scale`.
+fn sensors(
+    input: &[u8],
+    s: &Scan,
+    n: usize,
+    shared: bool,
+    frames: usize,
+    dense: bool,
+    scale: f64,
+) -> Vec<Sensor> {
+    let mut sensors = Vec::new();
+    for i in 0..n {
+        sensors.push(if dense {
+            // The same capacity as the defaults below: exactly `frames`.
+            Sensor {
+                name: i.to_string(),
+                positions: Vec::with_capacity(frames),
+                orientations: Some(Vec::with_capacity(frames)),
+                valid: Vec::with_capacity(frames),
+                status: Some(Vec::with_capacity(frames)),
+            }
+        } else {
+            Sensor {
+                name: i.to_string(),
+                positions: vec![DVec3::ZERO; frames],
+                orientations: Some(vec![DQuat::IDENTITY; frames]),
+                valid: vec![false; frames],
+                status: Some(vec![0; frames]),
+            }
+        });
+    }
+    let mut batch = Batch::new(scale, dense);
+    place(&s.records, &s.times, n, shared, |k, f, i| {
+        batch.add(s.records[k].0, f, i);
+        if batch.records.len() == BATCH {
+            batch.write(input, &mut sensors);
+        }
+    });
+    batch.write(input, &mut sensors);
+    sensors
 }
 
 /// `AxisConvention::TRACKER_Z_DOWN.matrix()` as a constant (a test holds them equal), so that
@@ -323,11 +398,7 @@ fn choose_unit(s: &Scan, given: Option<LengthUnit>) -> (LengthUnit, Option<Strin
     if let Some(u) = given {
         return (u, None);
     }
-    let max = s
-        .records
-        .iter()
-        .flat_map(|(r, _)| r.values[..3].iter().map(|v| v.abs()))
-        .fold(0.0f64, f64::max);
+    let max = s.reach;
     if max > 200.0 {
         (
             LengthUnit::Millimetres,
@@ -388,45 +459,44 @@ fn notes(
 
 /// The number of sensors (given, or the run of records sharing the first time stamp) and
 /// whether the records of a frame share their time stamp.
-fn sensor_count(records: &[(Record, bool)], given: Option<usize>, max: usize) -> (usize, bool) {
+fn sensor_count(times: &[f64], given: Option<usize>, max: usize) -> (usize, bool) {
     if let Some(n) = given {
-        return (n, shares_times(records, n));
+        return (n, shares_times(times, n));
     }
-    let first = records[0].0.time;
-    let run = records
-        .iter()
-        .take_while(|(r, _)| same_time(r.time, first))
-        .count();
+    let first = times[0];
+    let run = times.iter().take_while(|t| same_time(**t, first)).count();
     (run.min(max), run > 1)
 }
 
 /// `true` when the first `n` records share their time stamp (sensors read together).
-fn shares_times(records: &[(Record, bool)], n: usize) -> bool {
-    n > 1
-        && records.len() >= n
-        && records[..n]
-            .iter()
-            .all(|(r, _)| same_time(r.time, records[0].0.time))
+fn shares_times(times: &[f64], n: usize) -> bool {
+    n > 1 && times.len() >= n && times[..n].iter().all(|t| same_time(*t, times[0]))
 }
 
-/// Frame and sensor of every record. With shared time stamps a frame is a run of one time
-/// stamp (at most `n` records); in a short run the records lost to a resynchronisation were
-/// where it happened, so the records after it fill the last sensors. Without shared times,
-/// every `n` records are a frame.
-fn place(records: &[(Record, bool)], n: usize, shared: bool) -> Vec<(usize, usize)> {
-    let mut out = Vec::with_capacity(records.len());
+/// Calls `visit(record, frame, sensor)` for every record, in order. With shared time stamps
+/// a frame is a run of one time stamp (at most `n` records); in a short run the records lost
+/// to a resynchronisation were where it happened, so the records after it fill the last
+/// sensors. Without shared times, every `n` records are a frame. `n` is at least 1.
+#[inline]
+fn place(
+    records: &[(usize, bool)],
+    times: &[f64],
+    n: usize,
+    shared: bool,
+    mut visit: impl FnMut(usize, usize, usize),
+) {
     if !shared {
-        for i in 0..records.len() {
-            out.push((i / n, i % n));
+        for k in 0..records.len() {
+            visit(k, k / n, k % n);
         }
-        return out;
+        return;
     }
     let mut frame = 0usize;
     let mut i = 0;
     while i < records.len() {
-        let t = records[i].0.time;
+        let t = times[i];
         let mut k = 1;
-        while i + k < records.len() && k < n && same_time(records[i + k].0.time, t) {
+        while i + k < times.len() && k < n && same_time(times[i + k], t) {
             k += 1;
         }
         // Records lost to a resynchronisation sat where the marker is: those before it are
@@ -437,12 +507,87 @@ fn place(records: &[(Record, bool)], n: usize, shared: bool) -> Vec<(usize, usiz
                 Some(p) if j >= p => n - (k - j),
                 _ => j,
             };
-            out.push((frame, sensor));
+            visit(i + j, frame, sensor);
         }
         frame += 1;
         i += k;
     }
-    out
+}
+
+/// Records converted a batch at a time: readkit's batch Euler conversion takes the sines and
+/// cosines of a whole batch in one loop the compiler vectorises (the same bits as one record
+/// at a time).
+const BATCH: usize = 64;
+
+/// The records of one batch, where each goes, and the buffers of the conversion.
+struct Batch {
+    /// Offset, frame, sensor.
+    records: Vec<(usize, usize, usize)>,
+    angles: Vec<[f64; 3]>,
+    quats: Vec<DQuat>,
+    /// Metres per file unit.
+    scale: f64,
+    /// Every sensor's samples come in frame order with none missing: pushed, not placed.
+    dense: bool,
+}
+
+impl Batch {
+    fn new(scale: f64, dense: bool) -> Self {
+        Batch {
+            records: Vec::with_capacity(BATCH),
+            angles: Vec::with_capacity(BATCH),
+            quats: Vec::with_capacity(BATCH),
+            scale,
+            dense,
+        }
+    }
+
+    /// One more record (its offset), for frame `f` of sensor `i`.
+    #[inline]
+    fn add(&mut self, offset: usize, f: usize, i: usize) {
+        self.records.push((offset, f, i));
+    }
+
+    /// Converts the batch into the sensors' arrays and empties it.
+    fn write(&mut self, input: &[u8], sensors: &mut [Sensor]) {
+        let m = TRACKER_MATRIX;
+        self.angles.clear();
+        self.angles.extend(self.records.iter().map(|(offset, ..)| {
+            let [.., a, e, roll] = record_at(input, *offset).values;
+            [a, e, roll]
+        }));
+        self.quats.clear();
+        euler_zyx_deg_to_quats(&self.angles, &mut self.quats);
+        for ((offset, f, i), q) in self.records.iter().zip(&self.quats) {
+            let r = record_at(input, *offset);
+            let sensor = &mut sensors[*i];
+            let [x, y, z, ..] = r.values;
+            let position = m * DVec3::new(x, y, z) * self.scale;
+            let orientation = rotate_quat(m, *q);
+            let valid = !r.is_zero();
+            let status = r.quality.min(255) as u8;
+            if self.dense {
+                sensor.positions.push(position);
+                if let Some(o) = sensor.orientations.as_mut() {
+                    o.push(orientation);
+                }
+                sensor.valid.push(valid);
+                if let Some(st) = sensor.status.as_mut() {
+                    st.push(status);
+                }
+            } else {
+                sensor.positions[*f] = position;
+                if let Some(o) = sensor.orientations.as_mut() {
+                    o[*f] = orientation;
+                }
+                sensor.valid[*f] = valid;
+                if let Some(st) = sensor.status.as_mut() {
+                    st[*f] = status;
+                }
+            }
+        }
+        self.records.clear();
+    }
 }
 
 /// Frames per second from the frame times: the median interval, snapped to whole hertz
@@ -470,36 +615,169 @@ fn rate(times: &[f64]) -> Option<f64> {
 mod tests {
     use super::*;
     use kokkaku_model::{EulerOrder, quat_from_euler_deg};
+    use proptest::prelude::*;
 
-    fn r(time: f64, resync: bool) -> (Record, bool) {
-        (
-            Record {
-                values: [1.0; 6],
-                time,
-                quality: 0,
-            },
-            resync,
-        )
+    /// Everything a read gives, floats by their bits (`{:?}` prints the shortest text that
+    /// reads back to the same bits, signed zeros included), with each array's capacity.
+    fn outcome(r: &Result<Recording, ReadError>) -> String {
+        match r {
+            Ok(rec) => {
+                let caps: Vec<_> = rec
+                    .sensors
+                    .iter()
+                    .map(|s| {
+                        (
+                            s.positions.capacity(),
+                            s.orientations.as_ref().map(Vec::capacity),
+                            s.valid.capacity(),
+                            s.status.as_ref().map(Vec::capacity),
+                        )
+                    })
+                    .collect();
+                format!("{rec:?} {caps:?}")
+            }
+            Err(e) => format!("{e:?}"),
+        }
+    }
+
+    /// A dump from `seed`: `sensors` sensors × `frames` frames of `stride`-byte records,
+    /// shared or own time stamps, dropouts (all zero), positions in inches or millimetres,
+    /// angles anywhere in range (a few just outside); then damage: bytes flipped, inserted,
+    /// deleted, the end cut.
+    fn dump(seed: u64, sensors: usize, frames: usize, stride: usize, damage: usize) -> Vec<u8> {
+        let mut x = seed | 1;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let mut unit = move || (next() >> 11) as f64 / (1u64 << 53) as f64;
+        let scale = if unit() < 0.3 { 800.0 } else { 30.0 };
+        let shared = unit() < 0.8;
+        let mut out = Vec::new();
+        let mut t = 1.0e9 * unit();
+        for _ in 0..frames {
+            for _ in 0..sensors {
+                let mut v = [
+                    scale * (unit() - 0.5),
+                    scale * (unit() - 0.5),
+                    scale * (unit() - 0.5),
+                    360.0 * (unit() - 0.5),
+                    180.0 * (unit() - 0.5),
+                    360.0 * (unit() - 0.5),
+                ];
+                if unit() < 0.05 {
+                    v = [0.0; 6];
+                }
+                if unit() < 0.02 {
+                    v[3] = 180.0005;
+                }
+                if unit() < 0.1 {
+                    v[4] = [-0.0, 90.0, -90.0][(unit() * 3.0) as usize % 3];
+                }
+                if !shared {
+                    t += 0.001;
+                }
+                for f in v.into_iter().chain([t]) {
+                    out.extend_from_slice(&f.to_le_bytes());
+                }
+                out.extend_from_slice(&((unit() * 300.0) as u16).to_le_bytes());
+                out.extend(std::iter::repeat_n(0u8, stride - PACKED));
+            }
+            t += 0.01;
+        }
+        for _ in 0..damage {
+            if out.is_empty() {
+                break;
+            }
+            let at = (unit() * out.len() as f64) as usize % out.len();
+            match (unit() * 4.0) as u32 {
+                0 => out[at] ^= 0xff,
+                1 => out.insert(at, (unit() * 256.0) as u8),
+                2 => {
+                    out.remove(at);
+                }
+                _ => out.truncate(out.len() - ((unit() * 70.0) as usize).min(out.len())),
+            }
+        }
+        out
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        /// The reader and the one that parsed every record into a vector first (as it was)
+        /// give the same recording or the same error, on dumps damaged or not, under the
+        /// options that change the path taken.
+        #[test]
+        fn the_lean_read_is_the_old_read(
+            seed in any::<u64>(),
+            sensors in 1usize..17,
+            frames in 0usize..90,
+            stride in prop_oneof![Just(PACKED), Just(PADDED)],
+            damage in prop_oneof![Just(0usize), 0usize..5],
+            strict in any::<bool>(),
+            given in prop_oneof![Just(None), Just(Some("58")), Just(Some("64"))],
+            sensors_opt in prop_oneof![Just(None), (1usize..17).prop_map(Some)],
+            max_frames in prop_oneof![Just(10_000_000usize), 0usize..60],
+            max_sensors in prop_oneof![Just(1024usize), 1usize..16],
+        ) {
+            let bytes = dump(seed, sensors, frames, stride, damage);
+            let mut opts = ReadOptions { strict, max_frames, max_sensors, ..ReadOptions::default() };
+            if let Some(r) = given {
+                opts.params.insert("record".into(), r.into());
+            }
+            if let Some(n) = sensors_opt.filter(|n| *n <= max_sensors) {
+                opts.params.insert("sensors".into(), n.to_string());
+            }
+            let lean = read(&bytes, "p", &opts);
+            let old = crate::reference::read(&bytes, "p", &opts);
+            prop_assert_eq!(outcome(&lean), outcome(&old));
+        }
+    }
+
+    #[test]
+    fn long_dumps_read_as_before() {
+        // More than a batch, both strides, shared stamps or not.
+        for seed in 1..9 {
+            for stride in [PACKED, PADDED] {
+                let bytes = dump(seed, 15, 40, stride, 0);
+                let opts = ReadOptions::default();
+                let lean = read(&bytes, "p", &opts);
+                assert!(lean.is_ok(), "{lean:?}");
+                assert_eq!(
+                    outcome(&lean),
+                    outcome(&crate::reference::read(&bytes, "p", &opts))
+                );
+            }
+        }
     }
 
     #[test]
     fn frames_follow_time_stamps_and_resyncs_fill_the_last_sensors() {
         let recs = [
-            r(1.0, false),
-            r(1.0, false),
-            r(1.0, false),
-            r(2.0, true), // the first of frame 2 was lost: these are sensors 1 and 2
-            r(2.0, false),
-            r(3.0, false),
-            r(3.0, true), // sensor 1 of frame 3 was lost
-            r(4.0, false),
+            (1.0, false),
+            (1.0, false),
+            (1.0, false),
+            (2.0, true), // the first of frame 2 was lost: these are sensors 1 and 2
+            (2.0, false),
+            (3.0, false),
+            (3.0, true), // sensor 1 of frame 3 was lost
+            (4.0, false),
         ];
-        let p = place(&recs, 3, true);
-        assert_eq!(p[3], (1, 1));
-        assert_eq!(p[4], (1, 2));
-        assert_eq!(p[5], (2, 0));
-        assert_eq!(p[6], (2, 2));
-        assert_eq!(p[7], (3, 0));
+        let records: Vec<(usize, bool)> = recs.iter().map(|(_, r)| (0, *r)).collect();
+        let times: Vec<f64> = recs.iter().map(|(t, _)| *t).collect();
+        let mut p = Vec::new();
+        place(&records, &times, 3, true, |k, f, i| p.push((k, f, i)));
+        assert_eq!(p.len(), 8);
+        assert!(p.iter().enumerate().all(|(j, (k, ..))| j == *k));
+        let at = |j: usize| (p[j].1, p[j].2);
+        assert_eq!(at(3), (1, 1));
+        assert_eq!(at(4), (1, 2));
+        assert_eq!(at(5), (2, 0));
+        assert_eq!(at(6), (2, 2));
+        assert_eq!(at(7), (3, 0));
     }
 
     #[test]
