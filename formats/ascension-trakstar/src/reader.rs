@@ -548,41 +548,42 @@ impl Batch {
         self.records.push((offset, f, i));
     }
 
-    /// Converts the batch into the sensors' arrays and empties it.
+    /// Converts the batch into the sensors' arrays and empties it: positions, validity and
+    /// status as each record is read, orientations after the batch conversion.
     fn write(&mut self, input: &[u8], sensors: &mut [Sensor]) {
         let m = TRACKER_MATRIX;
         self.angles.clear();
-        self.angles.extend(self.records.iter().map(|(offset, ..)| {
-            let [.., a, e, roll] = record_at(input, *offset).values;
-            [a, e, roll]
-        }));
-        self.quats.clear();
-        euler_zyx_deg_to_quats(&self.angles, &mut self.quats);
-        for ((offset, f, i), q) in self.records.iter().zip(&self.quats) {
+        for (offset, f, i) in &self.records {
             let r = record_at(input, *offset);
+            let [x, y, z, a, e, roll] = r.values;
+            self.angles.push([a, e, roll]);
             let sensor = &mut sensors[*i];
-            let [x, y, z, ..] = r.values;
             let position = m * DVec3::new(x, y, z) * self.scale;
-            let orientation = rotate_quat(m, *q);
             let valid = !r.is_zero();
             let status = r.quality.min(255) as u8;
             if self.dense {
                 sensor.positions.push(position);
-                if let Some(o) = sensor.orientations.as_mut() {
-                    o.push(orientation);
-                }
                 sensor.valid.push(valid);
                 if let Some(st) = sensor.status.as_mut() {
                     st.push(status);
                 }
             } else {
                 sensor.positions[*f] = position;
-                if let Some(o) = sensor.orientations.as_mut() {
-                    o[*f] = orientation;
-                }
                 sensor.valid[*f] = valid;
                 if let Some(st) = sensor.status.as_mut() {
                     st[*f] = status;
+                }
+            }
+        }
+        self.quats.clear();
+        euler_zyx_deg_to_quats(&self.angles, &mut self.quats);
+        for ((_, f, i), q) in self.records.iter().zip(&self.quats) {
+            if let Some(o) = sensors[*i].orientations.as_mut() {
+                let orientation = rotate_quat(m, *q);
+                if self.dense {
+                    o.push(orientation);
+                } else {
+                    o[*f] = orientation;
                 }
             }
         }
