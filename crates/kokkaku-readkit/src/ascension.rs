@@ -120,6 +120,8 @@ pub struct Batch<const W: usize> {
     usable: [bool; BATCH],
     length: [f64; BATCH],
     recip: [f64; BATCH],
+    /// A quaternion's x, y, z, w per frame, between the stages.
+    quat: [[f64; BATCH]; 4],
 }
 
 impl<const W: usize> Default for Batch<W> {
@@ -130,6 +132,7 @@ impl<const W: usize> Default for Batch<W> {
             usable: [true; BATCH],
             length: [0.0; BATCH],
             recip: [0.0; BATCH],
+            quat: [[0.0; BATCH]; 4],
         }
     }
 }
@@ -193,35 +196,56 @@ impl<const W: usize> Batch<W> {
                 }));
             }
             OrientationWords::Quaternion => {
-                // What `quaternion_words` computes, a stage at a time over the batch: the
-                // length, its reciprocal (`DQuat::normalize` multiplies by it), then the
-                // quaternion.
+                // What `quaternion_words` and `rotate_quat` compute, a stage at a time over
+                // the batch, each a loop over arrays: the unit components, the length and
+                // its reciprocal (`DQuat::normalize` multiplies by it), the normalised,
+                // perhaps conjugated quaternion (the identity where unusable), the turn into
+                // the canonical frame; then one loop that only interleaves.
                 let (q0, q1, q2, q3) = (word(0), word(1), word(2), word(3));
-                let unit = |f: usize| {
-                    let u = |v: i16| f64::from(v) / 32768.0;
-                    DQuat::from_xyzw(u(q1[f]), u(q2[f]), u(q3[f]), u(q0[f]))
-                };
+                let [qx, qy, qz, qw] = &mut self.quat;
+                let (qx, qy, qz, qw) = (&mut qx[..n], &mut qy[..n], &mut qz[..n], &mut qw[..n]);
+                let u = |v: i16| f64::from(v) / 32768.0;
+                for f in 0..n {
+                    (qx[f], qy[f], qz[f], qw[f]) = (u(q1[f]), u(q2[f]), u(q3[f]), u(q0[f]));
+                }
                 let length = &mut self.length[..n];
                 let recip = &mut self.recip[..n];
-                for (f, l) in length.iter_mut().enumerate() {
-                    *l = unit(f).length_squared().sqrt();
+                for f in 0..n {
+                    // `DVec4::dot`'s order of operations.
+                    let square =
+                        (qx[f] * qx[f]) + (qy[f] * qy[f]) + (qz[f] * qz[f]) + (qw[f] * qw[f]);
+                    length[f] = square.sqrt();
                 }
                 for (r, l) in recip.iter_mut().zip(length.iter()) {
                     *r = l.recip();
                 }
-                let usable = &mut self.usable[..n];
-                let (length, recip) = (&*length, &*recip);
-                out.extend((0..n).map(|f| {
-                    let ok = length[f] > 0.5;
-                    usable[f] = ok;
-                    let q = if ok {
-                        let q = DQuat::from_vec4(glam::DVec4::from(unit(f)) * recip[f]);
-                        if inverse { q.conjugate() } else { q }
-                    } else {
-                        DQuat::IDENTITY
+                for (ok, l) in self.usable[..n].iter_mut().zip(length.iter()) {
+                    *ok = *l > 0.5;
+                }
+                // The conjugate flips the sign bits of x, y and z.
+                let flip = if inverse { 1u64 << 63 } else { 0 };
+                for f in 0..n {
+                    let (ok, r) = (length[f] > 0.5, recip[f]);
+                    let vector = |v: f64| {
+                        if ok {
+                            f64::from_bits((v * r).to_bits() ^ flip)
+                        } else {
+                            0.0
+                        }
                     };
-                    z_down_quat(q)
-                }));
+                    (qx[f], qy[f], qz[f]) = (vector(qx[f]), vector(qy[f]), vector(qz[f]));
+                    qw[f] = if ok { qw[f] * r } else { 1.0 };
+                }
+                let (x, y, z) = (Z_DOWN.x_axis, Z_DOWN.y_axis, Z_DOWN.z_axis);
+                for f in 0..n {
+                    // `DMat3::mul_vec3`'s order of operations.
+                    let (a, b, c) = (qx[f], qy[f], qz[f]);
+                    qx[f] = x.x * a + y.x * b + z.x * c;
+                    qy[f] = x.y * a + y.y * b + z.y * c;
+                    qz[f] = x.z * a + y.z * b + z.z * c;
+                }
+                let (qx, qy, qz, qw) = (&*qx, &*qy, &*qz, &*qw);
+                out.extend((0..n).map(|f| DQuat::from_xyzw(qx[f], qy[f], qz[f], qw[f])));
             }
         }
     }

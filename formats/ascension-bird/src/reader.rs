@@ -497,12 +497,12 @@ fn clean_scale_stats<const W: usize>(records: &[u8], len: usize, cycle: &[u8]) -
             let n = (bytes.len() / len).div_ceil(cycle.len()).min(frames);
             batch.start(n);
             for (f, r) in bytes.chunks(frame).take(n).enumerate() {
-                let w = words_of::<3>(r);
-                for (i, v) in w.into_iter().enumerate() {
+                // A zero record (every word's 14 bits zero) says nothing about the body.
+                let (w, nonzero) = words_of::<W>(r);
+                for (i, v) in w.into_iter().take(3).enumerate() {
                     batch.words[i][f] = v;
                 }
-                // A zero record (every word's 14 bits zero) says nothing about the body.
-                live[f] = -i16::from(r[..2 * W].iter().fold(0, |acc, b| acc | b) & 0x7f != 0);
+                live[f] = -i16::from(nonzero);
             }
             *seen |= batch.add_bounds(&live, &mut bounds);
         }
@@ -525,15 +525,46 @@ fn square(q: [i16; 3]) -> u32 {
         .sum()
 }
 
-/// The first `W` words of a record whose phasing is right.
+/// The first `W` words of a record whose phasing is right, and whether any of them is
+/// non-zero, from word-sized loads within the words' bytes: eight bytes (four words) at a
+/// time, the last load overlapping the one before, or two overlapping four-byte loads for a
+/// 3-word record. A load's 16-bit lanes hold `lsb | msb << 8`, and the word
+/// `(msb & 0x7f) << 9 | (lsb & 0x7f) << 2` is taken on all lanes at once (no carry crosses a
+/// lane: each result's top bit is bit 15); a test holds it to [`parse::word`].
 #[inline(always)]
 #[allow(
     clippy::inline_always,
     reason = "the clean-stream loops decode a record per iteration; a call would cost more than the decoding"
 )]
-fn words_of<const W: usize>(r: &[u8]) -> [i16; W] {
+fn words_of<const W: usize>(r: &[u8]) -> ([i16; W], bool) {
     let b = &r[..2 * W];
-    std::array::from_fn(|k| parse::word(b[2 * k], b[2 * k + 1]))
+    let mut out = [0i16; W];
+    let mut any = 0u64;
+    if 2 * W >= 8 {
+        for k in (0..W).step_by(4) {
+            let at = (2 * k).min(2 * W - 8);
+            let mut lanes = [0u8; 8];
+            lanes.copy_from_slice(&b[at..at + 8]);
+            let x = u64::from_le_bytes(lanes);
+            any |= x;
+            let v = ((x & 0x7f00_7f00_7f00_7f00) << 1) | ((x & 0x007f_007f_007f_007f) << 2);
+            for (j, w) in out[at / 2..at / 2 + 4].iter_mut().enumerate() {
+                *w = ((v >> (16 * j)) as u16).cast_signed();
+            }
+        }
+    } else {
+        for at in [0, 2 * W - 4] {
+            let mut lanes = [0u8; 4];
+            lanes.copy_from_slice(&b[at..at + 4]);
+            let x = u32::from_le_bytes(lanes);
+            any |= u64::from(x);
+            let v = ((x & 0x7f00_7f00) << 1) | ((x & 0x007f_007f) << 2);
+            for (j, w) in out[at / 2..at / 2 + 2].iter_mut().enumerate() {
+                *w = ((v >> (16 * j)) as u16).cast_signed();
+            }
+        }
+    }
+    (out, any & 0x7f7f_7f7f_7f7f_7f7f != 0)
 }
 
 /// How many bytes have bit 7 set, eight bytes at a time: each byte's bit 7 shifted to its
@@ -634,7 +665,7 @@ impl Fill {
         batch.start(frames);
         let frames = batch.len();
         for (f, r) in bytes.chunks(stride).take(frames).enumerate() {
-            let w = words_of::<W>(r);
+            let (w, _) = words_of::<W>(r);
             for (i, v) in w.into_iter().enumerate() {
                 batch.words[i][f] = v;
             }
@@ -1037,6 +1068,43 @@ mod tests {
                 _ => (SCALES[0], Chosen::Default),
             };
             assert_eq!(choose_scale(recs.into_iter()), want, "case {case}");
+        }
+    }
+
+    #[test]
+    fn record_words_are_the_grammars_words() {
+        fn check<const W: usize>(r: &[u8]) {
+            let (w, nonzero) = words_of::<W>(r);
+            let want: Vec<i16> = r[..2 * W]
+                .chunks(2)
+                .map(|p| parse::word(p[0], p[1]))
+                .collect();
+            assert_eq!(w.to_vec(), want, "{r:02x?}");
+            assert_eq!(nonzero, want.iter().any(|v| *v != 0), "{r:02x?}");
+        }
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        for case in 0..5000 {
+            let r: Vec<u8> = (0..24)
+                .map(|i| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    // Zero words now and then, and the phasing bit on the first byte.
+                    let b = if (x >> 20).is_multiple_of(5) {
+                        0
+                    } else {
+                        (x >> 32) as u8 & 0x7f
+                    };
+                    if i == 0 && case % 2 == 0 { b | 0x80 } else { b }
+                })
+                .collect();
+            check::<3>(&r);
+            check::<4>(&r);
+            check::<6>(&r);
+            check::<7>(&r);
+            check::<9>(&r);
+            check::<12>(&r);
+            check::<3>(&[0x80, 0, 0, 0, 0, 0]);
         }
     }
 

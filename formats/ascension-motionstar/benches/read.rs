@@ -1,5 +1,13 @@
 //! Read speed on a full-length take: 5,000 frames × 15 sensors, written by this crate's own
-//! writer from a simple synthetic recording (POSITION/QUATERNION and POSITION/ANGLES).
+//! writer from a simple synthetic recording (POSITION/QUATERNION, POSITION/ANGLES and
+//! POSITION/MATRIX).
+//!
+//! Before measuring, the bench lets the allocator keep freed memory, as the CLI does before
+//! bulk work (`keep_freed_memory` in `kokkaku-cli`'s `bulk` module): glibc otherwise hands
+//! the freed top of the heap back to the kernel after every read (its trim threshold follows
+//! the largest block freed, here a 160 KB array), and each read then faults its 4 MB of output
+//! in afresh, which is the kernel's page clearing, not the reader. The crate README gives
+//! numbers both ways.
 
 #![allow(missing_docs)] // criterion's macros generate undocumented items
 
@@ -30,10 +38,19 @@ fn take() -> Recording {
     rec
 }
 
+/// Lets glibc keep the memory each read frees (see the crate doc): freeing one untouched
+/// block above the mmap threshold raises the threshold to its size, and the trim threshold
+/// to twice that. Costs no page; other allocators just allocate and free it.
+fn keep_freed_memory() {
+    let block: Vec<u8> = Vec::with_capacity(31 << 20);
+    drop(black_box(block));
+}
+
 fn bench(c: &mut Criterion) {
+    keep_freed_memory();
     let rec = take();
     let mut group = c.benchmark_group("ascension-motionstar");
-    for mode in ["position-quaternion", "position-angles"] {
+    for mode in ["position-quaternion", "position-angles", "position-matrix"] {
         let opts = WriteOptions {
             params: [("mode".to_owned(), mode.to_owned())].into(),
             ..WriteOptions::default()
