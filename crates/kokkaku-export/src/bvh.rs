@@ -149,7 +149,7 @@ pub fn write_bvh_bytes(recording: &Recording, skeleton: &Skeleton, opts: &BvhOpt
     // unwrapping.
     let mut line = [0.0; 3 + 3 * 15];
     let line = &mut line[..channels];
-    let mut t = 0;
+    let mut angles = Channels::new();
     while let Some(pose) = poses.next() {
         (rig.rotations)(pose, &mut w);
         // The root joint as `Skeleton::world_joints` places it (the other joints follow from
@@ -166,15 +166,10 @@ pub fn write_bvh_bytes(recording: &Recording, skeleton: &Skeleton, opts: &BvhOpt
                 None => w[part.index()],
                 Some(parent) => w[parent].inverse() * w[part.index()],
             };
-            let (z, x, y) = zxy_deg(local.normalize());
-            // Keep each channel continuous from frame to frame (the same rotation, ±360°).
-            let slots = &mut line[3 + 3 * k..6 + 3 * k];
-            for (slot, a) in slots.iter_mut().zip([z, x, y]) {
-                *slot = unwrap_deg(a, *slot, t > 0);
-            }
+            angles.joint(k, local.normalize(), &mut line[3 + 3 * k..6 + 3 * k]);
         }
         out.line6(line);
-        t += 1;
+        angles.next_frame();
     }
     out.into_bytes()
 }
@@ -185,6 +180,12 @@ pub fn write_bvh_bytes(recording: &Recording, skeleton: &Skeleton, opts: &BvhOpt
 /// same expressions, and the same `atan2`s (tested equal on random and gimbal-locked
 /// rotations).
 fn zxy_deg(q: DQuat) -> (f64, f64, f64) {
+    zxy_deg_by(q, f64::atan2)
+}
+
+/// [`zxy_deg`] with `atan2(y, x)` given: libm's, or [`atan2_fast`].
+#[inline]
+fn zxy_deg_by(q: DQuat, atan2: impl Fn(f64, f64) -> f64) -> (f64, f64, f64) {
     // DMat3::from_quat, the elements used: c0 = column 0 and so on.
     let x2 = q.x + q.x;
     let y2 = q.y + q.y;
@@ -208,11 +209,171 @@ fn zxy_deg(q: DQuat) -> (f64, f64, f64) {
     // glam's Shoemake extraction for ZXY (i = z, j = x, k = y; even parity, so negated).
     let cy = (c2z * c2z + c0z * c0z).sqrt();
     let (a, b, c) = if cy > 16.0 * f64::EPSILON {
-        (c1x.atan2(c1y), (-c1z).atan2(cy), c0z.atan2(c2z))
+        (atan2(c1x, c1y), atan2(-c1z, cy), atan2(c0z, c2z))
     } else {
-        ((-c0y).atan2(c0x), (-c1z).atan2(cy), 0.0)
+        (atan2(-c0y, c0x), atan2(-c1z, cy), 0.0)
     };
     ((-a).to_degrees(), (-b).to_degrees(), (-c).to_degrees())
+}
+
+/// `atan2(y, x)` within 1e-15 of libm's (tested to be within 2e-15 rad on millions of
+/// arguments): a third of libm's instructions, none of its special-case paths. NaN when
+/// both arguments are zero or either is not finite (the caller then asks libm).
+///
+/// Octant reduction to `u` in [−tan π/8, tan π/8] (`atan t = π/4 + atan((t−1)/(t+1))`), then
+/// `atan u = u + u·s·R(s)`, `s = u²`, with `R` a degree-10 Chebyshev fit (mpmath
+/// `chebyfit`, error 2e-18 on the interval, below the rounding of the result).
+#[inline]
+fn atan2_fast(y: f64, x: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
+    const R: [f64; 11] = [
+        -0.333_333_333_333_333_3,
+        0.199_999_999_999_955_2,
+        -0.142_857_142_846_665_42,
+        0.111_111_110_152_563_61,
+        -0.090_909_045_781_239_03,
+        0.076_921_831_908_260_87,
+        -0.066_645_114_473_819_48,
+        0.058_581_489_128_022_1,
+        -0.050_854_497_379_402_6,
+        0.039_231_658_295_587_19,
+        -0.019_176_887_119_062_26,
+    ];
+    let ax = x.abs();
+    let ay = y.abs();
+    let swap = ay > ax;
+    let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
+    if den == 0.0 || !den.is_finite() {
+        return f64::NAN;
+    }
+    let (n, d, base) = if num > TAN_PI_8 * den {
+        (num - den, num + den, FRAC_PI_4)
+    } else {
+        (num, den, 0.0)
+    };
+    let u = n / d;
+    let s = u * u;
+    // Estrin's scheme: the powers and the pairs are independent, so the chain of dependent
+    // operations is four deep instead of Horner's ten.
+    let s2 = s * s;
+    let s4 = s2 * s2;
+    let s8 = s4 * s4;
+    let p01 = R[0] + R[1] * s;
+    let p23 = R[2] + R[3] * s;
+    let p45 = R[4] + R[5] * s;
+    let p67 = R[6] + R[7] * s;
+    let p89 = R[8] + R[9] * s;
+    let p = (p01 + p23 * s2) + (p45 + p67 * s2) * s4 + (p89 + R[10] * s2) * s8;
+    let mut r = base + (u + u * s * p);
+    if swap {
+        r = FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = PI - r;
+    }
+    r.copysign(y)
+}
+
+/// The ZXY channels of every joint, frame after frame, unwrapped, as [`zxy_deg`] and
+/// [`unwrap_deg`] give them, but computed with [`atan2_fast`] (libm's `atan2` was a fifth of
+/// the writer): a fast angle differs from libm's by under 1e-12°, so it prints the same six
+/// decimals unless it lies within that of a rounding boundary, and unwraps by the same
+/// turns unless the turn is within that of a half. Both are checked with a wide margin
+/// (1e-10°, a few hundredths of a percent of the values); a joint failing either check is
+/// recomputed with libm, from its previous frame's rotation and turns, so the text is
+/// libm's byte for byte.
+struct Channels {
+    /// Each joint's local rotation at the previous frame.
+    prev: [DQuat; 15],
+    /// Whole turns added to each channel at the previous frame (none at the first).
+    turns: [[f64; 3]; 15],
+    /// The frame being written.
+    t: usize,
+}
+
+impl Channels {
+    fn new() -> Self {
+        Channels {
+            prev: [DQuat::IDENTITY; 15],
+            turns: [[0.0; 3]; 15],
+            t: 0,
+        }
+    }
+
+    fn next_frame(&mut self) {
+        self.t += 1;
+    }
+
+    /// Joint `k`'s channels at this frame from its local rotation `q`, into `slots`, which
+    /// hold its channels at the previous frame.
+    fn joint(&mut self, k: usize, q: DQuat, slots: &mut [f64]) {
+        let (z, x, y) = zxy_deg_by(q, atan2_fast);
+        let mut values = [z, x, y];
+        let mut turns = [0.0; 3];
+        let mut sure = true;
+        if self.t > 0 {
+            for c in 0..3 {
+                let h = (slots[c] - values[c]) / 360.0;
+                turns[c] = round_half_away(h);
+                // NaN (a failed fast angle) fails every comparison, so it is never sure.
+                sure &= 0.5 - (h - turns[c]).abs() > 1e-9 + h.abs() * TOL_REL;
+                values[c] += 360.0 * turns[c];
+            }
+        }
+        for v in values {
+            sure &= prints_surely(v);
+        }
+        if !sure {
+            (values, turns) = self.exact(k, q);
+        }
+        slots[..3].copy_from_slice(&values);
+        self.prev[k] = q;
+        self.turns[k] = turns;
+    }
+
+    /// What [`zxy_deg`] and [`unwrap_deg`] give, with the previous frame's channels
+    /// recomputed the same way from its rotation and turns.
+    #[cold]
+    fn exact(&self, k: usize, q: DQuat) -> ([f64; 3], [f64; 3]) {
+        let (z, x, y) = zxy_deg(q);
+        let now = [z, x, y];
+        if self.t == 0 {
+            return (now, [0.0; 3]);
+        }
+        let (pz, px, py) = zxy_deg(self.prev[k]);
+        let mut values = [0.0; 3];
+        let mut turns = [0.0; 3];
+        for (c, p) in [pz, px, py].into_iter().enumerate() {
+            // The first frame is written as it is; later ones had their turns added.
+            let prev = if self.t == 1 {
+                p
+            } else {
+                p + 360.0 * self.turns[k][c]
+            };
+            turns[c] = round_half_away((prev - now[c]) / 360.0);
+            values[c] = unwrap_deg(now[c], prev, true);
+        }
+        (values, turns)
+    }
+}
+
+/// Relative part of the margins of [`Channels`]: far above the rounding of the values and
+/// their unwrapping (2⁻⁵² relative).
+const TOL_REL: f64 = 1.0 / 1_099_511_627_776.0;
+
+/// Whether every number within 1e-10 (plus `TOL_REL` relative) of `v` prints the same six
+/// decimals as `v`: `v·10⁶` is further than that from a half (in millionths).
+fn prints_surely(v: f64) -> bool {
+    /// 2⁵²: below it, `d + 2⁵² − 2⁵²` is `d` rounded to an integer.
+    const ROUND: f64 = 4_503_599_627_370_496.0;
+    let d = v.abs() * 1e6;
+    // Up to 2⁵¹ the rounding trick is exact.
+    if d.is_nan() || d >= 2_251_799_813_685_248.0 {
+        return false;
+    }
+    let r = (d + ROUND) - ROUND;
+    (d - r).abs() < 0.5 - (1e-4 + d * TOL_REL)
 }
 
 /// `a` shifted by whole turns to lie within 180° of `prev`.
@@ -409,6 +570,147 @@ fn write_joint(
 mod tests {
     use super::*;
     use kokkaku_model::EulerOrder;
+
+    /// `SplitMix64` as a float in [−1, 1).
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+
+    #[test]
+    fn fast_atan2_is_within_2e_15_of_libm() {
+        let mut state = 17u64;
+        let mut worst: f64 = 0.0;
+        let t8 = (std::f64::consts::PI / 8.0).tan();
+        for i in 0..2_000_000 {
+            let (a, b) = (uniform(&mut state), uniform(&mut state));
+            let (y, x) = match i % 6 {
+                0 => (a, b),
+                // Near the axes, the diagonals and the reduction's tan(π/8) switch.
+                1 => (a * 1e-9, b),
+                2 => (a, a * (1.0 + b * 1e-9)),
+                3 => (a, a * t8 * (1.0 + b * 1e-9)),
+                4 => (a * t8 * (1.0 + b * 1e-9), a.copysign(b)),
+                // Spread over magnitudes.
+                _ => (a * 10f64.powi(i % 13 - 6), b * 10f64.powi(i % 7 - 3)),
+            };
+            let d = (atan2_fast(y, x) - y.atan2(x)).abs();
+            assert!(d <= 2e-15, "atan2({y:e}, {x:e}): off by {d:e}");
+            worst = worst.max(d);
+        }
+        // Signed zeros and axes as libm gives them.
+        for (y, x) in [
+            (0.0, 1.0),
+            (-0.0, 1.0),
+            (0.0, -1.0),
+            (-0.0, -1.0),
+            (1.0, 0.0),
+            (-1.0, -0.0),
+            (1.0, 1.0),
+            (-1.0, -1.0),
+        ] {
+            assert_eq!(
+                atan2_fast(y, x).to_bits(),
+                y.atan2(x).to_bits(),
+                "atan2({y}, {x})"
+            );
+        }
+        assert!(atan2_fast(0.0, 0.0).is_nan() && atan2_fast(1.0, f64::NAN).is_nan());
+        assert!(worst > 0.0, "the test should see rounding differences");
+    }
+
+    /// The channels of a sequence of rotations as the writer prints them, through
+    /// `Channels` and through libm with `unwrap_deg`.
+    fn both_ways(rotations: &[DQuat]) -> (String, String) {
+        let mut channels = Channels::new();
+        let mut slots = [0.0; 3];
+        let mut reference = [0.0; 3];
+        let (mut fast, mut libm) = (String::new(), String::new());
+        for (t, &q) in rotations.iter().enumerate() {
+            channels.joint(0, q, &mut slots);
+            channels.next_frame();
+            let (z, x, y) = zxy_deg(q);
+            for (r, a) in reference.iter_mut().zip([z, x, y]) {
+                *r = unwrap_deg(a, *r, t > 0);
+            }
+            for c in 0..3 {
+                fast.push_str(&fmt_num(slots[c], DECIMALS));
+                fast.push(' ');
+                libm.push_str(&fmt_num(reference[c], DECIMALS));
+                libm.push(' ');
+            }
+        }
+        (fast, libm)
+    }
+
+    #[test]
+    fn fast_channels_print_what_libm_prints() {
+        let mut state = 23u64;
+        for _ in 0..200 {
+            // A tumbling rotation (turns pile up), with now and then a jump of about half a
+            // turn about one axis (unwrapping near a tie) and gimbal-locked stretches.
+            let axis = DVec3::new(
+                uniform(&mut state),
+                uniform(&mut state),
+                uniform(&mut state),
+            )
+            .normalize_or(DVec3::X);
+            let speed = uniform(&mut state) * 0.3;
+            let mut q = DQuat::from_xyzw(
+                uniform(&mut state),
+                uniform(&mut state),
+                uniform(&mut state),
+                uniform(&mut state),
+            )
+            .normalize();
+            let mut seq = Vec::new();
+            for t in 0..2000 {
+                q = (DQuat::from_axis_angle(axis, speed) * q).normalize();
+                let jump = uniform(&mut state);
+                let shown = if jump > 0.98 {
+                    (q * DQuat::from_rotation_z(
+                        std::f64::consts::PI * (1.0 + 1e-10 * uniform(&mut state)),
+                    ))
+                    .normalize()
+                } else if t % 500 < 20 {
+                    (DQuat::from_rotation_z(jump)
+                        * DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2)
+                        * DQuat::from_rotation_y(speed * f64::from(t)))
+                    .normalize()
+                } else {
+                    q
+                };
+                seq.push(shown);
+            }
+            let (fast, libm) = both_ways(&seq);
+            assert!(fast == libm, "channels differ from libm's");
+        }
+        // Rotations that make a channel print near a rounding boundary: the exact path.
+        let near: Vec<DQuat> = (0..4000)
+            .map(|k| {
+                let deg = 10.0 + f64::from(k) * 1e-6 + 5e-7 + 1e-13 * f64::from(k % 7);
+                DQuat::from_rotation_z(-deg.to_radians())
+            })
+            .collect();
+        let (fast, libm) = both_ways(&near);
+        assert_eq!(fast, libm);
+        // Jumps of half a turn about z, a hair either side and exactly: the turn to unwrap by
+        // is a tie or nearly, so a fast angle could pick the other one; and a tumble that
+        // piles up turns first, so the turns carried from frame to frame matter.
+        let mut seq = Vec::new();
+        let mut deg = 10.0;
+        for k in 0..3000 {
+            let hair = [0.0, 1e-11, -1e-11, 1e-7, -1e-7, 3e-9][k % 6];
+            deg += if k % 3 == 0 { 180.0 + hair } else { 7.3 };
+            seq.push(DQuat::from_rotation_z(f64::to_radians(deg)));
+        }
+        let (fast, libm) = both_ways(&seq);
+        assert_eq!(fast, libm);
+    }
 
     #[test]
     fn round_half_away_is_round_to_the_bit() {

@@ -68,6 +68,8 @@ impl Poses {
 pub(crate) struct PoseStream<'a> {
     recording: &'a Recording,
     u: DQuat,
+    /// `u` is the identity (the labelled up is `+y`, as in nearly every take).
+    identity: bool,
     first_valid: Vec<Option<usize>>,
     /// Every sensor's pose at the frame last returned.
     current: Vec<SensorPose>,
@@ -78,9 +80,12 @@ pub(crate) struct PoseStream<'a> {
 
 impl<'a> PoseStream<'a> {
     pub(crate) fn new(recording: &'a Recording, up: SignedAxis) -> Self {
+        let u = up_rotation(up);
         PoseStream {
             recording,
-            u: up_rotation(up),
+            u,
+            identity: u.to_array().map(f64::to_bits)
+                == DQuat::IDENTITY.to_array().map(f64::to_bits),
             first_valid: recording
                 .sensors
                 .iter()
@@ -98,13 +103,29 @@ impl<'a> PoseStream<'a> {
     }
 
     /// Sample `t` of `sensor` as [`Poses::new`] turns it.
+    ///
+    /// Turning by the identity is skipped where it changes no bit: glam's products with
+    /// `(0, 0, 0, 1)` add only signed zeros to each component (`1·x + 0·w + 0·z − 0·y`), which
+    /// leave a finite nonzero component as it is; a zero component (whose sign the zeros could
+    /// flip), or anything not finite, goes through the product.
     fn raw(&self, sensor: usize, t: usize) -> SensorPose {
         let s = &self.recording.sensors[sensor];
         let q = s
             .orientations
             .as_ref()
             .map_or(DQuat::IDENTITY, |o| o[t].normalize());
-        ((self.u * q).normalize(), self.u * s.positions[t])
+        let p = s.positions[t];
+        let turned_q = if self.identity && nonzero_finite(&q.to_array()) {
+            q
+        } else {
+            self.u * q
+        };
+        let turned_p = if self.identity && nonzero_finite(&p.to_array()) {
+            p
+        } else {
+            self.u * p
+        };
+        (turned_q.normalize(), turned_p)
     }
 
     /// `Poses::new(..).at(sensor, t)`, for any frame: a dropout holds the last valid sample
@@ -144,6 +165,17 @@ impl<'a> PoseStream<'a> {
         self.t += 1;
         Some(&self.current)
     }
+}
+
+/// Every component finite and not zero.
+#[inline]
+fn nonzero_finite(v: &[f64]) -> bool {
+    // On the magnitude's bits: `m − 1` wraps for a zero and is at least `∞ − 1` for an
+    // infinity or NaN, one subtraction and compare per component, no branch.
+    const INF: u64 = 0x7ff0_0000_0000_0000;
+    v.iter().fold(true, |ok, x| {
+        ok & ((x.to_bits() & !(1 << 63)).wrapping_sub(1) < INF - 1)
+    })
 }
 
 /// `x` with `decimals` decimals, never `-0`: deterministic text for every writer.
@@ -613,6 +645,62 @@ mod tests {
             }
         }
         assert!(stream.next().is_none());
+    }
+
+    #[test]
+    fn the_identity_turn_skipped_changes_no_bit() {
+        use kokkaku_model::{Axis, Sensor, SourceFrame};
+        let frames = 8;
+        let mut rec = Recording::new(SourceFrame::canonical());
+        // Components of every sign, zeros of both signs (whose sign the product may change).
+        let quats = [
+            DQuat::from_xyzw(0.1, -0.2, 0.3, 0.9),
+            DQuat::from_xyzw(0.0, -0.0, 0.6, 0.8),
+            DQuat::from_xyzw(-0.0, 0.0, -0.0, -1.0),
+            DQuat::from_xyzw(-0.5, 0.5, -0.5, 0.5),
+        ];
+        let points = [
+            DVec3::new(1.0, -2.0, 3.5),
+            DVec3::new(0.0, -0.0, 1.0),
+            DVec3::new(-0.0, 0.25, -1e-300),
+            DVec3::new(f64::MIN_POSITIVE, -7.0, 0.0),
+        ];
+        for k in 0..2 {
+            let mut s = Sensor::new(format!("s{k}"), frames, k == 0);
+            for t in 0..frames {
+                s.positions[t] = points[(t + k) % points.len()];
+                if let Some(o) = s.orientations.as_mut() {
+                    o[t] = quats[t % quats.len()];
+                }
+            }
+            rec.sensors.push(s);
+        }
+        let up = SignedAxis::new(Axis::Y, false);
+        let u = up_rotation(up);
+        let stream = PoseStream::new(&rec, up);
+        assert!(stream.identity);
+        let bits = |(q, p): SensorPose| {
+            (
+                q.to_array().map(f64::to_bits),
+                p.to_array().map(f64::to_bits),
+            )
+        };
+        for (i, s) in rec.sensors.iter().enumerate() {
+            for t in 0..frames {
+                let q = s
+                    .orientations
+                    .as_ref()
+                    .map_or(DQuat::IDENTITY, |o| o[t].normalize());
+                let full = ((u * q).normalize(), u * s.positions[t]);
+                assert_eq!(bits(stream.at(i, t)), bits(full), "sensor {i}, frame {t}");
+            }
+        }
+        // The zero-signed cases really are ones the product changes, so the test could fail.
+        let z = DQuat::from_xyzw(-0.0, 0.0, -0.0, -1.0);
+        assert_ne!(
+            (u * z).to_array().map(f64::to_bits),
+            z.to_array().map(f64::to_bits)
+        );
     }
 
     /// `SplitMix64`, for reproducible random bit patterns.
