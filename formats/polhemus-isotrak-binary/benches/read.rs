@@ -1,5 +1,17 @@
 //! Read speed of the ISOTRAK 16-bit binary reader on a full-length take (5,000 frames × 15 sensors)
 //! written by its own writer: `cargo bench -p kokkaku-format-polhemus-isotrak-binary`.
+//!
+//! Two measurements of the same read, in this order:
+//!
+//! - `polhemus-isotrak-binary_5000x15`: as a one-off program sees it. Each read's 4.4 MB
+//!   recording is freed, glibc returns it to the kernel (its heap trim threshold is a few
+//!   hundred KiB), and the next read faults every page in again: about 900 page faults a read,
+//!   the larger part of its time on this machine's VM.
+//! - `polhemus-isotrak-binary_5000x15_kept`: after the trick `kokkaku convert` plays before
+//!   bulk work (`keep_freed_memory` in `crates/kokkaku-cli/src/bulk/mod.rs`): one untouched
+//!   31 MiB block allocated and freed raises glibc's mmap and trim thresholds, so freed memory
+//!   stays in the process and the reads reuse it. This is the reader's own cost. It changes
+//!   the allocator for the rest of this process, hence it runs second.
 
 #![allow(
     missing_docs,
@@ -52,7 +64,23 @@ fn read(c: &mut Criterion) {
                 .expect("the take reads")
         });
     });
+    keep_freed_memory();
+    group.bench_function("polhemus-isotrak-binary_5000x15_kept", |b| {
+        b.iter(|| {
+            PolhemusIsotrakBinaryReader
+                .read(std::hint::black_box(&bytes), "bench", &opts)
+                .expect("the take reads")
+        });
+    });
     group.finish();
+}
+
+/// What `kokkaku convert` does before bulk work (see the module doc): freeing a block mapped
+/// above glibc's mmap threshold raises that threshold to the block's size (up to 32 MiB) and
+/// the trim threshold to twice it, so later frees keep their memory. No page is touched.
+fn keep_freed_memory() {
+    let block: Vec<u8> = Vec::with_capacity(31 << 20);
+    drop(std::hint::black_box(block));
 }
 
 criterion_group!(benches, read);
