@@ -32,7 +32,8 @@ const BLOCK_RECORDS: usize = 240;
 const SHORTEST_SQUARED: i64 = 268_419_072;
 
 /// The identity as
-/// [`orientation_to_canonical`](kokkaku_readkit::stations::orientation_to_canonical) gives it (signed zeros and all).
+/// [`orientation_to_canonical`](kokkaku_readkit::stations::orientation_to_canonical) gives
+/// it (signed zeros and all).
 const CANONICAL_IDENTITY: DQuat = DQuat::from_xyzw(-0.0, -0.0, 0.0, 1.0);
 
 /// One record converted: canonical frame, metres; the quaternion turned to the canonical
