@@ -77,18 +77,19 @@ fn in_process(rec: &kokkaku_model::Recording, opts: &LabelOptions) {
     let labelling = best_of(RUNS, || {
         black_box(label_clean(black_box(&mut take), opts));
     });
-    // `label` checks the recording's invariants before cleaning.
+    // `label` tests the samples' invariants as cleaning reads them; the check on its own is
+    // what a caller of `clean` alone pays for it.
     let checking = best_of(RUNS, || {
         black_box(black_box(rec).check_invariants().is_ok());
     });
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     println!(
-        "label {} 15x4576, best of {RUNS}: total {:.3} ms (invariants {:.3} ms, clean {:.3} ms, label_clean {:.3} ms)",
+        "label {} 15x4576, best of {RUNS}: total {:.3} ms (clean {:.3} ms, label_clean {:.3} ms; check_invariants alone {:.3} ms, in clean within label)",
         opts.method.name(),
         ms(total),
-        ms(checking),
         ms(cleaning),
         ms(labelling),
+        ms(checking),
     );
 }
 

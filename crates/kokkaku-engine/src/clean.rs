@@ -41,6 +41,8 @@ pub struct CleaningCounts {
 
 /// A cleaned view of a recording over a frame range: validity masks, hemisphere repair and
 /// the handedness mirror, without copying the samples.
+// Four independent facts about the take, not a state machine in disguise.
+#[allow(clippy::struct_excessive_bools)]
 #[derive(Clone, Debug)]
 pub struct CleanTake<'a> {
     rec: &'a Recording,
@@ -63,6 +65,10 @@ pub struct CleanTake<'a> {
     /// The up decision's floor spreads, which do not depend on the plan it is asked about:
     /// kept for the frames and reflection of the first request (see [`Self::floors`]).
     floors: OnceLock<(Vec<usize>, bool, [f64; 6])>,
+    /// Every reader-valid sample in the range keeps the recording's invariants (finite
+    /// position, unit orientation; [`kokkaku_model::Sensor::sound_position`]): cleaning
+    /// reads every sample anyway, so [`crate::label`] needs no pass of its own over them.
+    pub(crate) samples_sound: bool,
 }
 
 impl<'a> CleanTake<'a> {
@@ -259,12 +265,13 @@ pub fn clean(
         counts: vec![CleaningCounts::default(); n],
         warnings: Vec::new(),
         floors: OnceLock::new(),
+        samples_sound: true,
     };
     let mut scratch = Scratch::default();
     let mut repeats: Vec<Vec<usize>> = vec![Vec::new(); n];
     let mut spikes: Vec<Vec<usize>> = vec![Vec::new(); n];
     for i in 0..n {
-        take.counts[i] = sweep(
+        let (counts, unsound) = sweep(
             &mut take,
             i,
             None,
@@ -272,6 +279,8 @@ pub fn clean(
             &mut spikes[i],
             &mut scratch,
         );
+        take.counts[i] = counts;
+        take.samples_sound &= !unsound;
     }
     // Sensors that repeat at the same frame, three or more at once, are a body held still in
     // noise-free data, not dropouts (a tracker drops one sensor at a time, and real data
@@ -296,7 +305,8 @@ pub fn clean(
                 &mut again,
                 &mut spikes[i],
                 &mut scratch,
-            );
+            )
+            .0;
         }
     }
     // The alignment looks at the samples as they were before spike masking.
@@ -381,10 +391,10 @@ fn spike_cos_min() -> f64 {
 
 /// Cleans sensor `i` start to finish in one read of its samples: marks reader-invalid,
 /// non-finite, zero and frozen samples invalid, repairs hemisphere flips, masks lone spikes
-/// (listed in `spikes`) and returns the sensor's counts. Every exact repeat of the previous
-/// record is listed in `repeats`; it is a frozen dropout unless `at_once` (how many sensors
-/// repeat at each frame; `None`: not known yet, so none is spared) says three or more sensors
-/// repeat there.
+/// (listed in `spikes`) and returns the sensor's counts, and whether a reader-valid sample
+/// broke the recording's invariants. Every exact repeat of the previous record is listed in
+/// `repeats`; it is a frozen dropout unless `at_once` (how many sensors repeat at each
+/// frame; `None`: not known yet, so none is spared) says three or more sensors repeat there.
 fn sweep(
     take: &mut CleanTake<'_>,
     i: usize,
@@ -392,7 +402,7 @@ fn sweep(
     repeats: &mut Vec<usize>,
     spikes: &mut Vec<usize>,
     scratch: &mut Scratch,
-) -> CleaningCounts {
+) -> (CleaningCounts, bool) {
     let (len, start, scale) = (take.len, take.start, take.scale);
     let sensor = &take.rec.sensors[i];
     let raw = &sensor.positions[start..start + len];
@@ -465,6 +475,10 @@ struct Sweeper<'r, const ORIENTED: bool> {
     /// Valid samples so far, and how many of them are negated.
     count: usize,
     negated: usize,
+    /// A reader-valid sample broke the recording's invariants (a position not finite, an
+    /// orientation not unit): tested here, where every sample is read anyway, instead of
+    /// in a pass of its own before cleaning (see [`CleanTake::samples_sound`]).
+    unsound: bool,
 }
 
 impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
@@ -486,6 +500,7 @@ impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
             return;
         }
         let q = self.quat(t);
+        self.unsound |= !(Sensor::sound_position(p) & (!ORIENTED || Sensor::sound_orientation(q)));
         // A sum of finite numbers may overflow, but a sum with a NaN or infinity in it is
         // never finite: one test per sample, the exact one only when it fails.
         if !finite_sum::<ORIENTED>(p, q).is_finite()
@@ -588,6 +603,8 @@ impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
             ok &= (p != DVec3::ZERO) & (*d > 0.0) & (*d <= jump2);
             far |= *d > lo2;
         }
+        // Every position passing is finite; the orientations' invariant is tested here too.
+        let mut unit = true;
         if ORIENTED {
             let mut qs = self.qs;
             for (&q, c) in self.ori[t0..t1].iter().zip(&mut cosine) {
@@ -595,11 +612,13 @@ impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
                 qs = q;
                 ok &= *c <= f64::MAX;
                 far |= *c < cos_min;
+                unit &= Sensor::sound_orientation(q);
             }
         }
         if !ok {
             return false;
         }
+        self.unsound |= !unit;
         // No step is over jump², so no flip: the repaired steps are the raw ones.
         if far {
             // Windows ending in the block whose middle could be a spike, as `sample` finds
@@ -675,7 +694,7 @@ fn sweep_rows<const ORIENTED: bool>(
     repeats: &mut Vec<usize>,
     spikes: &mut Vec<usize>,
     scratch: &mut Scratch,
-) -> CleaningCounts {
+) -> (CleaningCounts, bool) {
     let (raw, len) = (rows.raw, rows.raw.len());
     debug_assert!(!ORIENTED || ori.len() == len);
     scratch.steps.clear();
@@ -707,6 +726,7 @@ fn sweep_rows<const ORIENTED: bool>(
         c1: 1.0,
         count: 0,
         negated: 0,
+        unsound: false,
     };
     let mut t = 0;
     while t < len {
@@ -729,6 +749,7 @@ fn sweep_rows<const ORIENTED: bool>(
         negate,
         steps,
         candidates,
+        unsound,
         ..
     } = w;
     let cos_min = spike_cos_min();
@@ -767,7 +788,7 @@ fn sweep_rows<const ORIENTED: bool>(
     }
     c.valid = kept;
     c.flips_repaired = negated;
-    c
+    (c, unsound)
 }
 
 /// Median distance of a valid sensor from the coordinate-wise median of the valid sensors,

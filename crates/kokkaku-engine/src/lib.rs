@@ -132,14 +132,26 @@ pub const MAX_SENSORS: usize = 15;
 /// frames, ragged channels). Anything else gives a result, partial where the engine cannot
 /// decide, with every unmet precondition and every low-margin decision in the warnings.
 pub fn label(recording: &Recording, opts: &LabelOptions) -> Result<LabelOutcome, EngineError> {
-    recording
-        .check_invariants()
-        .map_err(EngineError::Inconsistent)?;
     let n = recording.sensors.len();
+    // Cleaning reads every sample of the whole take and tests the samples' invariants as it
+    // goes; only the shape must hold before it indexes the channels. Where it reads only some
+    // frames (or there is nothing to clean), the whole check runs first, as it always did.
+    let fused = opts.frames.is_none() && n >= 6 && recording.is_shaped();
+    if !fused {
+        recording
+            .check_invariants()
+            .map_err(EngineError::Inconsistent)?;
+    }
     if n < 6 {
         return Err(EngineError::TooFewSensors(n));
     }
     let mut take = clean(recording, opts.frames.clone(), opts.handedness);
+    if !take.samples_sound {
+        // The whole check names the first violation.
+        recording
+            .check_invariants()
+            .map_err(EngineError::Inconsistent)?;
+    }
     if take.frames() == 0 {
         return Err(EngineError::NoFrames(match &opts.frames {
             Some(r) => format!(" in {}..{}", r.start, r.end),
@@ -242,4 +254,53 @@ pub(crate) struct MethodResult {
 #[doc(hidden)]
 pub fn debug_fits(recording: &Recording, truth: &[Part]) -> String {
     robust::debug(recording, truth)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{DQuat, DVec3};
+    use kokkaku_synth::{Motion, TakeSpec, generate};
+
+    /// Cleaning tests the samples' invariants on its read of them; `label` must still refuse
+    /// every take the whole check refuses, with its message, and accept the others.
+    #[test]
+    fn an_unsound_valid_sample_is_refused_with_the_checks_message() {
+        let good = generate(&TakeSpec::new(Motion::Kata, 7)).recording;
+        assert!(label(&good, &LabelOptions::default()).is_ok());
+        let nan = DVec3::new(0.1, f64::NAN, 0.2);
+        let long = DQuat::from_xyzw(0.0, 0.0, 0.6, 0.8001);
+        // Frame 0 goes sample by sample, frame 100 in the middle of a calm block.
+        for (sensor, t, p, q) in [
+            (3, 100, Some(nan), None),
+            (5, 100, None, Some(long)),
+            (0, 0, None, Some(long)),
+            (9, 0, Some(DVec3::splat(f64::INFINITY)), None),
+            (14, 299, None, Some(long)),
+        ] {
+            for frames in [None, Some(0..50)] {
+                let mut bad = good.clone();
+                let s = &mut bad.sensors[sensor];
+                if let Some(p) = p {
+                    s.positions[t] = p;
+                }
+                if let Some(q) = q {
+                    s.orientations.as_mut().unwrap()[t] = q;
+                }
+                let opts = LabelOptions {
+                    frames: frames.clone(),
+                    ..LabelOptions::default()
+                };
+                let want = bad.check_invariants().unwrap_err();
+                assert_eq!(
+                    label(&bad, &opts).unwrap_err(),
+                    EngineError::Inconsistent(want),
+                    "sensor {sensor} frame {t} frames {frames:?}"
+                );
+                // Marked invalid by the reader, the same sample breaks nothing.
+                bad.sensors[sensor].valid[t] = false;
+                assert!(label(&bad, &opts).is_ok());
+            }
+        }
+    }
 }

@@ -92,17 +92,36 @@ fn finite(p: DVec3) -> bool {
 }
 
 impl Sensor {
+    /// Whether a valid sample's position keeps the invariants of
+    /// [`Recording::check_invariants`]: finite. Branch-free, for callers that test samples
+    /// they read anyway (see [`Recording::is_shaped`]).
+    #[inline]
+    pub fn sound_position(p: DVec3) -> bool {
+        finite(p)
+    }
+
+    /// Whether a valid sample's orientation keeps the invariants: a unit quaternion within
+    /// `1e-6` in length (a NaN passes this test, as it always has; its position may not).
+    #[inline]
+    pub fn sound_orientation(q: DQuat) -> bool {
+        unit_enough(q)
+    }
+
+    /// `true` when every channel holds `n` samples.
+    fn shaped(&self, n: usize) -> bool {
+        self.positions.len() == n
+            && self.valid.len() == n
+            && self.status.as_ref().is_none_or(|st| st.len() == n)
+            && self.orientations.as_ref().is_none_or(|o| o.len() == n)
+    }
+
     /// `true` when every channel holds `n` samples and every valid sample is sound (finite
     /// position, unit orientation): one pass over the samples, no early exit, no branch.
     fn plainly_sound(&self, n: usize) -> bool {
-        if self.positions.len() != n
-            || self.valid.len() != n
-            || self.status.as_ref().is_some_and(|st| st.len() != n)
-        {
+        if !self.shaped(n) {
             return false;
         }
         let bad = match &self.orientations {
-            Some(o) if o.len() != n => return false,
             Some(o) => self
                 .positions
                 .iter()
@@ -266,6 +285,16 @@ impl Recording {
         Ok(())
     }
 
+    /// `true` when every channel of every sensor holds [`frame_count`](Self::frame_count)
+    /// samples: the part of [`check_invariants`](Self::check_invariants) that does not read
+    /// the samples. A caller that reads every valid sample anyway can test it with
+    /// [`Sensor::sound_position`] and [`Sensor::sound_orientation`] and call `check_invariants` only when one fails, for the
+    /// message.
+    pub fn is_shaped(&self) -> bool {
+        let n = self.frame_count();
+        self.sensors.iter().all(|s| s.shaped(n))
+    }
+
     /// Bytes of heap memory the sample arrays take (for the memory budget).
     pub fn heap_bytes(&self) -> usize {
         self.sensors
@@ -404,5 +433,33 @@ mod tests {
         r.sensors.push(Sensor::new("a", 3, true));
         r.sensors.push(Sensor::new("b", 2, true));
         assert!(r.check_invariants().unwrap_err().contains("`b`"));
+        assert!(!r.is_shaped());
+    }
+
+    #[test]
+    fn shape_and_sample_tests_make_up_the_invariants() {
+        let mut r = Recording::new(SourceFrame::canonical());
+        r.sensors.push(Sensor::new("a", 4, true));
+        r.sensors.push(Sensor::new("b", 4, false));
+        assert!(r.is_shaped());
+        r.sensors[0].status = Some(vec![0; 3]);
+        assert!(!r.is_shaped() && r.check_invariants().is_err());
+        r.sensors[0].status = None;
+        r.sensors[0]
+            .orientations
+            .as_mut()
+            .unwrap()
+            .push(DQuat::IDENTITY);
+        assert!(!r.is_shaped() && r.check_invariants().is_err());
+        r.sensors[0].orientations.as_mut().unwrap().pop();
+        assert!(r.is_shaped());
+        assert!(Sensor::sound_orientation(DQuat::from_xyzw(
+            0.5, 0.5, 0.5, 0.5
+        )));
+        let long = DQuat::from_xyzw(0.5, 0.5, 0.5, 0.501);
+        assert!(!Sensor::sound_orientation(long));
+        assert!(!Sensor::sound_position(DVec3::new(0.0, f64::NAN, 0.0)));
+        assert!(!Sensor::sound_position(DVec3::new(f64::INFINITY, 0.0, 0.0)));
+        assert!(Sensor::sound_position(DVec3::ONE));
     }
 }
