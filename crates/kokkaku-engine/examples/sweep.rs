@@ -25,6 +25,10 @@ fn main() {
         .unwrap_or(5000..5120);
     let positions = args.iter().any(|a| a == "--positions-only");
     let verbose = args.iter().any(|a| a == "--verbose");
+    // Development: the per-chain statistics of `debug_fits` for every take, one line a chain.
+    let chains = args.iter().any(|a| a == "--chains");
+    // Development: for every exact take flagged for review, its labels under the threshold.
+    let flags = args.iter().any(|a| a == "--flags");
     let frames = args
         .iter()
         .position(|a| a == "--frames")
@@ -44,6 +48,14 @@ fn main() {
             }
         }
         let o = label(&take.recording, &LabelOptions::default()).unwrap();
+        if chains {
+            for l in kokkaku_engine::debug_fits(&take.recording, &take.truth.parts)
+                .lines()
+                .filter(|l| l.starts_with("CHAIN"))
+            {
+                println!("{seed} {:?} {l}", s.motion);
+            }
+        }
         let mut r = 0;
         let mut wrong = Vec::new();
         for (l, t) in o.labeling.sensors.iter().zip(&take.truth.parts) {
@@ -73,9 +85,19 @@ fn main() {
             .fold(1.0f64, f64::min);
         unflagged += usize::from(r != n && lowest >= 0.1);
         flagged_right += usize::from(r == n && lowest < 0.1);
+        if flags && r == n && lowest < 0.1 {
+            let low: Vec<String> = o
+                .labeling
+                .sensors
+                .iter()
+                .filter(|l| l.confidence < 0.1)
+                .map(|l| format!("{} ({:.2})", l.part.map_or("-", |p| p.name()), l.confidence))
+                .collect();
+            println!("flagged {seed} {:?} n{n}: {}", s.motion, low.join(" "));
+        }
         if r != n || verbose {
             println!(
-                "seed {seed} {:?} n{n} missing {:?} rate {} heading {:.0}: {r}/{n} {}",
+                "seed {seed} {:?} n{n} missing {:?} rate {} heading {:.0}: {r}/{n} lowest {lowest:.2} {}",
                 s.motion,
                 s.missing.iter().map(|p| p.name()).collect::<Vec<_>>(),
                 s.rate_hz,

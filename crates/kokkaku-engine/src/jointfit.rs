@@ -6,8 +6,12 @@
 //!   `c_P − Q(t)·c_C = e(t)` with `Q = R_Pᵀ R_C` and `e = R_Pᵀ (p_C − p_P)`; eliminating `c_P`
 //!   leaves a 3×3 system, so the whole fit needs only the sums of `Q`, `e`, `Qᵀe` and `|e|²`.
 //! - [`fit_bone`]: one point fixed on each sensor with a constant distance between them (a
-//!   missing segment between the two): Gauss–Newton on `|c_P − Q c_C − e| − L`, started from a
-//!   lifted linear fit.
+//!   missing segment between the two): Levenberg–Marquardt on `|c_P − Q c_C − e| − L` with a
+//!   weak prior that each point lies near an anchor (its sensor, or a neighbouring joint),
+//!   which picks the answer along the directions the motion leaves flat (a hinge leaves a
+//!   whole line of points at a constant distance), started from a lifted linear fit, the
+//!   joint fit and the anchors. [`bone_conditioning`] says which directions of each point
+//!   the frames determine (standard errors from the Schur complements of `JᵀJ`).
 //!
 //! Input assumptions: rotations are proper (sensor to world); frames given are valid for both
 //! sensors. Output: offsets in each sensor's own frame, RMS residual in the positions' unit.
@@ -15,7 +19,7 @@
 use glam::{DMat3, DVec3};
 use kokkaku_model::Sensor;
 
-use crate::linalg::solve_spd;
+use crate::linalg::{solve_spd, sym_eigen3};
 
 /// The joint between two sensors: the point fixed in both frames.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -193,14 +197,48 @@ fn for_samples(parent: &Sensor, child: &Sensor, frames: &[usize], mut f: impl Fn
     }
 }
 
-/// The bone fit from relative samples. The fit runs in units of the samples' RMS distance,
-/// so that its regularisation and stopping rules do not depend on the length unit.
+/// The bone fit from relative samples, each point pulled weakly towards its sensor (the
+/// [`bone_anchored`] prior with both anchors at the sensors).
 pub(crate) fn bone_from_samples(samples: &[RelSample]) -> BoneFit {
+    bone_anchored(samples, DVec3::ZERO, DVec3::ZERO)
+}
+
+/// Prior scale of a point's distance from its anchor, in units of the samples' RMS sensor
+/// distance (about 0.4 m between the sensors of a missing segment's neighbours, so about
+/// 10 cm): the anatomical "a joint lies near its anchor".
+const PRIOR_SPREAD: f64 = 0.25;
+
+/// The smallest residual the prior's weight assumes, in units of the samples' RMS sensor
+/// distance (about 1 mm): a tracker's noise, so that a noise-free fit still has a prior.
+const PRIOR_NOISE: f64 = 0.0025;
+
+/// The bone fit with a prior on where its points lie: `c_P` near `anchor_parent` (parent's
+/// frame), `c_C` near `anchor_child` (child's frame), each within about [`PRIOR_SPREAD`].
+///
+/// Why a prior: the two-point problem is often singular. A middle joint that bends in one
+/// plane (a knee) leaves the proximal point free along its axis, the length following
+/// (every point of the axis keeps a constant distance from the circle the distal point
+/// draws); a distal joint that bends in one plane leaves the distal point free along its
+/// axis; a pair that hardly moves leaves both free. Unregularised, such a fit wanders along
+/// the flat valley to wherever the noise or the start sends it, metres away. The prior is a
+/// maximum a posteriori term `σ²/s² · (|c_P − a_P|² + |c_C − a_C|²)` (σ the residual's RMS, at
+/// least [`PRIOR_NOISE`]; `s` = [`PRIOR_SPREAD`]): negligible along every direction the
+/// motion determines to better than `s`, decisive along the flat ones, where it picks the
+/// point nearest the anchor. With both anchors at the sensors that is the minimum-norm
+/// solution; the skeleton anchors a single free axis at a neighbouring joint.
+///
+/// The fit runs in units of the samples' RMS distance, so that its regularisation and
+/// stopping rules do not depend on the length unit.
+pub(crate) fn bone_anchored(
+    samples: &[RelSample],
+    anchor_parent: DVec3,
+    anchor_child: DVec3,
+) -> BoneFit {
     let n = samples.len();
     let scale =
         (samples.iter().map(|s| s.e.length_squared()).sum::<f64>() / n.max(1) as f64).sqrt();
     if !(scale > 0.0 && scale.is_finite()) {
-        return bone_unit(samples);
+        return bone_unit(samples, anchor_parent, anchor_child);
     }
     let scaled: Vec<RelSample> = samples
         .iter()
@@ -209,7 +247,7 @@ pub(crate) fn bone_from_samples(samples: &[RelSample]) -> BoneFit {
             e: s.e / scale,
         })
         .collect();
-    let b = bone_unit(&scaled);
+    let b = bone_unit(&scaled, anchor_parent / scale, anchor_child / scale);
     BoneFit {
         parent_offset: b.parent_offset * scale,
         child_offset: b.child_offset * scale,
@@ -219,7 +257,29 @@ pub(crate) fn bone_from_samples(samples: &[RelSample]) -> BoneFit {
     }
 }
 
-fn bone_unit(samples: &[RelSample]) -> BoneFit {
+/// The prior of [`bone_anchored`]: weight and anchors (scaled units).
+#[derive(Clone, Copy, Debug)]
+struct Prior {
+    weight: f64,
+    parent: DVec3,
+    child: DVec3,
+}
+
+impl Prior {
+    fn new(rms: f64, parent: DVec3, child: DVec3) -> Self {
+        Prior {
+            weight: (rms.max(PRIOR_NOISE) / PRIOR_SPREAD).powi(2),
+            parent,
+            child,
+        }
+    }
+
+    fn cost(&self, cp: DVec3, cc: DVec3) -> f64 {
+        self.weight * ((cp - self.parent).length_squared() + (cc - self.child).length_squared())
+    }
+}
+
+fn bone_unit(samples: &[RelSample], anchor_parent: DVec3, anchor_child: DVec3) -> BoneFit {
     let n = samples.len();
     let fail = BoneFit {
         parent_offset: DVec3::ZERO,
@@ -232,8 +292,8 @@ fn bone_unit(samples: &[RelSample]) -> BoneFit {
         return fail;
     }
     // Several starts: the lifted linear fit, the joint fit (the point that moves least in
-    // both frames) and the sensors themselves; Gauss-Newton from each, the best wins. With
-    // noise and drift the lifted start alone can fall into a poor local minimum.
+    // both frames) and the anchors; Gauss-Newton from each, the best wins. With noise and
+    // drift the lifted start alone can fall into a poor local minimum.
     let mut acc = JointAccum::default();
     for s in samples {
         acc.add(s);
@@ -242,20 +302,31 @@ fn bone_unit(samples: &[RelSample]) -> BoneFit {
     let starts = [
         lifted_start(samples),
         (j.parent_offset, j.child_offset),
-        (DVec3::ZERO, DVec3::ZERO),
+        (anchor_parent, anchor_child),
     ];
-    let mut best: Option<BoneFit> = None;
+    let prior = Prior::new(0.0, anchor_parent, anchor_child);
+    let mut best: Option<(BoneFit, f64)> = None;
     for (cp, cc) in starts {
-        let b = gauss_newton(samples, cp, cc);
-        if best.is_none_or(|x| b.rms < x.rms) {
+        let b = gauss_newton(samples, cp, cc, &prior);
+        if best.is_none_or(|x| b.1 < x.1) {
             best = Some(b);
         }
     }
-    best.unwrap_or(fail)
+    let Some((b, _)) = best else {
+        return fail;
+    };
+    // The prior's weight follows the residual (a noisier take trusts its data less along a
+    // weakly determined direction): polish from the best fit with the weight of its RMS.
+    if b.rms > PRIOR_NOISE {
+        let prior = Prior::new(b.rms, anchor_parent, anchor_child);
+        return gauss_newton(samples, b.parent_offset, b.child_offset, &prior).0;
+    }
+    b
 }
 
-/// Levenberg–Marquardt on `|c_P − Q c_C − e| − L` from a start.
-fn gauss_newton(samples: &[RelSample], cp0: DVec3, cc0: DVec3) -> BoneFit {
+/// Levenberg–Marquardt on `|c_P − Q c_C − e| − L` plus the prior from a start; the fit and
+/// its objective (data and prior).
+fn gauss_newton(samples: &[RelSample], cp0: DVec3, cc0: DVec3, prior: &Prior) -> (BoneFit, f64) {
     let n = samples.len();
     let (mut cp, mut cc) = (cp0, cc0);
     // Each sample's `v = c_P − Q c_C − e` and `|v|` at the current point, kept from the cost
@@ -268,7 +339,8 @@ fn gauss_newton(samples: &[RelSample], cp0: DVec3, cc0: DVec3) -> BoneFit {
     let mut current: Vec<(DVec3, f64)> = samples.iter().map(|s| at(cp, cc, s)).collect();
     let mut trial = current.clone();
     let mut len = current.iter().map(|&(_, d)| d).sum::<f64>() / n as f64;
-    let mut cur = current.iter().map(|&(_, d)| (d - len).powi(2)).sum::<f64>();
+    let mut data = current.iter().map(|&(_, d)| (d - len).powi(2)).sum::<f64>();
+    let mut cur = data + prior.cost(cp, cc);
     let mut lambda = 1e-3;
     for _ in 0..30 {
         // Normal equations of the 7 unknowns (c_P, c_C, L).
@@ -292,6 +364,12 @@ fn gauss_newton(samples: &[RelSample], cp0: DVec3, cc0: DVec3) -> BoneFit {
                 }
             }
         }
+        // The prior's rows: √w·(c_P − a_P) and √w·(c_C − a_C).
+        let (gp, gc) = (cp - prior.parent, cc - prior.child);
+        for (a, g) in [gp.x, gp.y, gp.z, gc.x, gc.y, gc.z].into_iter().enumerate() {
+            jtj[a * 8] += prior.weight;
+            jtr[a] += prior.weight * g;
+        }
         for a in 0..7 {
             for b in 0..a {
                 jtj[a * 7 + b] = jtj[b * 7 + a];
@@ -310,7 +388,7 @@ fn gauss_newton(samples: &[RelSample], cp0: DVec3, cc0: DVec3) -> BoneFit {
             let ncp = cp - DVec3::new(step[0], step[1], step[2]);
             let ncc = cc - DVec3::new(step[3], step[4], step[5]);
             let nlen = len - step[6];
-            let c = samples
+            let d = samples
                 .iter()
                 .zip(trial.iter_mut())
                 .map(|(s, slot)| {
@@ -318,12 +396,14 @@ fn gauss_newton(samples: &[RelSample], cp0: DVec3, cc0: DVec3) -> BoneFit {
                     (slot.1 - nlen).powi(2)
                 })
                 .sum::<f64>();
+            let c = d + prior.cost(ncp, ncc);
             if c < cur {
                 let rel = (cur - c) / cur.max(1e-300);
                 cp = ncp;
                 cc = ncc;
                 len = nlen;
                 cur = c;
+                data = d;
                 std::mem::swap(&mut current, &mut trial);
                 lambda = (lambda * 0.3).max(1e-9);
                 improved = rel > 1e-9;
@@ -335,12 +415,147 @@ fn gauss_newton(samples: &[RelSample], cp0: DVec3, cc0: DVec3) -> BoneFit {
             break;
         }
     }
-    BoneFit {
-        parent_offset: cp,
-        child_offset: cc,
-        length: len.abs(),
-        rms: (cur / n as f64).sqrt(),
-        frames: n,
+    (
+        BoneFit {
+            parent_offset: cp,
+            child_offset: cc,
+            length: len.abs(),
+            rms: (data / n as f64).sqrt(),
+            frames: n,
+        },
+        cur,
+    )
+}
+
+/// How well one point of a [`BoneFit`] is determined, per direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointConditioning {
+    /// Standard error along each principal direction, worst first (metres, or the positions'
+    /// unit): the residual's RMS (at least [`NOISE_FLOOR_M`]) over the root of the cost's
+    /// curvature along that direction once the other unknowns re-fit.
+    pub se: [f64; 3],
+    /// The principal directions, in the point's sensor's frame, in the order of `se`.
+    pub axes: [DVec3; 3],
+}
+
+impl PointConditioning {
+    const LOOSE: PointConditioning = PointConditioning {
+        se: [f64::INFINITY; 3],
+        axes: [DVec3::X, DVec3::Y, DVec3::Z],
+    };
+
+    /// How many directions have a standard error above `limit`.
+    pub fn loose(&self, limit: f64) -> usize {
+        // NaN counts as loose.
+        self.se.iter().filter(|&&x| x > limit || x.is_nan()).count()
+    }
+}
+
+/// How well a [`BoneFit`]'s two points are determined by the frames it used.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoneConditioning {
+    /// The parent's point (the missing segment's proximal joint), in the parent's frame.
+    pub parent: PointConditioning,
+    /// The child's point (the child's own proximal joint), in the child's frame.
+    pub child: PointConditioning,
+}
+
+/// The smallest residual a standard error is computed with (metres): a tracker's noise, so a
+/// noise-free fit along a direction its motion leaves flat still reports that direction as
+/// loose.
+pub const NOISE_FLOOR_M: f64 = 0.001;
+
+/// The conditioning of a bone fit over the same frames (see [`BoneConditioning`]).
+pub fn bone_conditioning(
+    parent: &Sensor,
+    child: &Sensor,
+    valid_frames: &[usize],
+    fit: &BoneFit,
+) -> BoneConditioning {
+    let mut samples = Vec::with_capacity(valid_frames.len());
+    for_samples(parent, child, valid_frames, |s| samples.push(s));
+    conditioning_of(&samples, fit)
+}
+
+/// [`bone_conditioning`] from relative samples. The Gauss–Newton matrix `JᵀJ` of the 7
+/// unknowns `(c_P, c_C, L)` at the fit; each point's block after eliminating the other four
+/// unknowns (its Schur complement) is the curvature of the cost along that point's
+/// directions when the rest re-fits: a direction the motion leaves flat (a knee that bends in
+/// one plane leaves the knee free along its axis, with `L` following) has none. The standard
+/// errors assume independent residuals; with noise the problem's curved valley makes them
+/// optimistic, so they rank directions and catch flat ones rather than bound the error.
+// Rows and columns of a 7×7 matrix by index, as the formulas write them.
+#[allow(clippy::needless_range_loop)]
+pub(crate) fn conditioning_of(samples: &[RelSample], fit: &BoneFit) -> BoneConditioning {
+    let loose = BoneConditioning {
+        parent: PointConditioning::LOOSE,
+        child: PointConditioning::LOOSE,
+    };
+    if samples.len() < 8 || !fit.rms.is_finite() {
+        return loose;
+    }
+    let mut jtj = [[0.0; 7]; 7];
+    for s in samples {
+        let v = fit.parent_offset - s.q * fit.child_offset - s.e;
+        let d = v.length();
+        if d < 1e-12 {
+            continue;
+        }
+        let u = v / d;
+        let uq = s.q.transpose() * u;
+        let j = [u.x, u.y, u.z, -uq.x, -uq.y, -uq.z, -1.0];
+        for a in 0..7 {
+            for b in a..7 {
+                jtj[a][b] += j[a] * j[b];
+            }
+        }
+    }
+    for a in 0..7 {
+        for b in 0..a {
+            jtj[a][b] = jtj[b][a];
+        }
+    }
+    let sigma = fit.rms.max(NOISE_FLOOR_M);
+    let block = |keep: [usize; 3], other: [usize; 4]| -> Option<PointConditioning> {
+        // S = A_kk − A_ko A_oo⁻¹ A_ok.
+        let mut aoo = [0.0; 16];
+        for (r, &i) in other.iter().enumerate() {
+            for (c, &k) in other.iter().enumerate() {
+                aoo[r * 4 + c] = jtj[i][k];
+            }
+        }
+        let mut solved = [[0.0; 4]; 3];
+        for (c, &k) in keep.iter().enumerate() {
+            let rhs: Vec<f64> = other.iter().map(|&i| jtj[i][k]).collect();
+            let x = solve_spd(&aoo, &rhs, 4, 1e-12)?;
+            solved[c].copy_from_slice(&x);
+        }
+        let mut cols = [[0.0; 3]; 3];
+        for (r, &i) in keep.iter().enumerate() {
+            for (c, &k) in keep.iter().enumerate() {
+                let corr: f64 = other
+                    .iter()
+                    .zip(&solved[c])
+                    .map(|(&oi, x)| jtj[i][oi] * x)
+                    .sum();
+                cols[c][r] = jtj[i][k] - corr;
+            }
+        }
+        let s = DMat3::from_cols_array_2d(&cols);
+        // Descending eigenvalues: the last is the weakest direction.
+        let (values, vectors) = sym_eigen3(s);
+        let se = |k: usize| sigma / values[k].max(0.0).sqrt();
+        Some(PointConditioning {
+            se: [se(2), se(1), se(0)],
+            axes: [vectors[2], vectors[1], vectors[0]],
+        })
+    };
+    match (
+        block([0, 1, 2], [3, 4, 5, 6]),
+        block([3, 4, 5], [0, 1, 2, 6]),
+    ) {
+        (Some(parent), Some(child)) => BoneConditioning { parent, child },
+        _ => loose,
     }
 }
 

@@ -3,8 +3,17 @@
 //! For each parent–child pair of present parts, the joint is the point fixed in both sensors'
 //! frames, found by linear least squares over every frame valid for both ([`fit_joint`](crate::fit_joint),
 //! O'Brien et al. 2000), with its RMS residual. Where the segment between them has no sensor
-//! (a hand on the upper arm), the same fit gives the point that moves least in both frames;
-//! the joint is marked as spanning the missing parts and a warning says so. Positions-only
+//! (a foot on the thigh), no point is fixed in both frames: the two-point fit (a point on
+//! each sensor at a constant distance, `jointfit::bone_anchored`, regularised towards the
+//! sensors and with a single free hinge axis anchored at a neighbouring joint) finds the
+//! child's own joint on its sensor (the ankle on the foot) and the missing segment's proximal
+//! joint on the parent (the knee on the thigh; for a shin on the hips, the hip joint, which
+//! the root uses). One joint must stand for two in the chain (missing parts are absent from
+//! the BVH), so the child's joint is held on the parent at its mean position in the parent's
+//! frame; its residual is how far the missing segment's motion carries the child's joint
+//! from there, and `free_axes` counts the directions the take leaves it free on its sensor
+//! (standard error over `SPAN_LOOSE_M`). The joint is marked as spanning the missing parts
+//! and the warnings say so and whether it is determined. Positions-only
 //! takes have nothing to fit: the sensor positions stand in for the joints. The joint
 //! definitions (root at the midpoint of the legs' joints, end sites) are the model's
 //! (`kokkaku_model::Skeleton`).
@@ -29,7 +38,7 @@ use glam::{DMat3, DQuat, DVec3};
 use kokkaku_model::{Labeling, Limb, Part, Recording, Sensor, Skeleton, SkeletonJoint};
 
 use crate::clean::CleanTake;
-use crate::jointfit::{JointAccum, JointFit, RelSample, fit_bone};
+use crate::jointfit::{JointAccum, JointFit, RelSample, bone_anchored, conditioning_of};
 
 /// Why no skeleton could be estimated.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -102,12 +111,14 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
         .sensor_of(Part::Hips)
         .ok_or(SkeletonError::NoRoot)?;
     let oriented = recording.has_orientations();
-    let frames: Vec<usize> = (0..n).collect();
     // Buffers of the per-joint fits, reused from joint to joint.
     let mut scratch = Scratch::default();
     let present = |p: Part| labeling.sensor_of(p).is_some();
     let mut joints = Vec::new();
     let mut warnings = Vec::new();
+    // The hip joint on the hips sensor of each leg whose thigh is missing (the two-point
+    // fit's proximal point), for the root.
+    let mut span_hips: Vec<(Part, DVec3)> = Vec::new();
     for part in Part::ALL {
         let Some(sensor) = labeling.sensor_of(part) else {
             continue;
@@ -123,7 +134,34 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
             &recording.sensors[parent_sensor],
             &recording.sensors[sensor],
         );
-        let joint = if oriented {
+        let joint = if oriented && spans_missing.len() == 1 {
+            rel_samples(ps, cs, &mut scratch.samples);
+            // The parent's proximal joint (parents come first) and the child's distal joint
+            // anchor a hinge axis the two-point fit leaves free.
+            // (A limb segment's: the chest's own proximal joint is the spine, no anchor
+            // for a shoulder.)
+            let prox = joints
+                .iter()
+                .find(|j: &&SkeletonJoint| j.part == parent && parent.limb().is_some())
+                .map(|j| j.child_offset);
+            let distal = distal_joint(recording, labeling, part, &mut scratch.extra);
+            let span = span_fit(&scratch.samples, prox, distal);
+            if parent == Part::Hips {
+                span_hips.push((part, span.proximal));
+            }
+            SkeletonJoint {
+                part,
+                parent,
+                parent_sensor,
+                sensor,
+                parent_offset: span.stand_in,
+                child_offset: span.distal,
+                rms: span.rms,
+                frames: scratch.samples.len(),
+                free_axes: span.free_axes,
+                spans_missing,
+            }
+        } else if oriented {
             // The pair's relative samples, built once for the fit and its refinement.
             rel_samples(ps, cs, &mut scratch.samples);
             let mut acc = JointAccum::default();
@@ -191,8 +229,22 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
                 names.join(", "),
                 joint.spans_missing.len() + 1
             ));
+            if oriented && joint.spans_missing.len() == 1 {
+                warnings.push(if joint.free_axes > 0 {
+                    format!(
+                        "joint {parent}–{part}: the take leaves {part}'s joint free along {} axes on its sensor",
+                        joint.free_axes
+                    )
+                } else {
+                    format!(
+                        "joint {parent}–{part}: {part}'s joint is determined on its sensor; held on {parent} it moves {:.1} mm RMS with the missing {}",
+                        joint.rms * 1e3,
+                        names.join(", ")
+                    )
+                });
+            }
         }
-        if joint.free_axes >= 2 {
+        if joint.free_axes >= 2 && joint.spans_missing.is_empty() {
             warnings.push(format!(
                 "joint {parent}–{part} barely bends in this take: its centre is a guess"
             ));
@@ -214,18 +266,12 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
         .iter()
         .filter(|j| j.parent == Part::Hips && matches!(j.part.limb(), Some((Limb::Leg, _))))
         .map(|j| {
-            if j.spans_missing.is_empty() || !oriented {
-                j.parent_offset
-            } else {
-                // A shin on the hips (thigh missing): the single-point fit lands between hip
-                // and knee; the missing-bone fit finds the hip joint itself on the hips.
-                fit_bone(
-                    &recording.sensors[j.parent_sensor],
-                    &recording.sensors[j.sensor],
-                    &frames,
-                )
-                .parent_offset
-            }
+            // A shin on the hips (thigh missing): the joint held on the hips stands for the
+            // knee; the two-point fit's proximal point is the hip joint itself.
+            span_hips
+                .iter()
+                .find(|(p, _)| *p == j.part)
+                .map_or(j.parent_offset, |&(_, hip)| hip)
         })
         .collect();
     let root_offset = if oriented && !legs.is_empty() {
@@ -295,6 +341,8 @@ struct Scratch {
     steps: Vec<DMat3>,
     /// Per window of three samples, the cosine of half the angle of its second difference.
     cos_half: Vec<f64>,
+    /// A second pair's relative samples (the child's distal joint of a spanning joint).
+    extra: Vec<RelSample>,
 }
 
 /// The relative samples (`Q = R_Pᵀ R_C`, `e = R_Pᵀ (p_C − p_P)`) of two sensors at every frame
@@ -378,6 +426,7 @@ fn angle_noise(scratch: &mut Scratch) -> f64 {
         samples,
         steps,
         cos_half,
+        ..
     } = scratch;
     // Each step once (a window of three samples shares its steps with its neighbours).
     steps.clear();
@@ -442,6 +491,112 @@ fn symmetric_eigen(m: DMat3) -> ([f64; 3], [DVec3; 3]) {
     }
     let col = |k: usize| DVec3::new(v[0][k], v[1][k], v[2][k]);
     ([a[0][0], a[1][1], a[2][2]], [col(0), col(1), col(2)])
+}
+
+/// A direction of a two-point fit's point whose standard error exceeds this (metres) is
+/// free. On noise-free sweep takes every point under it is within 6 mm of the truth (the
+/// `spans` example); with 2 mm noise the standard errors are optimistic (see
+/// `conditioning_of`), so a spanning joint is compared with a truth only where its
+/// stand-in's residual is small too.
+const SPAN_LOOSE_M: f64 = 0.01;
+
+/// A joint spanning one missing segment, from the two-point fit (`bone_anchored`).
+struct Span {
+    /// The missing segment's proximal joint in the parent's frame (the hip on the hips for a
+    /// missing thigh).
+    proximal: DVec3,
+    /// The child's own proximal joint in its frame (the ankle on the foot for a missing shin).
+    distal: DVec3,
+    /// Where the rigid chain holds that joint in the parent's frame: its mean position there.
+    stand_in: DVec3,
+    /// RMS distance of the child's joint from the stand-in: how far the missing segment's
+    /// motion carries it (what the BVH, with one joint for two, cannot follow).
+    rms: f64,
+    /// Directions of the child's joint on its sensor the take leaves free (after anchoring).
+    free_axes: u8,
+}
+
+/// The two-point fit of a spanning joint, regularised: first towards the sensors (the
+/// minimum-norm answer along directions the motion leaves flat); then a single free axis of
+/// either point is anchored where it passes nearest a known neighbouring joint, as a hinge is
+/// (the bone meets its hinge axis at right angles): the parent's proximal joint for the
+/// missing segment's proximal point (a knee on the thigh, nearest the hip), the child's
+/// distal joint for the child's point (a knee on the shin, nearest the ankle). The child's
+/// joint is then held on the parent at its mean position in the parent's frame: the point
+/// fixed on the parent nearest it over the take, so that a BVH with one joint for two (the
+/// contract: missing parts absent) carries the child's subtree from its own joint.
+fn span_fit(samples: &[RelSample], prox: Option<DVec3>, distal: Option<DVec3>) -> Span {
+    let mut b = bone_anchored(samples, DVec3::ZERO, DVec3::ZERO);
+    let cond = conditioning_of(samples, &b);
+    let slide = |point: DVec3, axis: DVec3, anchor: DVec3| point + axis * axis.dot(anchor - point);
+    let (pl, cl) = (
+        cond.parent.loose(SPAN_LOOSE_M),
+        cond.child.loose(SPAN_LOOSE_M),
+    );
+    // A hinge axis runs across the segment, towards neither end: an axis along it (a forearm
+    // that twists but hardly bends) would slide the joint to the other end.
+    let across = |point: DVec3, axis: DVec3, anchor: DVec3| {
+        (anchor - point).normalize_or_zero().dot(axis).abs() < 0.5
+    };
+    let anchor_p = prox.filter(|&a| pl == 1 && across(b.parent_offset, cond.parent.axes[0], a));
+    let anchor_c = distal.filter(|&a| cl == 1 && across(b.child_offset, cond.child.axes[0], a));
+    if anchor_p.is_some() || anchor_c.is_some() {
+        let ap = anchor_p.map_or(b.parent_offset, |a| {
+            slide(b.parent_offset, cond.parent.axes[0], a)
+        });
+        let ac = anchor_c.map_or(b.child_offset, |a| {
+            slide(b.child_offset, cond.child.axes[0], a)
+        });
+        b = bone_anchored(samples, ap, ac);
+    }
+    // An anchored axis counts as determined, as a single joint's anchored hinge does
+    // (`determined.rs`): on noise-free sweeps the anchored knees land within a millimetre,
+    // the anchored elbows of a take whose arms barely move within 15 mm.
+    let free_axes = cl - usize::from(anchor_c.is_some());
+    let c = b.child_offset;
+    let n = samples.len().max(1) as f64;
+    let mean = samples.iter().map(|s| s.q * c + s.e).sum::<DVec3>() / n;
+    let spread = samples
+        .iter()
+        .map(|s| (s.q * c + s.e - mean).length_squared())
+        .sum::<f64>()
+        / n;
+    Span {
+        proximal: b.parent_offset,
+        distal: c,
+        stand_in: mean,
+        rms: if samples.is_empty() {
+            f64::INFINITY
+        } else {
+            spread.sqrt()
+        },
+        free_axes: u8::try_from(free_axes).unwrap_or(3),
+    }
+}
+
+/// The distal joint of `part` in its own sensor's frame, where a child segment with a sensor
+/// hangs directly off it (a shin's ankle, from the shin–foot joint fit): `None` for an end
+/// segment or a child across another missing segment.
+fn distal_joint(
+    recording: &Recording,
+    labeling: &Labeling,
+    part: Part,
+    buf: &mut Vec<RelSample>,
+) -> Option<DVec3> {
+    let own = labeling.sensor_of(part)?;
+    let child = Part::ALL
+        .into_iter()
+        .find(|c| c.full_parent() == Some(part) && labeling.sensor_of(*c).is_some())?;
+    let sensor = labeling.sensor_of(child)?;
+    rel_samples(&recording.sensors[own], &recording.sensors[sensor], buf);
+    if buf.len() < 8 {
+        return None;
+    }
+    let mut acc = JointAccum::default();
+    for x in buf.iter() {
+        acc.add(x);
+    }
+    Some(acc.finish().parent_offset)
 }
 
 /// The parts strictly between `part` and its present ancestor `parent` in the full plan.
