@@ -53,8 +53,18 @@ pub fn angle_words(words: &[i16], at: usize) -> DQuat {
 /// [`orientation`] of nine matrix words, column by column.
 #[inline]
 pub fn matrix_words(words: &[i16], at: usize, inverse: bool) -> (DQuat, bool) {
-    let unit = |i: usize| f64::from(words[i]) / 32768.0;
-    let col = |j: usize| DVec3::new(unit(at + 3 * j), unit(at + 3 * j + 1), unit(at + 3 * j + 2));
+    let units: [f64; 9] = std::array::from_fn(|i| f64::from(words[at + i]) / 32768.0);
+    matrix_units(&units, inverse)
+}
+
+/// [`matrix_words`] of the words already scaled to units (`word / 32768`).
+#[inline(always)]
+#[allow(
+    clippy::inline_always,
+    reason = "the batch loop calls it per record; as a call it stalled on its argument's loads"
+)]
+fn matrix_units(units: &[f64; 9], inverse: bool) -> (DQuat, bool) {
+    let col = |j: usize| DVec3::new(units[3 * j], units[3 * j + 1], units[3 * j + 2]);
     let a = DMat3::from_cols(col(0), col(1), col(2));
     let q = DQuat::from_mat3(&if inverse { a.transpose() } else { a });
     if q.is_finite() && q.length() > 0.5 {
@@ -122,6 +132,8 @@ pub struct Batch<const W: usize> {
     recip: [f64; BATCH],
     /// A quaternion's x, y, z, w per frame, between the stages.
     quat: [[f64; BATCH]; 4],
+    /// A matrix's nine words in units per frame.
+    units: [[f64; 9]; BATCH],
 }
 
 impl<const W: usize> Default for Batch<W> {
@@ -133,6 +145,7 @@ impl<const W: usize> Default for Batch<W> {
             length: [0.0; BATCH],
             recip: [0.0; BATCH],
             quat: [[0.0; BATCH]; 4],
+            units: [[0.0; 9]; BATCH],
         }
     }
 }
@@ -186,12 +199,18 @@ impl<const W: usize> Batch<W> {
                 out.extend((0..n).map(|f| z_down_quat(t.quat_zyx(a[f], b[f], c[f]))));
             }
             OrientationWords::Matrix => {
+                // The nine words of every record to units first, a loop of conversions the
+                // compiler vectorises, then the matrix to quaternion per record.
+                let units = &mut self.units[..n];
+                for (i, u) in (0..9).map(|i| (i, word(i))) {
+                    for (dst, v) in units.iter_mut().zip(u) {
+                        dst[i] = f64::from(*v) / 32768.0;
+                    }
+                }
                 let usable = &mut self.usable[..n];
-                let words = &self.words;
-                out.extend((0..n).map(|f| {
-                    let w: [i16; 9] = std::array::from_fn(|i| words[(at + i).min(W - 1)][f]);
-                    let (q, ok) = matrix_words(&w, 0, inverse);
-                    usable[f] = ok;
+                out.extend(units.iter().zip(usable.iter_mut()).map(|(u, ok)| {
+                    let (q, good) = matrix_units(u, inverse);
+                    *ok = good;
                     z_down_quat(q)
                 }));
             }
