@@ -218,7 +218,8 @@ fn zxy_deg_by(q: DQuat, atan2: impl Fn(f64, f64) -> f64) -> (f64, f64, f64) {
 
 /// `atan2(y, x)` within 1e-15 of libm's (tested to be within 2e-15 rad on millions of
 /// arguments): a third of libm's instructions, none of its special-case paths. NaN when
-/// both arguments are zero or either is not finite (the caller then asks libm).
+/// both arguments are zero, both infinite or either NaN (`0/0`, `∞/∞` and NaN propagate;
+/// the caller then asks libm); one infinite argument gives libm's angle.
 ///
 /// Octant reduction to `u` in [−tan π/8, tan π/8] (`atan t = π/4 + atan((t−1)/(t+1))`), then
 /// `atan u = u + u·s·R(s)`, `s = u²`, with `R` a degree-10 Chebyshev fit (mpmath
@@ -244,9 +245,6 @@ fn atan2_fast(y: f64, x: f64) -> f64 {
     let ay = y.abs();
     let swap = ay > ax;
     let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
-    if den == 0.0 || !den.is_finite() {
-        return f64::NAN;
-    }
     let (n, d, base) = if num > TAN_PI_8 * den {
         (num - den, num + den, FRAC_PI_4)
     } else {
@@ -619,7 +617,21 @@ mod tests {
                 "atan2({y}, {x})"
             );
         }
-        assert!(atan2_fast(0.0, 0.0).is_nan() && atan2_fast(1.0, f64::NAN).is_nan());
+        assert!(atan2_fast(0.0, 0.0).is_nan() && atan2_fast(-0.0, -0.0).is_nan());
+        assert!(atan2_fast(1.0, f64::NAN).is_nan() && atan2_fast(f64::NAN, 1.0).is_nan());
+        assert!(atan2_fast(f64::INFINITY, f64::NEG_INFINITY).is_nan());
+        for (y, x) in [
+            (f64::INFINITY, 1.0),
+            (f64::NEG_INFINITY, -1.0),
+            (1.0, f64::NEG_INFINITY),
+            (-1.0, f64::INFINITY),
+        ] {
+            assert_eq!(
+                atan2_fast(y, x).to_bits(),
+                y.atan2(x).to_bits(),
+                "atan2({y}, {x})"
+            );
+        }
         assert!(worst > 0.0, "the test should see rounding differences");
     }
 

@@ -223,7 +223,8 @@ pub fn push_num(out: &mut String, x: f64, decimals: usize) {
 
 /// Bytes [`MotionText::num6`] may touch past the end of the text: its fast path writes a
 /// number straight into a window this long, whatever the number's length (at most 18 bytes:
-/// sign, 10 integer digits, point, 6 decimals), so that no number checks its length twice.
+/// sign, 10 integer digits, point, 6 decimals, and one byte more), so that no number checks
+/// its length twice.
 const WINDOW: usize = 24;
 
 /// Text built of many short numbers, written in place: the buffer is kept longer than the
@@ -345,13 +346,9 @@ fn fixed6(x: f64, out: &mut [u8; WINDOW]) -> Option<usize> {
     out[0] = b'-';
     let digits = if int < 1000 {
         let d = 1 + usize::from(int >= 10) + usize::from(int >= 100);
-        let pair = (int % 100) as usize * 2;
-        // "hhtu" little-endian, then the leading zeros shifted out; the fourth byte is
-        // overwritten by the point.
-        let word = u32::from(b'0' + (int / 100) as u8)
-            | u32::from(PAIRS[pair]) << 8
-            | u32::from(PAIRS[pair + 1]) << 16;
-        let word = word >> ((3 - d) * 8);
+        // Three digits, little-endian, with the leading zeros shifted out; the fourth byte
+        // is overwritten by the point.
+        let word = TRIPLES[int as usize] >> ((3 - d) * 8);
         out[sign..sign + 4].copy_from_slice(&word.to_le_bytes());
         d
     } else {
@@ -373,15 +370,11 @@ fn fixed6(x: f64, out: &mut [u8; WINDOW]) -> Option<usize> {
         d
     };
     let p = sign + digits;
-    out[p] = b'.';
-    let (a, b, c) = (
-        (frac / 10_000) as usize * 2,
-        (frac / 100 % 100) as usize * 2,
-        (frac % 100) as usize * 2,
-    );
-    out[p + 1..p + 3].copy_from_slice(&PAIRS[a..a + 2]);
-    out[p + 3..p + 5].copy_from_slice(&PAIRS[b..b + 2]);
-    out[p + 5..p + 7].copy_from_slice(&PAIRS[c..c + 2]);
+    // The point and the first three decimals in one store, the last three in another (its
+    // fourth byte lies past the number, for the next one to overwrite).
+    let high = u32::from(b'.') | TRIPLES[(frac / 1000) as usize] << 8;
+    out[p..p + 4].copy_from_slice(&high.to_le_bytes());
+    out[p + 4..p + 8].copy_from_slice(&TRIPLES[(frac % 1000) as usize].to_le_bytes());
     Some(p + 7)
 }
 
@@ -416,6 +409,19 @@ const PAIRS: &[u8; 200] = b"0001020304050607080910111213141516171819\
 4041424344454647484950515253545556575859\
 6061626364656667686970717273747576777879\
 8081828384858687888990919293949596979899";
+
+/// The three ASCII digits of each of 0..1000, zero-padded, as the low three bytes of a
+/// little-endian word (the fourth is zero).
+const TRIPLES: [u32; 1000] = {
+    let mut t = [0u32; 1000];
+    let mut i = 0;
+    while i < 1000 {
+        let (h, d, u) = ((i / 100) as u32, (i / 10 % 10) as u32, (i % 10) as u32);
+        t[i] = (b'0' as u32 + h) | (b'0' as u32 + d) << 8 | (b'0' as u32 + u) << 16;
+        i += 1;
+    }
+    t
+};
 
 /// Powers of ten up to 10⁹.
 const POW10: [u64; 10] = [
