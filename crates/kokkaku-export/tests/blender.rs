@@ -2,8 +2,12 @@
 //! Blender with Blender's own BVH importer (one headless Blender for all files), and the
 //! joint world positions Blender reports at several frames match the engine's estimates
 //! within 1 mm and the synthetic performer's true joint centres within 2 cm RMS: every
-//! joint the take determines, one by one and per file; the others (spanning a missing
-//! segment, or left free by the motion) are listed with the reason.
+//! joint the take determines, one by one and per file, spanning joints included where the
+//! take determines them (`determined.rs`); the others (a spanning joint the missing
+//! segment's motion moves about where the parent holds it, or one left free on its sensor;
+//! joints left free by the motion) are listed with the reason. A spanning joint whose own
+//! joint is determined on its sensor is also compared there (the child sensor's estimate of
+//! it, which the BVH's one joint for two cannot follow) with the truth, within 2 cm RMS.
 //!
 //! Needs `blender` on the PATH (`.ci/run` installs Debian's); the test fails, not skips,
 //! without it. The script is `tests/blender/joints.py`.
@@ -170,6 +174,7 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
     let (mut compared, mut worst_engine, mut worst_truth_rms): (usize, f64, f64) = (0, 0.0, 0.0);
     let (mut determined_joints, mut undetermined_joints, mut worst_joint) =
         (0usize, 0usize, 0.0f64);
+    let (mut own_compared, mut worst_own) = (0usize, 0.0f64);
     for c in &cases {
         let key = c.bvh.display().to_string();
         let f = &c.fitted;
@@ -195,6 +200,15 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
         let to_read = c.to_read.unwrap_or(DMat3::IDENTITY);
         let to_bvh = DMat3::from_quat(up_rotation(f.labeling.up)) * to_read;
         let metres = 1.0 / to_read.determinant().cbrt();
+        // Per spanning joint determined on its sensor: squared distances of its own joint,
+        // as the child sensor carries it, from the truth.
+        let own_joints: Vec<&kokkaku_model::SkeletonJoint> = f
+            .skeleton
+            .joints
+            .iter()
+            .filter(|j| j.spans_missing.len() == 1 && j.free_axes == 0)
+            .collect();
+        let mut own_sq = vec![0.0; own_joints.len()];
         let mut engine_err: f64 = 0.0;
         // Per joint: squared distances from the truth over the compared frames.
         let mut per_joint: BTreeMap<Part, (f64, usize)> = BTreeMap::new();
@@ -213,6 +227,11 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
                 let e = per_joint.entry(part).or_default();
                 e.0 += (b.distance(to_bvh * want) * metres).powi(2);
                 e.1 += 1;
+            }
+            for (k, j) in own_joints.iter().enumerate() {
+                let want = c.truth.joints[kokkaku_synth::joint_name(j.part)][ti];
+                let (r, p) = poses.at(j.sensor, t);
+                own_sq[k] += ((r * j.child_offset + p).distance(to_bvh * want) * metres).powi(2);
             }
         }
         assert!(
@@ -269,6 +288,25 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
         for why in &free {
             println!("  not compared: {why}");
         }
+        for (j, sq) in own_joints.iter().zip(&own_sq) {
+            let e = rms((*sq, c.frames.len()));
+            println!(
+                "  {} spans the missing {}: its own joint on its sensor {:.1} mm RMS from the truth",
+                j.part,
+                j.spans_missing[0],
+                e * 1e3
+            );
+            own_compared += 1;
+            worst_own = worst_own.max(e);
+            if e >= 0.02 {
+                failures.push(format!(
+                    "{}: {}'s own joint RMS {:.1} mm from the true joint centre",
+                    c.name,
+                    j.part,
+                    e * 1e3
+                ));
+            }
+        }
         undetermined_joints += free.len();
         if n > 0 {
             compared += 1;
@@ -288,6 +326,10 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
         worst_engine * 1e3,
         worst_truth_rms * 1e3,
         worst_joint * 1e3
+    );
+    println!(
+        "{own_compared} spanning joints determined on their sensor compared there, worst RMS {:.1} mm",
+        worst_own * 1e3
     );
     assert!(failures.is_empty(), "{failures:#?}");
     // Fixtures whose file breaks the convention (labelled up not +y: the BVH is turned, the
