@@ -6,7 +6,8 @@
 //! disturbed by the other processes of a shared machine); under `--profile-time` it is
 //! skipped, so a profile is of the benchmark asked for alone. For a count that other load
 //! does not move, run the `KOKKAKU_BENCH_ONCE=1` mode under callgrind: one BVH written, no
-//! criterion (`valgrind --tool=callgrind target/release/deps/write-* --bench`).
+//! criterion (`valgrind --tool=callgrind --toggle-collect=kokkaku_export::bvh::write_bvh
+//! target/release/deps/write-* --bench`; `kokkaku_export::csv::write_csv` for the CSV).
 // The bench prints its in-process numbers: that is its output.
 #![allow(missing_docs, clippy::unwrap_used, clippy::print_stdout)]
 
@@ -75,6 +76,7 @@ fn bench(c: &mut Criterion) {
     };
     if std::env::var_os("KOKKAKU_BENCH_ONCE").is_some() {
         black_box(write_bvh(black_box(&rec), &skeleton, &opts));
+        black_box(write_csv(black_box(&rec), &labeling, labeling.up));
         return;
     }
     if !std::env::args().any(|a| a == "--profile-time") {

@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 use glam::DQuat;
 use kokkaku_model::{Labeling, Recording, SignedAxis};
 
-use crate::motion::{fmt_num, up_rotation};
+use crate::motion::{fmt_num, push_num, up_rotation};
 
 /// The header line, without its newline.
 pub const CSV_HEADER: &str = "frame,time_s,sensor,part,x_m,y_m,z_m,qw,qx,qy,qz,valid";
@@ -43,28 +43,28 @@ pub fn write_csv(recording: &Recording, labeling: &Labeling, up: SignedAxis) -> 
                 // One sign per rotation: w ≥ 0.
                 if q.w < 0.0 { -q } else { q }
             });
-            let quat = q.map_or_else(
-                || ",,,".to_owned(),
-                |q| {
-                    format!(
-                        "{},{},{},{}",
-                        fmt_num(q.w, 6),
-                        fmt_num(q.x, 6),
-                        fmt_num(q.y, 6),
-                        fmt_num(q.z, 6)
-                    )
-                },
-            );
-            let _ = writeln!(
-                out,
-                "{t},{time},{},{},{},{},{},{quat},{}",
-                names[i],
-                parts[i],
-                fmt_num(p.x, 6),
-                fmt_num(p.y, 6),
-                fmt_num(p.z, 6),
-                u8::from(s.valid[t])
-            );
+            // `frame,time_s,sensor,part,x_m,y_m,z_m,qw,qx,qy,qz,valid`, the numbers appended
+            // in place: a row is eleven numbers, and a `String` for each was most of the time.
+            let _ = write!(out, "{t},");
+            for cell in [time.as_str(), names[i].as_str(), parts[i]] {
+                out.push_str(cell);
+                out.push(',');
+            }
+            for v in [p.x, p.y, p.z] {
+                push_num(&mut out, v, 6);
+                out.push(',');
+            }
+            match q {
+                Some(q) => {
+                    for v in [q.w, q.x, q.y, q.z] {
+                        push_num(&mut out, v, 6);
+                        out.push(',');
+                    }
+                }
+                None => out.push_str(",,,,"),
+            }
+            out.push(if s.valid[t] { '1' } else { '0' });
+            out.push('\n');
         }
     }
     out
