@@ -1,13 +1,14 @@
 //! Writing the BVH (and the labelled CSV) of a 15-sensor, 4,576-frame take, the largest of the
-//! bulk benchmark's shapes: the export is about a third of a take's conversion in
+//! bulk benchmark's shapes: the BVH export was a third of a take's conversion in
 //! `cargo xtask bench bulk`. `cargo bench -p kokkaku-export --bench write`.
 //!
-//! Before criterion runs, the best of N in-process timings is printed (the number least
-//! disturbed by the other processes of a shared machine); under `--profile-time` it is
-//! skipped, so a profile is of the benchmark asked for alone. For a count that other load
-//! does not move, run the `KOKKAKU_BENCH_ONCE=1` mode under callgrind: one BVH written, no
-//! criterion (`valgrind --tool=callgrind --toggle-collect=kokkaku_export::bvh::write_bvh
-//! target/release/deps/write-* --bench`; `kokkaku_export::csv::write_csv` for the CSV).
+//! Before criterion runs, the best of N in-process timings is printed, wall and thread CPU
+//! (the numbers least disturbed by the other processes of a shared machine); under
+//! `--profile-time` it is skipped, so a profile is of the benchmark asked for alone. For a
+//! count that other load does not move, run the `KOKKAKU_BENCH_ONCE=1` mode under callgrind:
+//! one BVH and one CSV written, no criterion (`valgrind --tool=callgrind
+//! --toggle-collect=kokkaku_export::bvh::write_bvh target/release/deps/write-* --bench`;
+//! `kokkaku_export::csv::write_csv` for the CSV).
 // The bench prints its in-process numbers: that is its output.
 #![allow(missing_docs, clippy::unwrap_used, clippy::print_stdout)]
 
