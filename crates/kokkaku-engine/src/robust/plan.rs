@@ -166,14 +166,31 @@ impl HubCands {
     fn index(&self) -> &MaskIndex {
         self.index.get_or_init(|| {
             // Sets are below 2^15 and positions below 2^16 (at most 15·14·13 + 2·15·14
-            // candidates): one integer sorts both.
+            // candidates): one integer holds both, and two stable counting passes over the
+            // set's bytes (positions come in ascending) sort by set, then position.
             let mut by_mask: Vec<u32> = self
                 .list
                 .iter()
                 .enumerate()
                 .map(|(i, c)| c.mask << 16 | i as u32)
                 .collect();
-            by_mask.sort_unstable();
+            let mut spare = vec![0u32; by_mask.len()];
+            for shift in [16, 24] {
+                let mut start = [0usize; 257];
+                for &k in &by_mask {
+                    start[(k >> shift & 0xff) as usize + 1] += 1;
+                }
+                for b in 0..256 {
+                    start[b + 1] += start[b];
+                }
+                for &k in &by_mask {
+                    let slot = &mut start[(k >> shift & 0xff) as usize];
+                    spare[*slot] = k;
+                    *slot += 1;
+                }
+                std::mem::swap(&mut by_mask, &mut spare);
+            }
+            debug_assert!(by_mask.is_sorted());
             let mut has = vec![0u64; (1usize << self.n).div_ceil(64)];
             for c in &self.list {
                 has[(c.mask >> 6) as usize] |= 1 << (c.mask & 63);
