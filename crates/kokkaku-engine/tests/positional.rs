@@ -64,3 +64,36 @@ fn positions_only_misses_on_unseen_takes_stay_under_review_threshold() {
         "wrong labels above the review threshold: {over:#?}"
     );
 }
+
+/// Arms folded behind the back never stretch, so the end of a two-sensor arm chain does not
+/// reach farthest from the chest; the order then rests on the cues that hold folded too (the
+/// end's distance to the chest varies most, and it moves most in the trunk's frame). On the
+/// arms-behind takes of seeds 5000..5120 with orientations stripped (the block had six takes
+/// with a hand and an upper arm or forearm swapped), every sensor labelled a hand or a foot
+/// is one, and every true hand and foot is labelled as one.
+#[test]
+fn positions_only_two_sensor_chains_end_in_the_hand_on_arms_behind_takes() {
+    let ends = |p: Option<kokkaku_model::Part>| {
+        p.and_then(kokkaku_model::Part::limb)
+            .is_some_and(|l| l.1 == 2)
+    };
+    let mut misplaced = Vec::new();
+    for seed in 5000..5120 {
+        let spec = sweep_spec::spec(seed, 600);
+        if spec.motion != kokkaku_synth::Motion::ArmsBehind {
+            continue;
+        }
+        let mut take = kokkaku_synth::generate(&spec);
+        for s in &mut take.recording.sensors {
+            s.orientations = None;
+        }
+        let out = kokkaku_engine::label(&take.recording, &kokkaku_engine::LabelOptions::default())
+            .unwrap();
+        for (l, t) in out.labeling.sensors.iter().zip(&take.truth.parts) {
+            if ends(l.part) != ends(Some(*t)) {
+                misplaced.push(format!("seed {seed}: {t} as {:?}", l.part));
+            }
+        }
+    }
+    assert!(misplaced.is_empty(), "chain ends misplaced: {misplaced:#?}");
+}

@@ -2,14 +2,19 @@
 //!
 //! Input: a [`CleanTake`] without orientations, 11 to 15 sensors. Output: the best body plan
 //! under distance rigidity and reach (cost of an edge: the 5–95 % range of the two sensors'
-//! distance plus a fifth of its 95th percentile), chosen among the near-cheapest by the
-//! paper's height cues in upright frames (head highest, feet lowest, chest above hips; upright
-//! readings before point-reflected ones), the end of a two-sensor chain the one reaching
-//! farther from its hub, the middle sensor of a one-middle chain placed by reach (an upper
-//! arm reaches less far from the chest than from the hand, a forearm the other way: the
-//! paper's step 8 at full stretch), left and right by a per-frame vote of the paper's step 7
-//! in the performer's facing frame (forward: where the hands and feet are, on average, from
-//! the hips in that frame). All weaker than the joint fits; the caller warns.
+//! distance plus a fifth of its 95th percentile; across a missing segment the reach counts
+//! half), chosen among the near-cheapest by the paper's height cues in upright frames (head
+//! highest, feet lowest, chest above hips; upright readings before point-reflected ones; one
+//! up axis for every rival), the end of a two-sensor chain the sensor farther out along the
+//! limb by reach, rigidity to the hub and spread in the trunk's frame together, the middle
+//! sensor of a one-middle chain placed by reach (an upper arm reaches less far from the chest
+//! than from the hand, a forearm the other way: the paper's step 8 at full stretch), left and
+//! right by a per-frame vote of the paper's step 7 in the performer's facing frame (forward:
+//! where the hands and feet are, on average, from the hips in that frame). Confidence: per
+//! label the nearest rival plan giving it another role (a rival the heights scored level by
+//! its rigidity gap, one only the heights rejected under the review threshold), the margins
+//! of the chain order and middle, the side vote. All weaker than the joint fits; the caller
+//! warns.
 
 use glam::DVec3;
 use kokkaku_model::{Axis, Part, SignedAxis};
@@ -81,6 +86,23 @@ fn edge_costs(dist: &[Dist]) -> Vec<f64> {
         .collect()
 }
 
+/// Costs of edges across a missing segment, `i * n + j`: the same rigidity, and the reach
+/// counted per segment spanned (half of it: the two sensors sit a whole segment further
+/// apart than neighbours do). A full reach would make every skip edge dear for its length
+/// alone, and let a short, still pair (a hand hanging by the hips) take a missing segment's
+/// place: the spine then shifts a segment along to make room.
+fn skip_costs(dist: &[Dist]) -> Vec<f64> {
+    dist.iter()
+        .map(|d| {
+            if d.count > 0 {
+                (d.hi - d.lo) + 0.5 * REACH * d.hi
+            } else {
+                f64::INFINITY
+            }
+        })
+        .collect()
+}
+
 pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     let n = take.sensors();
     let mut warnings = Vec::new();
@@ -89,7 +111,8 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         &spread(&(0..take.frames()).collect::<Vec<_>>(), DIST_FRAMES),
     );
     let cost = edge_costs(&dist);
-    let result = plan::search(n, &cost, &cost, POS_PLANS);
+    let skip = skip_costs(&dist);
+    let result = plan::search(n, &cost, &skip, POS_PLANS);
     let Some(first) = result.plans.first() else {
         warnings.push("positions only: no body plan fits".into());
         return undecided(n, warnings, Vec::new());
@@ -99,17 +122,21 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         UpChoice::Axis(a) => Some(a),
     };
     let frames = spread(&(0..take.frames()).collect::<Vec<_>>(), 600);
-    let (mut best, ties, key) = upright_choice(take, &result.plans, first.cost, &frames, forced);
+    let (mut best, rivals, key) = upright_choice(take, &result.plans, first.cost, &frames, forced);
+    // How clearly each chain's order and middle showed (log ratios; infinite where the plan
+    // itself decided: a chain of three).
+    let mut order_margin = [f64::INFINITY; 4];
+    let mut place_margin = [f64::INFINITY; 4];
     for ci in 0..best.chains.len() {
         let hub = if ci < 2 { best.chest } else { best.hips };
         let reach = |a: usize, b: usize| dist[a * n + b].hi;
-        // A two-sensor chain's end is the hand or foot: the one reaching farther from the hub
-        // (a stretched limb shows it). Rigidity cannot tell the ends apart (the chain's two
-        // edges cost the same either way round).
-        if let [x, k] = best.chains[ci].sensors[..]
-            && reach(hub, x) > reach(hub, k)
-        {
-            best.chains[ci].sensors.swap(0, 1);
+        // A two-sensor chain's end is the hand or foot: the one farther out along the limb.
+        if let [x, k] = best.chains[ci].sensors[..] {
+            let out = outwardness(take, &best, &dist, hub, x, k, &frames);
+            if out < 0.0 {
+                best.chains[ci].sensors.swap(0, 1);
+            }
+            order_margin[ci] = out.abs();
         }
         // The middle sensor of a one-middle chain: an upper arm (thigh) when it reaches less
         // far from the hub than from the hand (foot), a forearm (shin) otherwise (the paper's
@@ -117,6 +144,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         // moves an upper-arm sensor against the chest more than a still elbow against the hand.
         if let [x, k] = best.chains[ci].sensors[..] {
             best.chains[ci].places[0] = usize::from(reach(hub, x) > reach(x, k));
+            place_margin[ci] = (reach(hub, x).max(1e-9) / reach(x, k).max(1e-9)).ln().abs();
         }
     }
     let mut parts = vec![None; n];
@@ -158,20 +186,13 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         best.edges(),
         format!("margins {margins:?}"),
     ));
-    let mut conf = confidence::per_sensor(&result.plans, n, &best, margins);
-    // Against a plan the height cues did not tell apart from the chosen one, only rigidity
-    // decided, and the search keeps plans up to `POS_TIE` apart because rigidity ranks them
-    // alike: such a rival's cost gap is measured against that band, not against the 6-DOF
-    // scale (a plan a few per cent dearer is as good as level).
-    let roles = best.roles(n);
-    for (s, c) in conf.iter_mut().enumerate() {
-        let gap = ties
-            .iter()
-            .filter(|p| p.roles(n)[s] != roles[s])
-            .map(|p| ((p.cost - best.cost) / best.cost.max(1e-12)).max(0.0))
-            .fold(f64::INFINITY, f64::min);
-        if gap.is_finite() {
-            *c = c.min(gap / (gap + (POS_TIE - 1.0)));
+    let mut conf = confidence_of(n, &best, &rivals, key, &result.plans, margins);
+    for (ci, c) in best.chains.iter().enumerate() {
+        for (k, &s) in c.sensors.iter().enumerate() {
+            conf[s] = conf[s].min(margin_confidence(order_margin[ci], ORDER_NOISE));
+            if k == 0 {
+                conf[s] = conf[s].min(margin_confidence(place_margin[ci], PLACE_NOISE));
+            }
         }
     }
     // The chosen plan breaks a height cue in its own upright frames (a sensor above its head or
@@ -217,7 +238,9 @@ fn uncross(take: &CleanTake<'_>, plan: &mut Plan, cost: &[f64], upright: &[usize
         if c == 0 { f64::INFINITY } else { s / c as f64 }
     };
     let mut notes = Vec::new();
-    for (a, b) in [(0usize, 1usize), (2, 3)] {
+    // Legs only: hands clap, cross and grasp the other forearm (arms folded behind the
+    // back), so a hand is often nearer the other arm than its own.
+    for (a, b) in [(2usize, 3usize)] {
         let (ca, cb) = (plan.chains[a].clone(), plan.chains[b].clone());
         if ca.places != cb.places {
             continue;
@@ -255,6 +278,107 @@ const HEIGHTS_BROKEN: f64 = 0.05;
 /// Plans whose cost is within this factor of the best compete on heights.
 const POS_TIE: f64 = 1.25;
 
+/// A plan's height score: read upside down (point-reflected), and how many height cues it
+/// breaks in its upright frames. Lower is better.
+type HeightKey = (bool, usize);
+
+/// Summed log ratio of the chain-order cues ([`outwardness`]) at or below which the three
+/// could be noise (a ratio of about 1.3 all told, or the cues disagreeing).
+const ORDER_NOISE: f64 = 0.25;
+/// Log ratio of the middle sensor's reach from the hub and from the end at or below which
+/// the two are alike (a limb that never stretched).
+const PLACE_NOISE: f64 = 0.1;
+/// The confidence of a label the height cues alone decided against a rival that rigidity
+/// ranks alike or better: under the bulk review threshold (0.1). A height score is a count of
+/// cues broken in upright frames, blind to how clearly; over the seed sweeps, rivals it
+/// rejected by one cue or by several were both, at times, the true plan.
+const HEIGHTS_DECIDED: f64 = 0.09;
+
+/// Confidence of a decision from its margin `m` over the noise floor `noise`: zero at or
+/// under the floor, one half a floor above it.
+fn margin_confidence(m: f64, noise: f64) -> f64 {
+    if m.is_infinite() {
+        return 1.0;
+    }
+    let over = (m - noise).max(0.0);
+    over / (over + noise)
+}
+
+/// Kind, place (9 for either end of a two-sensor chain) and the chain's sensors as a bit set.
+type CoarseRole = (u8, usize, u32);
+
+/// A sensor's role for the topology's confidence: trunk parts by kind; limb sensors by kind
+/// and the set of their chain's sensors, and within a chain of three by place (the plan's
+/// cost orders it). A two-sensor chain's order and middle are decided and scored apart.
+fn coarse_roles(plan: &Plan, n: usize) -> Vec<CoarseRole> {
+    let mut r = vec![(255, 0, 0); n];
+    r[plan.hips] = (0, 0, 0);
+    r[plan.chest] = (1, 0, 0);
+    r[plan.head] = (2, 0, 0);
+    for c in &plan.chains {
+        let kind = if c.limb == kokkaku_model::Limb::Arm {
+            3
+        } else {
+            4
+        };
+        let mask = c.sensors.iter().fold(0u32, |m, &s| m | (1 << s));
+        for (&s, &p) in c.sensors.iter().zip(&c.places) {
+            r[s] = (kind, if c.sensors.len() == 3 { p } else { 9 }, mask);
+        }
+    }
+    r
+}
+
+/// Per sensor, the confidence of its role in `best` against the plans that give it another:
+/// a rival the height cues scored level is measured by its rigidity cost gap against the tie
+/// band (only rigidity decided, and the band keeps plans it ranks alike); a rival they scored
+/// worse was rejected by heights, worth [`HEIGHTS_DECIDED`] unless rigidity also ranks it
+/// clearly dearer; a plan beyond the band by its gap on the same scale (at least one half).
+/// Limb labels are capped by their pair's side margin.
+fn confidence_of(
+    n: usize,
+    best: &Plan,
+    rivals: &[(Plan, HeightKey)],
+    key: HeightKey,
+    all: &[Plan],
+    side: [f64; 2],
+) -> Vec<f64> {
+    let roles = coarse_roles(best, n);
+    let band = POS_TIE - 1.0;
+    let by_gap = |cost: f64| {
+        let g = ((cost - best.cost) / best.cost.max(1e-12)).max(0.0);
+        g / (g + band)
+    };
+    let mut conf = vec![1.0f64; n];
+    let band_cost = all.first().map_or(best.cost, |p| p.cost) * POS_TIE;
+    let outside = all.iter().filter(|p| p.cost > band_cost);
+    let rival_roles: Vec<(f64, Vec<CoarseRole>)> = rivals
+        .iter()
+        .map(|(p, k)| {
+            let c = if *k == key {
+                by_gap(p.cost)
+            } else {
+                HEIGHTS_DECIDED.max(by_gap(p.cost))
+            };
+            (c, coarse_roles(p, n))
+        })
+        .chain(outside.map(|p| (by_gap(p.cost), coarse_roles(p, n))))
+        .collect();
+    for (s, c) in conf.iter_mut().enumerate() {
+        for (rc, r) in &rival_roles {
+            if r[s] != roles[s] {
+                *c = c.min(*rc);
+            }
+        }
+        *c = c.min(match roles[s].0 {
+            3 => side[0],
+            4 => side[1],
+            _ => 1.0,
+        });
+    }
+    conf
+}
+
 /// Among the plans that fit rigidity alike, the one whose head is highest and feet lowest in
 /// its own upright frames (the paper's height cues, steps 2 and 6, from upright frames only),
 /// upright readings before point-reflected ones; cost breaks ties.
@@ -264,14 +388,45 @@ fn upright_choice(
     best_cost: f64,
     frames: &[usize],
     forced: Option<SignedAxis>,
-) -> (Plan, Vec<Plan>, (bool, usize)) {
+) -> (Plan, Vec<(Plan, HeightKey)>, HeightKey) {
     let n = take.sensors();
-    let score = |p: &Plan| {
-        let feet = [
+    let feet_of = |p: &Plan| {
+        [
             *p.chains[2].sensors.last().unwrap_or(&0),
             *p.chains[3].sensors.last().unwrap_or(&0),
-        ];
-        let up = decide_up(take, p.head, feet, frames, forced);
+        ]
+    };
+    // One up axis for every rival: the take has one, and a plan allowed its own finds an
+    // axis where it looks upright in a few frames (hands for feet under raised arms reads a
+    // horizontal axis as up). The reading most of the near-cheapest plans agree on names it
+    // (they share most of their head and feet; the single cheapest can be any odd plan of a
+    // still body); each plan then only says which way along it its head points.
+    let tied: Vec<&Plan> = plans
+        .iter()
+        .filter(|p| p.cost <= best_cost * POS_TIE)
+        .collect();
+    let common = forced.or_else(|| {
+        let axes: Vec<SignedAxis> = tied
+            .iter()
+            .map(|p| decide_up(take, p.head, feet_of(p), frames, None).axis)
+            .collect();
+        // Most plans' reading; the declared +y, then the cheaper plan's, break ties.
+        let count = |a: SignedAxis| axes.iter().filter(|&&b| b == a).count();
+        let plus_y = SignedAxis::new(Axis::Y, false);
+        axes.iter()
+            .copied()
+            .enumerate()
+            .max_by(|(i, a), (j, b)| {
+                count(*a)
+                    .cmp(&count(*b))
+                    .then((*a == plus_y).cmp(&(*b == plus_y)))
+                    .then(j.cmp(i))
+            })
+            .map(|(_, a)| a)
+    });
+    let score = |p: &Plan| {
+        let feet = feet_of(p);
+        let up = decide_up(take, p.head, feet, frames, common);
         if up.upright.is_empty() {
             return (true, usize::MAX);
         }
@@ -291,11 +446,7 @@ fn upright_choice(
             above(p.head) + below(feet[0]) + below(feet[1]) + usize::from(h[p.chest] < h[p.hips]),
         )
     };
-    let scored: Vec<(&Plan, (bool, usize))> = plans
-        .iter()
-        .filter(|p| p.cost <= best_cost * POS_TIE)
-        .map(|p| (p, score(p)))
-        .collect();
+    let scored: Vec<(&Plan, HeightKey)> = tied.iter().map(|&p| (p, score(p))).collect();
     let Some((chosen, key)) = scored
         .iter()
         .min_by(|a, b| a.1.cmp(&b.1).then(a.0.cost.total_cmp(&b.0.cost)))
@@ -303,13 +454,78 @@ fn upright_choice(
     else {
         return (plans[0].clone(), Vec::new(), (true, usize::MAX));
     };
-    // The rivals the heights scored level with the chosen plan: rigidity alone chose.
-    let ties = scored
+    // Every other plan of the band, with its height score: the rivals of the chosen plan.
+    let rivals = scored
         .iter()
-        .filter(|(p, k)| *k == key && p.cost > chosen.cost)
-        .map(|(p, _)| (*p).clone())
+        .filter(|(p, _)| **p != chosen)
+        .map(|(p, k)| ((*p).clone(), *k))
         .collect();
-    (chosen, ties, key)
+    (chosen, rivals, key)
+}
+
+/// How much farther out along its limb sensor `k` sits than sensor `x` (both of one chain
+/// from `hub`), as the sum of three log ratios, `k`'s measure over `x`'s; positive when `k` is
+/// the end. Each measure grows outwards along a limb for its own reason, and each fails
+/// where another holds:
+/// - reach, the 95th percentile of the distance from the hub: a stretched limb puts its end
+///   farthest (never shown by a limb that stays folded, arms behind the back);
+/// - rigidity, the 5–95 % range of that distance: every joint between the hub and a sensor
+///   adds to it (weak where the two sensors move as one, a shin and a foot);
+/// - spread in the trunk's frame ([`trunk_spread`]): a rotation at the limb's root moves a
+///   sensor in proportion to its distance from the joint, so the end moves most, folded or
+///   not (weak where the trunk's three sensors are nearly in line and the frame's roll is
+///   loose).
+fn outwardness(
+    take: &CleanTake<'_>,
+    plan: &Plan,
+    dist: &[Dist],
+    hub: usize,
+    x: usize,
+    k: usize,
+    frames: &[usize],
+) -> f64 {
+    let n = take.sensors();
+    let ratio = |a: f64, b: f64| (a.max(1e-9) / b.max(1e-9)).ln();
+    let (dx, dk) = (dist[hub * n + x], dist[hub * n + k]);
+    let trunk = [plan.hips, plan.chest, plan.head];
+    ratio(dk.hi, dx.hi)
+        + ratio(dk.hi - dk.lo, dx.hi - dx.lo)
+        + ratio(
+            trunk_spread(take, trunk, k, frames),
+            trunk_spread(take, trunk, x, frames),
+        )
+}
+
+/// Root-mean-square spread of sensor `s` about its mean position in the trunk's frame
+/// (origin the chest sensor, axes from the hips to the head and towards the chest sensor's
+/// side of that line): how much it moves against the trunk, whatever the trunk does in the
+/// room. Frames where the three trunk sensors are exactly in line are skipped.
+fn trunk_spread(take: &CleanTake<'_>, trunk: [usize; 3], s: usize, frames: &[usize]) -> f64 {
+    let [hips, chest, head] = trunk;
+    let mut local = Vec::with_capacity(frames.len());
+    for &t in frames {
+        if ![hips, chest, head, s].iter().all(|&i| take.valid(i, t)) {
+            continue;
+        }
+        let (h, c, e) = (
+            take.position(hips, t),
+            take.position(chest, t),
+            take.position(head, t),
+        );
+        let e1 = (e - h).normalize_or_zero();
+        let side = c - h;
+        let e2 = (side - e1 * side.dot(e1)).normalize_or_zero();
+        if e1 == DVec3::ZERO || e2 == DVec3::ZERO {
+            continue;
+        }
+        let d = take.position(s, t) - c;
+        local.push(DVec3::new(d.dot(e1), d.dot(e2), d.dot(e1.cross(e2))));
+    }
+    if local.is_empty() {
+        return 0.0;
+    }
+    let mean = local.iter().copied().sum::<DVec3>() / local.len() as f64;
+    (local.iter().map(|p| p.distance_squared(mean)).sum::<f64>() / local.len() as f64).sqrt()
 }
 
 /// Per frame, in the facing frame: forward from the hips to the mean of the extremities
@@ -406,7 +622,8 @@ pub(crate) fn debug(take: &CleanTake<'_>, truth: &[Part]) -> String {
                 .join(" ")
         );
     }
-    let r = plan::search(n, &cost, &cost, POS_PLANS);
+    debug_chains(take, truth, &dist, &mut out);
+    let r = plan::search(n, &cost, &skip_costs(&dist), POS_PLANS);
     let _ = writeln!(
         out,
         "true plan cost {true_cost:.4}; search: {} plans, best {:?}, exhaustive {}",
@@ -415,4 +632,62 @@ pub(crate) fn debug(take: &CleanTake<'_>, truth: &[Part]) -> String {
         r.exhaustive
     );
     out
+}
+
+/// Development diagnostics, one `CHAIN` line per true limb: per sensor, its distance range
+/// and reach from the hub, its motion against the trunk (the distance ranges to hips, chest
+/// and head, summed), its [`trunk_spread`] and its mean height in the truth's upright frames;
+/// for a two-sensor chain, the pair's reach and range.
+fn debug_chains(take: &CleanTake<'_>, truth: &[Part], dist: &[Dist], out: &mut String) {
+    use kokkaku_model::{Limb, Side};
+    use std::fmt::Write;
+    let n = take.sensors();
+    let find = |p: Part| truth.iter().position(|&x| x == p);
+    let (Some(h), Some(c), Some(e)) = (find(Part::Hips), find(Part::Chest), find(Part::Head))
+    else {
+        return;
+    };
+    let feet = [
+        find(Part::LeftFoot).unwrap_or(0),
+        find(Part::RightFoot).unwrap_or(0),
+    ];
+    let frames = spread(&(0..take.frames()).collect::<Vec<_>>(), 600);
+    let up = decide_up(take, e, feet, &frames, None);
+    let sign = if up.reflect { -1.0 } else { 1.0 };
+    let heights = mean_heights(take, up.axis.unit() * sign, Some(&up.upright));
+    let range = |a: usize, b: usize| dist[a * n + b].hi - dist[a * n + b].lo;
+    for side in [Side::Left, Side::Right] {
+        for limb in [Limb::Arm, Limb::Leg] {
+            let hub = if limb == Limb::Arm { c } else { h };
+            let ids: Vec<(usize, usize)> = (0..3)
+                .filter_map(|place| Some((place, find(Part::limb_part(side, limb, place)?)?)))
+                .collect();
+            let mut line: Vec<String> = ids
+                .iter()
+                .map(|&(place, s)| {
+                    format!(
+                        "{place}: range {:.4} reach {:.3} trunk {:.4} height {:.3} spread {:.4}",
+                        range(hub, s),
+                        dist[hub * n + s].hi,
+                        range(h, s) + range(c, s) + range(e, s),
+                        heights[s],
+                        trunk_spread(take, [h, c, e], s, &frames)
+                    )
+                })
+                .collect();
+            if let [(_, x), (_, k)] = ids[..] {
+                line.push(format!(
+                    "pair reach {:.3} range {:.4}",
+                    dist[x * n + k].hi,
+                    range(x, k)
+                ));
+            }
+            let _ = writeln!(
+                out,
+                "CHAIN{} {side:?} {limb:?} {}",
+                ids.len(),
+                line.join(" | ")
+            );
+        }
+    }
 }
