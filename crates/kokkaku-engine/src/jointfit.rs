@@ -279,6 +279,11 @@ impl Prior {
     }
 }
 
+/// Above this many samples the starts are tried on an even subsample of about this many and
+/// only the best is carried on over all of them: a long take's frames are redundant for
+/// choosing a basin, and each start costs a full Levenberg–Marquardt run.
+const START_SAMPLES: usize = 512;
+
 fn bone_unit(samples: &[RelSample], anchor_parent: DVec3, anchor_child: DVec3) -> BoneFit {
     let n = samples.len();
     let fail = BoneFit {
@@ -291,23 +296,34 @@ fn bone_unit(samples: &[RelSample], anchor_parent: DVec3, anchor_child: DVec3) -
     if n < 8 {
         return fail;
     }
+    let sub: Vec<RelSample>;
+    let trial: &[RelSample] = if n > START_SAMPLES {
+        sub = samples
+            .iter()
+            .step_by(n.div_ceil(START_SAMPLES))
+            .copied()
+            .collect();
+        &sub
+    } else {
+        samples
+    };
     // Several starts: the lifted linear fit, the joint fit (the point that moves least in
     // both frames) and the anchors; Gauss-Newton from each, the best wins. With noise and
     // drift the lifted start alone can fall into a poor local minimum.
     let mut acc = JointAccum::default();
-    for s in samples {
+    for s in trial {
         acc.add(s);
     }
     let j = acc.finish();
     let starts = [
-        lifted_start(samples),
+        lifted_start(trial),
         (j.parent_offset, j.child_offset),
         (anchor_parent, anchor_child),
     ];
     let prior = Prior::new(0.0, anchor_parent, anchor_child);
     let mut best: Option<(BoneFit, f64)> = None;
     for (cp, cc) in starts {
-        let b = gauss_newton(samples, cp, cc, &prior);
+        let b = gauss_newton(trial, cp, cc, &prior);
         if best.is_none_or(|x| b.1 < x.1) {
             best = Some(b);
         }
@@ -316,12 +332,52 @@ fn bone_unit(samples: &[RelSample], anchor_parent: DVec3, anchor_child: DVec3) -
         return fail;
     };
     // The prior's weight follows the residual (a noisier take trusts its data less along a
-    // weakly determined direction): polish from the best fit with the weight of its RMS.
-    if b.rms > PRIOR_NOISE {
+    // weakly determined direction): polish from the best fit with the weight of its RMS,
+    // over every sample where the starts saw a subsample.
+    if b.rms > PRIOR_NOISE || n > START_SAMPLES {
         let prior = Prior::new(b.rms, anchor_parent, anchor_child);
         return gauss_newton(samples, b.parent_offset, b.child_offset, &prior).0;
     }
     b
+}
+
+/// The bone fit `from` re-run with new anchors for its prior (the prior's weight from its
+/// residual), one Levenberg–Marquardt run started at the anchors: how the skeleton moves a
+/// free hinge axis to a neighbouring joint while the data keep every determined direction.
+pub(crate) fn bone_refit(
+    samples: &[RelSample],
+    from: &BoneFit,
+    anchor_parent: DVec3,
+    anchor_child: DVec3,
+) -> BoneFit {
+    let n = samples.len();
+    let scale =
+        (samples.iter().map(|s| s.e.length_squared()).sum::<f64>() / n.max(1) as f64).sqrt();
+    if n < 8 || !(scale > 0.0 && scale.is_finite()) {
+        return *from;
+    }
+    let scaled: Vec<RelSample> = samples
+        .iter()
+        .map(|s| RelSample {
+            q: s.q,
+            e: s.e / scale,
+        })
+        .collect();
+    let prior = Prior::new(
+        from.rms / scale,
+        anchor_parent / scale,
+        anchor_child / scale,
+    );
+    // From the anchors themselves: along a flat valley the data do not pull, and a start
+    // where the fit was would have to crawl along its curve to them.
+    let (b, _) = gauss_newton(&scaled, prior.parent, prior.child, &prior);
+    BoneFit {
+        parent_offset: b.parent_offset * scale,
+        child_offset: b.child_offset * scale,
+        length: b.length * scale,
+        rms: b.rms * scale,
+        frames: b.frames,
+    }
 }
 
 /// Levenberg–Marquardt on `|c_P − Q c_C − e| − L` plus the prior from a start; the fit and

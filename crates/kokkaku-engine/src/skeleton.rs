@@ -38,7 +38,9 @@ use glam::{DMat3, DQuat, DVec3};
 use kokkaku_model::{Labeling, Limb, Part, Recording, Sensor, Skeleton, SkeletonJoint};
 
 use crate::clean::CleanTake;
-use crate::jointfit::{JointAccum, JointFit, RelSample, bone_anchored, conditioning_of};
+use crate::jointfit::{
+    JointAccum, JointFit, RelSample, bone_anchored, bone_refit, conditioning_of,
+};
 
 /// Why no skeleton could be estimated.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -547,7 +549,7 @@ fn span_fit(samples: &[RelSample], prox: Option<DVec3>, distal: Option<DVec3>) -
         let ac = anchor_c.map_or(b.child_offset, |a| {
             slide(b.child_offset, cond.child.axes[0], a)
         });
-        b = bone_anchored(samples, ap, ac);
+        b = bone_refit(samples, &b, ap, ac);
     }
     // An anchored axis counts as determined, as a single joint's anchored hinge does
     // (`determined.rs`): on noise-free sweeps the anchored knees land within a millimetre,
