@@ -150,6 +150,11 @@ fn a_spanning_joint_is_marked_and_warned() {
             .iter()
             .any(|w| w.contains("spans the missing left_forearm"))
     );
+    // And whether the take determines the hand's own joint on its sensor, either way.
+    assert!(skeleton.warnings.iter().any(|w| {
+        w.starts_with("joint left_upper_arm–left_hand: ")
+            && (w.contains("free along") || w.contains("determined on its sensor"))
+    }));
     let why = errors.iter().find(|e| e.part == Part::LeftHand).unwrap();
     assert!(why.undetermined.as_deref().unwrap().contains("spans"));
 }
