@@ -615,7 +615,7 @@ impl Search<'_> {
                 None
             },
             bound: self.bound(at.used),
-            legs: (self.fast && placed == 1).then(|| self.candidates(at.h)),
+            legs_left: self.fast && placed == 1,
         };
         let rest = !at.used & self.all();
         if self.fast && placed == 3 {
@@ -707,10 +707,15 @@ impl Search<'_> {
             || (long && !rules.allow_long)
             || (!long && !rules.allow_short)
             || rules.min_end.is_some_and(|m| cand.end() <= m)
-            || rules
-                .legs
-                .as_ref()
-                .is_some_and(|legs| !legs.pairable(!(at.used | cand.mask) & self.all()))
+        {
+            return false;
+        }
+        // The hips' candidates only here, where a leg would be placed next: a node whose
+        // arms all prune builds no list it never reads.
+        if rules.legs_left
+            && !self
+                .candidates(at.h)
+                .pairable(!(at.used | cand.mask) & self.all())
         {
             return false;
         }
@@ -770,8 +775,8 @@ struct Rules {
     allow_long: bool,
     min_end: Option<usize>,
     bound: f64,
-    /// For the second arm (fast search): the hips' candidates, which must hold the rest.
-    legs: Option<Rc<HubCands>>,
+    /// For the second arm (fast search): the hips' candidates must hold the rest.
+    legs_left: bool,
 }
 
 /// Parents considered per sensor.
