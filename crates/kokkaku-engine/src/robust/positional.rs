@@ -10,11 +10,11 @@
 //! sensor of a one-middle chain placed by reach (an upper arm reaches less far from the chest
 //! than from the hand, a forearm the other way: the paper's step 8 at full stretch), left and
 //! right by a per-frame vote of the paper's step 7 in the performer's facing frame (forward:
-//! where the hands and feet are, on average, from the hips in that frame). Confidence: per
-//! label the nearest rival plan giving it another role (a rival the heights scored level by
-//! its rigidity gap, one only the heights rejected under the review threshold), the margins
-//! of the chain order and middle, the side vote. All weaker than the joint fits; the caller
-//! warns.
+//! where the hands and feet are, on average, from the hips in that frame; the arms by their
+//! proximal sensors). Confidence: per label the nearest rival plan giving it another role (a
+//! rival the heights scored level by its rigidity gap, one only the heights rejected under
+//! the review threshold), the margins of the chain order and middle, the side vote. All
+//! weaker than the joint fits; the caller warns.
 
 use glam::DVec3;
 use kokkaku_model::{Axis, Part, SignedAxis};
@@ -529,7 +529,8 @@ fn trunk_spread(take: &CleanTake<'_>, trunk: [usize; 3], s: usize, frames: &[usi
 }
 
 /// Per frame, in the facing frame: forward from the hips to the mean of the extremities
-/// (horizontal), left = up × forward; each chain pair votes by its sensors' mean position.
+/// (horizontal), left = up × forward; the arms vote by their proximal sensors, the legs by
+/// their sensors' mean position.
 fn vote_sides(
     take: &CleanTake<'_>,
     plan: &Plan,
@@ -563,8 +564,12 @@ fn vote_sides(
                     .sum::<DVec3>(),
             );
             let left = up.cross(fwd);
+            // An arm by its proximal sensor alone: hands (and forearms) clap, cross and
+            // reach over to the other side, an upper arm (or a forearm hanging from the
+            // shoulder where the upper arm is missing) stays on its own. A leg by all of it.
             let mean = |c: usize| {
                 let s = &plan.chains[c].sensors;
+                let s = if k == 0 { &s[..1] } else { &s[..] };
                 s.iter().map(|&i| take.position(i, t) * sign).sum::<DVec3>() / s.len() as f64
             };
             if (mean(a) - mean(b)).dot(left) > 0.0 {
