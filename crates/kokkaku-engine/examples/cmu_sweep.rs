@@ -36,7 +36,10 @@ impl Mix {
 /// upper arm or the forearm, per leg the thigh or the shin, never both; hands, feet, hips,
 /// chest and head always present.
 fn missing(r: &mut Mix) -> Vec<Part> {
-    use Part::*;
+    use Part::{
+        LeftForearm, LeftShin, LeftThigh, LeftUpperArm, RightForearm, RightShin, RightThigh,
+        RightUpperArm,
+    };
     let limbs = [
         [LeftUpperArm, LeftForearm],
         [RightUpperArm, RightForearm],
