@@ -5,8 +5,9 @@
 //! over every thread) from `/proc`, sampled. The CPU time and the load average beside each
 //! run say how far a wall time on a shared machine is from what an idle one would give.
 //!
-//! The collection is generated once into `scratch/bulk-600/` by the synthetic performer and
-//! reused; outputs go to `scratch/bulk-out-*` and are removed before each run.
+//! The collection is generated into `scratch/bulk-600/` by the synthetic performer and reused
+//! while a fingerprint of its first takes (in `scratch/bulk-600.complete`) still matches what
+//! this build writes; outputs go to `scratch/bulk-out-*` and are removed before each run.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -16,52 +17,77 @@ use anyhow::{Context as _, bail};
 use kokkaku_model::{Part, WriteOptions};
 use kokkaku_synth::{Motion, TakeSpec, generate};
 
-/// Writes the collection unless it is there already; returns its folder and total bytes.
+/// The relative path and bytes of take `i` of the collection.
+fn take_file(
+    writers: &[&'static dyn kokkaku_model::FormatReader],
+    i: usize,
+) -> anyhow::Result<(PathBuf, Vec<u8>)> {
+    let missing_sets: [&[Part]; 3] = [
+        &[],
+        &[Part::LeftForearm, Part::RightShin],
+        &[
+            Part::LeftUpperArm,
+            Part::RightForearm,
+            Part::LeftThigh,
+            Part::RightShin,
+        ],
+    ];
+    let motion = Motion::ALL[i % Motion::ALL.len()];
+    let mut spec = TakeSpec::new(motion, 10_000 + i as u64);
+    spec.frames = 3000 + (i * 797) % 1601;
+    spec.rate_hz = [60.0, 100.0, 120.0][i % 3];
+    spec.height_m = 1.45 + 0.45 * ((i * 37) % 100) as f64 / 100.0;
+    spec.missing = missing_sets[i % 3].to_vec();
+    spec.shuffle = true;
+    let take = generate(&spec);
+    let writer = writers[i % writers.len()];
+    let bytes = writer
+        .write(&take.recording, &WriteOptions::default())
+        .with_context(|| format!("writing take {i} as {}", writer.info().id))?;
+    let ext = writer.info().extensions.first().copied().unwrap_or("dat");
+    let path = PathBuf::from(format!("day{:02}", i % 12))
+        .join(writer.info().id)
+        .join(format!("take{i:03}.{ext}"));
+    Ok((path, bytes))
+}
+
+/// FNV-1a over the first two takes' bytes: changes when the synthetic performer or a writer
+/// does, so a collection written by an older build is written again rather than measured.
+fn fingerprint(writers: &[&'static dyn kokkaku_model::FormatReader]) -> anyhow::Result<String> {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for i in 0..2 {
+        for b in take_file(writers, i)?.1 {
+            h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    Ok(format!("{h:016x}\n"))
+}
+
+/// Writes the collection unless the same build's is there already; returns its folder and
+/// total bytes.
 fn collection(root: &Path, takes: usize) -> anyhow::Result<(PathBuf, u64)> {
     let dir = root.join(format!("scratch/bulk-{takes}"));
     // Beside the collection, not in it: the converter would list it as unclaimed.
     let done = root.join(format!("scratch/bulk-{takes}.complete"));
-    if !done.exists() {
+    let writers: Vec<&'static dyn kokkaku_model::FormatReader> = kokkaku_formats::registry()
+        .iter()
+        .filter(|r| r.has_writer() && r.info().orientations)
+        .collect();
+    if writers.is_empty() {
+        bail!("no 6-DOF dialect has a writer");
+    }
+    let print = fingerprint(&writers)?;
+    if std::fs::read_to_string(&done).ok().as_deref() != Some(print.as_str()) {
+        eprintln!("bench: writing the collection into {}", dir.display());
+        let _ = std::fs::remove_file(&done);
         let _ = std::fs::remove_dir_all(&dir);
-        let writers: Vec<_> = kokkaku_formats::registry()
-            .iter()
-            .filter(|r| r.has_writer() && r.info().orientations)
-            .collect();
-        if writers.is_empty() {
-            bail!("no 6-DOF dialect has a writer");
-        }
-        let missing_sets: [&[Part]; 3] = [
-            &[],
-            &[Part::LeftForearm, Part::RightShin],
-            &[
-                Part::LeftUpperArm,
-                Part::RightForearm,
-                Part::LeftThigh,
-                Part::RightShin,
-            ],
-        ];
         for i in 0..takes {
-            let motion = Motion::ALL[i % Motion::ALL.len()];
-            let mut spec = TakeSpec::new(motion, 10_000 + i as u64);
-            spec.frames = 3000 + (i * 797) % 1601;
-            spec.rate_hz = [60.0, 100.0, 120.0][i % 3];
-            spec.height_m = 1.45 + 0.45 * ((i * 37) % 100) as f64 / 100.0;
-            spec.missing = missing_sets[i % 3].to_vec();
-            spec.shuffle = true;
-            let take = generate(&spec);
-            let writer = writers[i % writers.len()];
-            let bytes = writer
-                .write(&take.recording, &WriteOptions::default())
-                .with_context(|| format!("writing take {i} as {}", writer.info().id))?;
-            let ext = writer.info().extensions.first().copied().unwrap_or("dat");
-            let path = dir
-                .join(format!("day{:02}", i % 12))
-                .join(writer.info().id)
-                .join(format!("take{i:03}.{ext}"));
+            let (rel, bytes) = take_file(&writers, i)?;
+            let path = dir.join(rel);
             std::fs::create_dir_all(path.parent().unwrap_or(&dir))?;
             std::fs::write(&path, bytes)?;
         }
-        std::fs::write(&done, b"")?;
+        std::fs::write(&done, print)?;
     }
     let mut bytes = 0;
     let mut stack = vec![dir.clone()];
