@@ -7,9 +7,10 @@
 //! - every present part but `hips` has one joint, its proximal joint: `chest` the hips–chest
 //!   joint (spine), `head` the neck, upper arm the shoulder, forearm the elbow, hand the
 //!   wrist, thigh the hip joint, shin the knee, foot the ankle. Where a segment between a part
-//!   and its parent has no sensor (a hand hanging off the upper arm), the joint is the point
-//!   that moves least in both sensors' frames and spans the missing segment
-//!   ([`SkeletonJoint::spans_missing`]);
+//!   and its parent has no sensor (a hand hanging off the upper arm), the joint spans the
+//!   missing segment ([`SkeletonJoint::spans_missing`]): it is the child's own joint on its
+//!   sensor (the wrist on the hand), held on the parent where it sits on average — the missing
+//!   segment's motion moves it about that place;
 //! - `hips`, the root, sits at the midpoint of the two legs' joints on the hips sensor;
 //! - head, hands and feet (every part without a present child) end in an end site: the
 //!   proximal joint mirrored through the sensor (sensors sit about mid-segment, so this is
@@ -40,14 +41,16 @@ pub struct SkeletonJoint {
     /// The joint centre in this part's sensor frame, metres (positions-only: zero).
     pub child_offset: DVec3,
     /// RMS distance between the joint as each sensor places it, metres (positions-only: RMS
-    /// deviation of the sensor-to-sensor distance from its mean).
+    /// deviation of the sensor-to-sensor distance from its mean; a joint spanning a missing
+    /// segment: how far that segment's motion moves the joint about where the parent holds it).
     pub rms: f64,
     /// Frames the fit used.
     pub frames: usize,
     /// Directions along which the take does not determine the joint: 0 for a joint that
     /// moved about every axis, 1 for a hinge (the estimate picks the point of its axis nearest
     /// the parent's proximal joint), 2 or 3 for a pair that barely bent (the centre is a
-    /// guess: the point nearest both sensors).
+    /// guess: the point nearest both sensors). For a joint spanning a missing segment, the
+    /// directions the bone fit leaves free on the child's sensor.
     pub free_axes: u8,
     /// Missing parts (no sensor) the joint spans, nearest the parent first; empty for a true
     /// joint.
