@@ -437,7 +437,7 @@ fn gauss_newton(samples: &[RelSample], cp0: DVec3, cc0: DVec3, prior: &Prior) ->
             for a in 0..7 {
                 m[a * 8] *= 1.0 + lambda;
             }
-            let Some(step) = solve_spd(&m, &jtr, 7, 1e-9) else {
+            let Some(step) = solve_spd(&m, &jtr, 1e-9) else {
                 lambda *= 10.0;
                 continue;
             };
@@ -582,9 +582,8 @@ pub(crate) fn conditioning_of(samples: &[RelSample], fit: &BoneFit) -> BoneCondi
         }
         let mut solved = [[0.0; 4]; 3];
         for (c, &k) in keep.iter().enumerate() {
-            let rhs: Vec<f64> = other.iter().map(|&i| jtj[i][k]).collect();
-            let x = solve_spd(&aoo, &rhs, 4, 1e-12)?;
-            solved[c].copy_from_slice(&x);
+            let rhs = other.map(|i| jtj[i][k]);
+            solved[c] = solve_spd(&aoo, &rhs, 1e-12)?;
         }
         let mut cols = [[0.0; 3]; 3];
         for (r, &i) in keep.iter().enumerate() {
@@ -621,7 +620,7 @@ pub(crate) fn conditioning_of(samples: &[RelSample], fit: &BoneFit) -> BoneCondi
 fn lifted_start(samples: &[RelSample]) -> (DVec3, DVec3) {
     const N: usize = 16;
     let mut ata = vec![0.0; N * N];
-    let mut atb = vec![0.0; N];
+    let mut atb = [0.0; N];
     let mut row = [0.0; N];
     for s in samples {
         // 2 c_Cᵀ(Qᵀe) − 2 c_Pᵀe − 2 Q:W + k = −|e|²
@@ -653,7 +652,7 @@ fn lifted_start(samples: &[RelSample]) -> (DVec3, DVec3) {
             ata[i * N + j] = ata[j * N + i];
         }
     }
-    match solve_spd(&ata, &atb, N, 1e-8) {
+    match solve_spd(&ata, &atb, 1e-8) {
         Some(x) => (DVec3::new(x[4], x[5], x[6]), DVec3::new(x[1], x[2], x[3])),
         None => (DVec3::ZERO, DVec3::ZERO),
     }

@@ -1,49 +1,50 @@
-//! Small dense linear algebra: a regularised Cholesky solve for n ≤ 16 and a symmetric 3×3
+//! Small dense linear algebra: a regularised Cholesky solve for small fixed sizes and a symmetric 3×3
 //! eigen-decomposition. Enough for the joint fits; no big linear-algebra crate.
 
 use glam::{DMat3, DVec3};
 
-/// Solves `a · x = b` for a symmetric positive semi-definite `n×n` matrix (row-major), adding
+/// Solves `a · x = b` for a symmetric positive semi-definite `N×N` matrix (row-major), adding
 /// `ridge · mean(diag)` to the diagonal first so that a rank-deficient system (too little
-/// motion) still gives the minimum-norm-like answer. Returns `None` if it still fails.
-pub(crate) fn solve_spd(a: &[f64], b: &[f64], n: usize, ridge: f64) -> Option<Vec<f64>> {
-    debug_assert_eq!(a.len(), n * n);
-    let mean_diag = (0..n).map(|i| a[i * n + i]).sum::<f64>() / n as f64;
+/// motion) still gives the minimum-norm-like answer. Returns `None` if it still fails. On the
+/// stack: the bone fits call it in their innermost loop.
+pub(crate) fn solve_spd<const N: usize>(a: &[f64], b: &[f64; N], ridge: f64) -> Option<[f64; N]> {
+    debug_assert_eq!(a.len(), N * N);
+    let mean_diag = (0..N).map(|i| a[i * N + i]).sum::<f64>() / N as f64;
     let eps = ridge * mean_diag.max(f64::MIN_POSITIVE);
-    let mut l = vec![0.0; n * n];
-    for i in 0..n {
+    let mut l = [[0.0; N]; N];
+    for i in 0..N {
         for j in 0..=i {
-            let mut s = a[i * n + j];
+            let mut s = a[i * N + j];
             if i == j {
                 s += eps;
             }
-            for k in 0..j {
-                s -= l[i * n + k] * l[j * n + k];
+            for (x, y) in l[i][..j].iter().zip(&l[j][..j]) {
+                s -= x * y;
             }
             if i == j {
                 if s <= 0.0 || !s.is_finite() {
                     return None;
                 }
-                l[i * n + i] = s.sqrt();
+                l[i][i] = s.sqrt();
             } else {
-                l[i * n + j] = s / l[j * n + j];
+                l[i][j] = s / l[j][j];
             }
         }
     }
-    let mut y = b.to_vec();
-    for i in 0..n {
+    let mut y = *b;
+    for i in 0..N {
         let mut s = y[i];
-        for k in 0..i {
-            s -= l[i * n + k] * y[k];
+        for (x, yk) in l[i][..i].iter().zip(&y[..i]) {
+            s -= x * yk;
         }
-        y[i] = s / l[i * n + i];
+        y[i] = s / l[i][i];
     }
-    for i in (0..n).rev() {
+    for i in (0..N).rev() {
         let mut s = y[i];
-        for k in i + 1..n {
-            s -= l[k * n + i] * y[k];
+        for (row, yk) in l[i + 1..].iter().zip(&y[i + 1..]) {
+            s -= row[i] * yk;
         }
-        y[i] = s / l[i * n + i];
+        y[i] = s / l[i][i];
     }
     y.iter().all(|v| v.is_finite()).then_some(y)
 }
@@ -111,10 +112,8 @@ mod tests {
     fn cholesky_solves_a_small_system() {
         let a = [4.0, 1.0, 0.0, 1.0, 3.0, 1.0, 0.0, 1.0, 2.0];
         let x = [1.0, -2.0, 0.5];
-        let b: Vec<f64> = (0..3)
-            .map(|i| (0..3).map(|j| a[i * 3 + j] * x[j]).sum())
-            .collect();
-        let got = solve_spd(&a, &b, 3, 0.0).unwrap();
+        let b: [f64; 3] = std::array::from_fn(|i| (0..3).map(|j| a[i * 3 + j] * x[j]).sum());
+        let got = solve_spd(&a, &b, 0.0).unwrap();
         for i in 0..3 {
             assert!((got[i] - x[i]).abs() < 1e-12);
         }
