@@ -19,7 +19,7 @@
     reason = "the kit's functions are assertions: a panic is how a test fails"
 )]
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::{DQuat, DVec3};
 use kokkaku_model::{FormatReader, ReadError, ReadOptions, Recording, Sensor, SourceFrame};
@@ -81,6 +81,39 @@ pub fn fixture_options(path: &Path) -> ReadOptions {
         }
     }
     opts
+}
+
+/// Every fixture (`fixtures/<id>/{ok,err}/`) and scene (`fixtures/scenes/<id>/`) of dialect
+/// `id` under the workspace `root`, in name order, with its bytes and the reader options its
+/// name asks for ([`fixture_options`]); truth files (`.yaml`) left out. What a test holding a
+/// rewritten reader to the one it replaced reads through both.
+pub fn dialect_files(root: &Path, id: &str) -> Vec<(PathBuf, Vec<u8>, ReadOptions)> {
+    let mut paths: Vec<PathBuf> = Vec::new();
+    for dir in [
+        format!("fixtures/{id}/ok"),
+        format!("fixtures/{id}/err"),
+        format!("fixtures/scenes/{id}"),
+    ] {
+        let dir = root.join(dir);
+        let entries = std::fs::read_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+        paths.extend(
+            entries
+                .map(|e| {
+                    e.unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+                        .path()
+                })
+                .filter(|p| !p.to_string_lossy().ends_with(".yaml")),
+        );
+    }
+    paths.sort();
+    paths
+        .into_iter()
+        .map(|path| {
+            let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let opts = fixture_options(&path);
+            (path, bytes, opts)
+        })
+        .collect()
 }
 
 /// The settings a fixture's snapshot is asserted under: no module prefix, no expression, the

@@ -458,29 +458,19 @@ mod tests {
     #[test]
     fn every_fixture_and_scene_reads_as_before() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        let mut n = 0;
-        for dir in [
-            "fixtures/polhemus-isotrak-binary/ok",
-            "fixtures/polhemus-isotrak-binary/err",
-            "fixtures/scenes/polhemus-isotrak-binary",
-        ] {
-            for entry in std::fs::read_dir(root.join(dir)).unwrap() {
-                let path = entry.unwrap().path();
-                if path.to_string_lossy().ends_with(".yaml") {
-                    continue;
-                }
-                let bytes = std::fs::read(&path).unwrap();
-                let mut opts = kokkaku_readkit::testing::fixture_options(&path);
-                for strict in [false, true] {
-                    opts.strict = strict;
-                    let now = read(&bytes, "f", &opts);
-                    let before = crate::reference::read(&bytes, "f", &opts);
-                    assert_eq!(outcome(&now), outcome(&before), "{}", path.display());
-                }
-                n += 1;
+        let files = kokkaku_readkit::testing::dialect_files(&root, "polhemus-isotrak-binary");
+        for (path, bytes, opts) in &files {
+            for strict in [false, true] {
+                let opts = ReadOptions {
+                    strict,
+                    ..opts.clone()
+                };
+                let now = read(bytes, "f", &opts);
+                let before = crate::reference::read(bytes, "f", &opts);
+                assert_eq!(outcome(&now), outcome(&before), "{}", path.display());
             }
         }
-        assert!(n >= 10, "{n} files");
+        assert!(files.len() >= 10, "{} files", files.len());
     }
 
     proptest! {
