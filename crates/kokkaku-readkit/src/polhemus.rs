@@ -1,8 +1,11 @@
 //! What the Polhemus dialects share: the FASTRAK output list (`O station,item,item,…`: which
-//! items a record carries, in order) and the guess of the length unit when none is said.
+//! items a record carries, in order), the guess of the length unit when none is said, the
+//! device's source frame and the `rate` reader option.
+
+use std::collections::BTreeMap;
 
 use glam::DQuat;
-use kokkaku_model::LengthUnit;
+use kokkaku_model::{AxisConvention, LengthUnit, SourceFrame};
 
 /// One item of an output list.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -150,6 +153,45 @@ pub fn units_option(value: &str) -> Option<LengthUnit> {
         }
         _ => None,
     }
+}
+
+/// The Polhemus source frame (x forward, y right, z down) in `unit`; `declared` when the file
+/// said the unit.
+pub fn source_frame(unit: LengthUnit, declared: bool) -> SourceFrame {
+    SourceFrame {
+        unit,
+        axes: AxisConvention::TRACKER_Z_DOWN,
+        declared,
+        description: "x forward, y right, z down (Polhemus source frame)".into(),
+    }
+}
+
+/// The `rate` reader option (hertz) among a read's `params`: `Ok(None)` when not given, the
+/// message for the reader's diagnostic when it is not a positive finite number. The streams
+/// themselves carry no rate.
+///
+/// ```
+/// use std::collections::BTreeMap;
+/// use kokkaku_readkit::polhemus::rate_option;
+///
+/// let mut p = BTreeMap::new();
+/// assert_eq!(rate_option(&p), Ok(None));
+/// p.insert("rate".to_owned(), " 120 ".to_owned());
+/// assert_eq!(rate_option(&p), Ok(Some(120.0)));
+/// p.insert("rate".to_owned(), "-3".to_owned());
+/// assert!(rate_option(&p).is_err());
+/// ```
+pub fn rate_option(params: &BTreeMap<String, String>) -> Result<Option<f64>, String> {
+    params
+        .get("rate")
+        .map(|r| {
+            r.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|r| r.is_finite() && *r > 0.0)
+                .ok_or_else(|| format!("reader option rate={r}: expected hertz"))
+        })
+        .transpose()
 }
 
 /// The length unit of a take whose positions reach `reach` (the largest coordinate magnitude,

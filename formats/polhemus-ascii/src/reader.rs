@@ -4,8 +4,8 @@
 use std::borrow::Cow;
 
 use kokkaku_model::{
-    AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
-    ReadOptions, Recording, SourceFrame, WriteError, WriteOptions,
+    Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind, ReadOptions,
+    Recording, WriteError, WriteOptions,
 };
 use kokkaku_readkit::polhemus::{list_text, parse_list, plausible_unit, units_option};
 use kokkaku_readkit::stations::{Sample, TrackLimit, Tracks, orientation_to_canonical};
@@ -331,23 +331,9 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             }
         }
     }
-    let mut recording = Recording::new(SourceFrame {
-        unit,
-        axes: AxisConvention::TRACKER_Z_DOWN,
-        declared,
-        description: "x forward, y right, z down (Polhemus source frame)".into(),
-    });
-    if let Some(r) = opts.params.get("rate") {
-        recording.frame_rate = Some(
-            r.trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|r| r.is_finite() && *r > 0.0)
-                .ok_or_else(|| {
-                    bad_option(origin, format!("reader option rate={r}: expected hertz"))
-                })?,
-        );
-    }
+    let mut recording = Recording::new(kokkaku_readkit::polhemus::source_frame(unit, declared));
+    recording.frame_rate =
+        kokkaku_readkit::polhemus::rate_option(&opts.params).map_err(|m| bad_option(origin, m))?;
     recording.sensors = tracks.finish(unit);
     recording.reader_notes = notes;
     Ok(recording)

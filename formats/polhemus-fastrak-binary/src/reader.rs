@@ -2,8 +2,8 @@
 //! canonical frame, resynchronising on the record header after damage.
 
 use kokkaku_model::{
-    AxisConvention, Confidence, FormatInfo, FormatReader, ReadError, ReadErrorKind, ReadOptions,
-    Recording, SourceFrame, WriteError, WriteOptions,
+    Confidence, FormatInfo, FormatReader, ReadError, ReadErrorKind, ReadOptions, Recording,
+    WriteError, WriteOptions,
 };
 use kokkaku_readkit::polhemus::{list_text, parse_list, plausible_unit, units_option};
 use kokkaku_readkit::stations::{Sample, Tracks, orientation_to_canonical};
@@ -285,23 +285,9 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         ));
     }
     front.extend(notes);
-    let mut recording = Recording::new(SourceFrame {
-        unit,
-        axes: AxisConvention::TRACKER_Z_DOWN,
-        declared: false,
-        description: "x forward, y right, z down (Polhemus source frame)".into(),
-    });
-    if let Some(r) = opts.params.get("rate") {
-        recording.frame_rate = Some(
-            r.trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|r| r.is_finite() && *r > 0.0)
-                .ok_or_else(|| {
-                    bad_option(origin, format!("reader option rate={r}: expected hertz"))
-                })?,
-        );
-    }
+    let mut recording = Recording::new(kokkaku_readkit::polhemus::source_frame(unit, false));
+    recording.frame_rate =
+        kokkaku_readkit::polhemus::rate_option(&opts.params).map_err(|m| bad_option(origin, m))?;
     recording.sensors = tracks.finish(unit);
     recording.reader_notes = front;
     Ok(recording)

@@ -2,8 +2,8 @@
 //! [`Recording`] in the canonical frame, resynchronising on the sync bit after damage.
 
 use kokkaku_model::{
-    AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
-    ReadOptions, Recording, SourceFrame, WriteError, WriteOptions,
+    Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind, ReadOptions,
+    Recording, WriteError, WriteOptions,
 };
 use nom::Finish;
 
@@ -249,23 +249,9 @@ impl Pass<'_> {
             ));
         }
         front.extend(notes);
-        let mut recording = Recording::new(SourceFrame {
-            unit,
-            axes: AxisConvention::TRACKER_Z_DOWN,
-            declared: false,
-            description: "x forward, y right, z down (Polhemus source frame)".into(),
-        });
-        if let Some(r) = opts.params.get("rate") {
-            recording.frame_rate = Some(
-                r.trim()
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|r| r.is_finite() && *r > 0.0)
-                    .ok_or_else(|| {
-                        bad_option(origin, format!("reader option rate={r}: expected hertz"))
-                    })?,
-            );
-        }
+        let mut recording = Recording::new(kokkaku_readkit::polhemus::source_frame(unit, false));
+        recording.frame_rate = kokkaku_readkit::polhemus::rate_option(&opts.params)
+            .map_err(|m| bad_option(origin, m))?;
         recording.sensors = frames.finish();
         recording.reader_notes = front;
         Ok(recording)

@@ -2,8 +2,8 @@
 //! canonical frame, resynchronising on the preamble after damage.
 
 use kokkaku_model::{
-    AxisConvention, Confidence, FormatInfo, FormatReader, ReadError, ReadErrorKind, ReadOptions,
-    Recording, SourceFrame, WriteError, WriteOptions,
+    Confidence, FormatInfo, FormatReader, ReadError, ReadErrorKind, ReadOptions, Recording,
+    WriteError, WriteOptions,
 };
 use kokkaku_readkit::polhemus::{plausible_unit, units_option};
 use kokkaku_readkit::stations::{Sample, Tracks, orientation_to_canonical};
@@ -402,12 +402,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         b"PL" => "PATRIOT LATUS",
         _ => "FASTRAK (PDI)",
     };
-    let mut recording = Recording::new(SourceFrame {
-        unit,
-        axes: AxisConvention::TRACKER_Z_DOWN,
-        declared: false,
-        description: "x forward, y right, z down (Polhemus source frame)".into(),
-    });
+    let mut recording = Recording::new(kokkaku_readkit::polhemus::source_frame(unit, false));
     recording.metadata.insert("device".into(), device.into());
     recording.frame_rate = rate_from_stamps(&stamps);
     if recording.frame_rate.is_some() {
