@@ -288,6 +288,20 @@ impl<const W: usize> Batch<W> {
         );
     }
 
+    /// [`Batch::extend_valid`] for a caller that already has each record's mask of non-zero
+    /// words (−1 where some word is non-zero, 0 where all are zero, as [`Batch::live`] gives
+    /// for every word): appends `live && usable` without looking at the words again.
+    #[inline]
+    pub fn extend_valid_live(&self, live: &[i16; BATCH], out: &mut Vec<bool>) {
+        let n = self.len;
+        out.extend(
+            live[..n]
+                .iter()
+                .zip(&self.usable[..n])
+                .map(|(a, ok)| *a != 0 && *ok),
+        );
+    }
+
     /// A mask per record, −1 where its first `words` words are not all zero (a record the
     /// full-scale choice counts), 0 where they are, into `live`.
     #[inline]
@@ -492,6 +506,10 @@ mod tests {
                         assert_eq!(out.len(), chunk.len());
                         let mut valid = Vec::new();
                         b.extend_valid(&mut valid);
+                        let (mut live, mut from_live) = ([0; BATCH], Vec::new());
+                        b.live(12, &mut live);
+                        b.extend_valid_live(&live, &mut from_live);
+                        assert_eq!(from_live, valid);
                         for (i, w) in chunk.iter().enumerate() {
                             let (q, ok) = orientation(kind, w, at, inverse);
                             assert_eq!(bits4(out[i]), bits4(rotate_quat(m, q)), "{kind:?} {w:?}");

@@ -380,10 +380,12 @@ fn describe(recording: &mut Recording, layout: Layout, scale: (f64, Chosen), rat
 /// The fast path for the common file, an undamaged stream of regular frames: no byte before
 /// the first record, every phasing bit where the record length puts it and nowhere else, at
 /// most a last record cut short, and (group mode) the same birds in the same order in every
-/// frame. Decodes straight from the bytes into the sensors' arrays, with no record list, no
-/// frame index per record and no pre-filled arrays. Gives exactly what the general path
-/// gives (a test compares them); `None` sends anything else to the general path, which also
-/// reports the errors. Returns the recording and the bytes of a cut-short last record.
+/// frame. Decodes straight from the bytes into the sensors' arrays in one pass, with no
+/// record list, no frame index per record and no pre-filled arrays; the pass also checks the
+/// phasing bits and addresses and gathers the full-scale choice's statistics. Gives exactly
+/// what the general path gives (a test compares them); `None` sends anything else to the
+/// general path, which also reports the errors. Returns the recording and the bytes of a
+/// cut-short last record.
 fn read_clean(
     input: &[u8],
     det: &parse::Detection,
@@ -397,15 +399,15 @@ fn read_clean(
     if det.first != 0 || n == 0 || (tail > 0 && opts.strict) {
         return None;
     }
-    // Every record start has its phasing bit and, counting them all in one pass the compiler
-    // vectorises, no other byte has one (the cut-short tail must start with one too).
-    let starts = input.chunks_exact(len).all(|r| r[0] & 0x80 != 0);
-    let tail_start = tail > 0 && input[n * len] & 0x80 != 0;
-    let high = count_phasing_bits(input);
-    if !starts || (tail > 0 && !tail_start) || high != n + usize::from(tail > 0) {
-        return None;
+    // The cut-short tail starts with a phasing bit and has no other; the whole records'
+    // bits and addresses are checked by the decoding pass.
+    if tail > 0 {
+        let t = &input[n * len..];
+        if t[0] & 0x80 == 0 || t[1..].iter().any(|b| b & 0x80 != 0) {
+            return None;
+        }
     }
-    let cycle = bird_cycle(input, layout)?;
+    let cycle = bird_cycle(input, layout);
     let birds = cycle.len();
     let frames = n.div_ceil(birds);
     if frames > opts.max_frames || birds > opts.max_sensors {
@@ -413,20 +415,22 @@ fn read_clean(
     }
     let mode = layout.mode;
     let records = &input[..n * len];
-    let scale = if mode.has_position() {
-        p.scale.map_or_else(
-            || {
-                pick_scale(match mode.words() {
-                    6 => clean_scale_stats::<6>(records, len, &cycle),
-                    7 => clean_scale_stats::<7>(records, len, &cycle),
-                    12 => clean_scale_stats::<12>(records, len, &cycle),
-                    _ => clean_scale_stats::<3>(records, len, &cycle),
-                })
-            },
-            |s| (s, Chosen::Param),
-        )
-    } else {
-        (SCALES[0], Chosen::Param)
+    // Without a scale option the choice needs every frame, which the decoding pass gathers
+    // as it goes: the positions are written at the scale the first batch of frames would
+    // choose, and decoded again in the rare take whose whole choice differs.
+    let choose = mode.has_position() && p.scale.is_none();
+    let guess = match p.scale {
+        _ if !mode.has_position() => (SCALES[0], Chosen::Param),
+        Some(s) => (s, Chosen::Param),
+        None => {
+            let prefix = &records[..records.len().min(BATCH * len * birds)];
+            pick_scale(match mode.words() {
+                6 => clean_scale_stats::<6>(prefix, len, &cycle),
+                7 => clean_scale_stats::<7>(prefix, len, &cycle),
+                12 => clean_scale_stats::<12>(prefix, len, &cycle),
+                _ => clean_scale_stats::<3>(prefix, len, &cycle),
+            })
+        }
     };
     // Sensors sorted by address; `slot[j]` is the sensor of the j-th bird of a frame.
     let mut order: Vec<usize> = (0..birds).collect();
@@ -435,34 +439,49 @@ fn read_clean(
     for (rank, &j) in order.iter().enumerate() {
         slot[j] = rank;
     }
-    let mut recording = recording_for(scale.0);
-    recording.sensors = order
-        .iter()
-        .map(|&j| Sensor {
-            name: cycle[j].to_string(),
-            positions: Vec::with_capacity(frames),
-            orientations: mode.has_orientation().then(|| Vec::with_capacity(frames)),
-            valid: Vec::with_capacity(frames),
-            status: layout.button.then(|| Vec::with_capacity(frames)),
-        })
-        .collect();
-    let fill = Fill {
-        layout,
-        pos_scale: scale.0 / 32768.0 * LengthUnit::Inches.metres(),
-        inverse: p.inverse,
+    let fill = |scale: f64, stats: Option<&mut ScaleStats>| {
+        let mut sensors: Vec<Sensor> = order
+            .iter()
+            .map(|&j| Sensor {
+                name: cycle[j].to_string(),
+                positions: Vec::with_capacity(frames),
+                orientations: mode.has_orientation().then(|| Vec::with_capacity(frames)),
+                valid: Vec::with_capacity(frames),
+                status: layout.button.then(|| Vec::with_capacity(frames)),
+            })
+            .collect();
+        let fill = Fill {
+            layout,
+            pos_scale: scale / 32768.0 * LengthUnit::Inches.metres(),
+            inverse: p.inverse,
+            cycle: &cycle,
+        };
+        // One loop per record length, so that the word decoding unrolls.
+        let s = &mut sensors;
+        let clean = match mode.words() {
+            3 => fill.run::<3>(records, &slot, s, stats),
+            4 => fill.run::<4>(records, &slot, s, stats),
+            6 => fill.run::<6>(records, &slot, s, stats),
+            7 => fill.run::<7>(records, &slot, s, stats),
+            9 => fill.run::<9>(records, &slot, s, stats),
+            _ => fill.run::<12>(records, &slot, s, stats),
+        };
+        clean.then_some(sensors)
     };
-    // One loop per record length, so that the word decoding unrolls.
-    let sensors = &mut recording.sensors;
-    match mode.words() {
-        3 => fill.run::<3>(records, &slot, sensors),
-        4 => fill.run::<4>(records, &slot, sensors),
-        6 => fill.run::<6>(records, &slot, sensors),
-        7 => fill.run::<7>(records, &slot, sensors),
-        9 => fill.run::<9>(records, &slot, sensors),
-        _ => fill.run::<12>(records, &slot, sensors),
-    }
+    let mut stats = ScaleStats::default();
+    let mut sensors = fill(guess.0, choose.then_some(&mut stats))?;
+    let scale = if choose {
+        let chosen = pick_scale(stats);
+        // The scales are the exact constants of SCALES.
+        if chosen.0.to_bits() != guess.0.to_bits() {
+            sensors = fill(chosen.0, None)?;
+        }
+        chosen
+    } else {
+        guess
+    };
     // Birds missing from a last, incomplete frame: what the general path leaves there.
-    for s in &mut recording.sensors {
+    for s in &mut sensors {
         s.positions.resize(frames, DVec3::ZERO);
         if let Some(o) = s.orientations.as_mut() {
             o.resize(frames, DQuat::IDENTITY);
@@ -472,6 +491,8 @@ fn read_clean(
             st.resize(frames, 0);
         }
     }
+    let mut recording = recording_for(scale.0);
+    recording.sensors = sensors;
     describe(&mut recording, layout, scale, p.rate);
     Some((recording, tail))
 }
@@ -498,7 +519,7 @@ fn clean_scale_stats<const W: usize>(records: &[u8], len: usize, cycle: &[u8]) -
             batch.start(n);
             for (f, r) in bytes.chunks(frame).take(n).enumerate() {
                 // A zero record (every word's 14 bits zero) says nothing about the body.
-                let (w, nonzero) = words_of::<W>(r);
+                let (w, nonzero, _) = words_of::<W>(r);
                 for (i, v) in w.into_iter().take(3).enumerate() {
                     batch.words[i][f] = v;
                 }
@@ -525,21 +546,25 @@ fn square(q: [i16; 3]) -> u32 {
         .sum()
 }
 
-/// The first `W` words of a record whose phasing is right, and whether any of them is
-/// non-zero, from word-sized loads within the words' bytes: eight bytes (four words) at a
-/// time, the last load overlapping the one before, or two overlapping four-byte loads for a
-/// 3-word record. A load's 16-bit lanes hold `lsb | msb << 8`, and the word
-/// `(msb & 0x7f) << 9 | (lsb & 0x7f) << 2` is taken on all lanes at once (no carry crosses a
-/// lane: each result's top bit is bit 15); a test holds it to [`parse::word`].
+/// The first `W` words of a record, whether any of them is non-zero, and whether its
+/// phasing is right (`0`; other bits set where the first byte lacks its phasing bit or a
+/// later word byte has one), from word-sized loads within the words' bytes: eight bytes
+/// (four words) at a time, the last load overlapping the one before, or two overlapping
+/// four-byte loads for a 3-word record. A load's 16-bit lanes hold `lsb | msb << 8`, and the
+/// word `(msb & 0x7f) << 9 | (lsb & 0x7f) << 2` is taken on all lanes at once (no carry
+/// crosses a lane: each result's top bit is bit 15); only the first load holds the first
+/// byte. A test holds it to [`parse::word`] and to a byte-by-byte look at the bits.
 #[inline(always)]
 #[allow(
     clippy::inline_always,
     reason = "the clean-stream loops decode a record per iteration; a call would cost more than the decoding"
 )]
-fn words_of<const W: usize>(r: &[u8]) -> ([i16; W], bool) {
+fn words_of<const W: usize>(r: &[u8]) -> ([i16; W], bool, u64) {
+    const HIGH: u64 = 0x8080_8080_8080_8080;
     let b = &r[..2 * W];
     let mut out = [0i16; W];
     let mut any = 0u64;
+    let mut phasing = 0u64;
     if 2 * W >= 8 {
         for k in (0..W).step_by(4) {
             let at = (2 * k).min(2 * W - 8);
@@ -547,6 +572,7 @@ fn words_of<const W: usize>(r: &[u8]) -> ([i16; W], bool) {
             lanes.copy_from_slice(&b[at..at + 8]);
             let x = u64::from_le_bytes(lanes);
             any |= x;
+            phasing |= (x & HIGH) ^ u64::from(at == 0) << 7;
             let v = ((x & 0x7f00_7f00_7f00_7f00) << 1) | ((x & 0x007f_007f_007f_007f) << 2);
             for (j, w) in out[at / 2..at / 2 + 4].iter_mut().enumerate() {
                 *w = ((v >> (16 * j)) as u16).cast_signed();
@@ -558,99 +584,117 @@ fn words_of<const W: usize>(r: &[u8]) -> ([i16; W], bool) {
             lanes.copy_from_slice(&b[at..at + 4]);
             let x = u32::from_le_bytes(lanes);
             any |= u64::from(x);
+            phasing |= u64::from((x & 0x8080_8080) ^ u32::from(at == 0) << 7);
             let v = ((x & 0x7f00_7f00) << 1) | ((x & 0x007f_007f) << 2);
             for (j, w) in out[at / 2..at / 2 + 2].iter_mut().enumerate() {
                 *w = ((v >> (16 * j)) as u16).cast_signed();
             }
         }
     }
-    (out, any & 0x7f7f_7f7f_7f7f_7f7f != 0)
-}
-
-/// How many bytes have bit 7 set, eight bytes at a time: each byte's bit 7 shifted to its
-/// bit 0 and summed in byte lanes (at most 255 words before the lanes are folded).
-fn count_phasing_bits(bytes: &[u8]) -> usize {
-    const ONES: u64 = 0x0101_0101_0101_0101;
-    const PAIRS: u64 = 0x00ff_00ff_00ff_00ff;
-    let (words, rest) = bytes.as_chunks::<8>();
-    let mut total = rest.iter().filter(|b| **b & 0x80 != 0).count();
-    for block in words.chunks(255) {
-        let mut lanes = 0u64;
-        for w in block {
-            lanes += (u64::from_le_bytes(*w) >> 7) & ONES;
-        }
-        // Byte lanes to four 16-bit lanes (each at most 510), then their sum in the top lane.
-        let pairs = (lanes & PAIRS) + ((lanes >> 8) & PAIRS);
-        total += (pairs.wrapping_mul(0x0001_0001_0001_0001) >> 48) as usize;
-    }
-    total
+    (out, any & 0x7f7f_7f7f_7f7f_7f7f != 0, phasing)
 }
 
 /// The birds of the first frame in stream order (until an address repeats; `[1]` without
-/// group mode), when every frame has the same birds in the same order; `None` otherwise.
-fn bird_cycle(input: &[u8], layout: Layout) -> Option<Vec<u8>> {
+/// group mode). Whether every frame has the same birds in the same order is for the
+/// decoding pass ([`Fill::run`]) to check.
+fn bird_cycle(input: &[u8], layout: Layout) -> Vec<u8> {
     if !layout.group {
-        return Some(vec![1]);
+        return vec![1];
     }
     let len = layout.len();
     let address_at = len - 1;
     let mut seen = [false; 128];
-    let cycle: Vec<u8> = input
+    input
         .chunks_exact(len)
         .map(|r| r[address_at] & 0x7f)
         .take_while(|a| !std::mem::replace(&mut seen[usize::from(*a)], true))
-        .collect();
-    let mut j = 0;
-    for r in input.chunks_exact(len) {
-        if r[address_at] != cycle[j] {
-            return None;
-        }
-        j = if j + 1 == cycle.len() { 0 } else { j + 1 };
-    }
-    Some(cycle)
+        .collect()
 }
 
-/// What the clean-stream passes need, and the passes.
+/// What the clean-stream pass needs, and the pass.
 ///
 /// The records are taken a chunk of [`BATCH`] frames at a time, and within a chunk one bird
 /// at a time: its words are decoded into a small array, and readkit's batch decoders append
 /// each field with `Vec::extend` over an iterator of known length (one reservation, no
 /// capacity check per sample, no intermediate struct per record). The values are those of
 /// [`decode`] bit for bit (readkit's tests hold the batch decoders to the per-record ones).
-struct Fill {
+/// The same pass checks what makes the stream clean (phasing bits, button bytes, the bird
+/// cycle) and gathers the full-scale choice's statistics, so the input is read once.
+struct Fill<'a> {
     layout: Layout,
     pos_scale: f64,
     inverse: bool,
+    /// The birds' addresses in frame order ([`bird_cycle`]).
+    cycle: &'a [u8],
 }
 
-impl Fill {
+impl Fill<'_> {
     /// Decodes the `records` (whole records of `W` words, frame after frame, the last frame
-    /// perhaps incomplete) into `sensors` (reserved; `slot[j]` the sensor of the j-th bird).
-    fn run<const W: usize>(&self, records: &[u8], slot: &[usize], sensors: &mut [Sensor]) {
+    /// perhaps incomplete) into `sensors` (reserved; `slot[j]` the sensor of the j-th bird),
+    /// and with `stats` gathers [`choose_scale`]'s statistics. `false` when a record breaks
+    /// the clean-stream rules (a phasing bit missing or out of place, a button byte with bit
+    /// 7, an address out of the cycle): the general path must read the stream.
+    fn run<const W: usize>(
+        &self,
+        records: &[u8],
+        slot: &[usize],
+        sensors: &mut [Sensor],
+        mut stats: Option<&mut ScaleStats>,
+    ) -> bool {
         let len = self.layout.len();
         let frame = len * slot.len();
         let whole = records.len() / frame * frame;
         let mut batch = Batch::<W>::default();
+        let mut bounds = FrameBounds::default();
+        let mut seen = vec![false; slot.len()];
+        let want = stats.is_some();
+        let mut bad = 0;
         for chunk in records[..whole].chunks(BATCH * frame) {
             let frames = chunk.len() / frame;
             for (j, &s) in slot.iter().enumerate() {
                 let bytes = &chunk[j * len..];
-                self.bird(bytes, frame, frames, &mut sensors[s], &mut batch);
+                let live = self.bird(
+                    bytes,
+                    frame,
+                    frames,
+                    j,
+                    &mut sensors[s],
+                    &mut batch,
+                    &mut bad,
+                );
+                if want {
+                    seen[j] |= batch.add_bounds(&live, &mut bounds);
+                }
+            }
+            if let Some(stats) = stats.as_deref_mut() {
+                bounds.finish(frames, &mut stats.spans);
             }
         }
         // A last, incomplete frame: its birds get one sample each.
         let rest = &records[whole..];
         for (j, &s) in slot.iter().enumerate().take(rest.len() / len) {
             let bytes = &rest[j * len..];
-            self.bird(bytes, frame, 1, &mut sensors[s], &mut batch);
+            let live = self.bird(bytes, frame, 1, j, &mut sensors[s], &mut batch, &mut bad);
+            if want {
+                seen[j] |= batch.add_bounds(&live, &mut bounds);
+            }
         }
+        if let Some(stats) = stats {
+            bounds.finish(1, &mut stats.spans);
+            stats.max_square = bounds.top;
+            stats.birds = seen.iter().filter(|b| **b).count();
+        }
+        bad == 0
     }
 
-    /// Appends `frames` samples (at most [`BATCH`]) to `s` from the records at `bytes`,
-    /// `stride` bytes apart (the first at the start of `bytes`), through `batch`.
+    /// Appends `frames` samples (at most [`BATCH`]) to `s`, the `j`-th bird of each frame,
+    /// from the records at `bytes`, `stride` bytes apart (the first at the start of
+    /// `bytes`), through `batch`. Sets bits of `bad` where a record breaks the clean-stream
+    /// rules, and returns the records' live masks (non-zero records) for the statistics.
     #[inline(always)]
     #[allow(
         clippy::inline_always,
+        clippy::too_many_arguments,
         reason = "inlined into each record length's loop so that the mode checks fold"
     )]
     fn bird<const W: usize>(
@@ -658,18 +702,36 @@ impl Fill {
         bytes: &[u8],
         stride: usize,
         frames: usize,
+        j: usize,
         s: &mut Sensor,
         batch: &mut Batch<W>,
-    ) {
-        let mode = self.layout.mode;
+        bad: &mut u64,
+    ) -> [i16; BATCH] {
+        let layout = self.layout;
+        let (mode, len) = (layout.mode, layout.len());
+        let address = self.cycle[j];
         batch.start(frames);
         let frames = batch.len();
+        let mut live = [0i16; BATCH];
+        let mut buttons = [0u8; BATCH];
+        let mut wrong = 0u64;
         for (f, r) in bytes.chunks(stride).take(frames).enumerate() {
-            let (w, _) = words_of::<W>(r);
+            let r = &r[..len];
+            let (w, nonzero, phasing) = words_of::<W>(r);
             for (i, v) in w.into_iter().enumerate() {
                 batch.words[i][f] = v;
             }
+            live[f] = -i16::from(nonzero);
+            wrong |= phasing;
+            if layout.button {
+                buttons[f] = r[2 * W];
+                wrong |= u64::from(r[2 * W] & 0x80);
+            }
+            if layout.group {
+                wrong |= u64::from(r[len - 1] ^ address);
+            }
         }
+        *bad |= wrong;
         if mode.has_position() {
             batch.extend_positions(&mut s.positions, self.pos_scale);
         } else {
@@ -687,10 +749,11 @@ impl Fill {
         if let (Some(kind), Some(o)) = (kind, s.orientations.as_mut()) {
             batch.extend_orientations(kind, o, at, self.inverse);
         }
-        batch.extend_valid(&mut s.valid);
+        batch.extend_valid_live(&live, &mut s.valid);
         if let Some(st) = s.status.as_mut() {
-            st.extend(bytes.chunks(stride).take(frames).map(|r| r[2 * W]));
+            st.extend_from_slice(&buttons[..frames]);
         }
+        live
     }
 }
 
@@ -1004,6 +1067,95 @@ mod tests {
         assert!(cases >= 60, "{cases}");
     }
 
+    /// Every fixture and scene of the dialect (options from its name), strict and lenient:
+    /// the fast path gives what the general path gives, and takes the scenes.
+    #[test]
+    fn every_fixture_and_scene_reads_the_same_both_ways() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let files = kokkaku_readkit::testing::dialect_files(&root, ID);
+        let mut fast_taken = 0;
+        for (path, bytes, opts) in &files {
+            for strict in [false, true] {
+                let opts = ReadOptions {
+                    strict,
+                    ..opts.clone()
+                };
+                let fast = outcome(read_with(bytes, "f", &opts, true));
+                let general = outcome(read_with(bytes, "f", &opts, false));
+                assert_eq!(fast, general, "{}", path.display());
+                let clean = params(&opts, "f").ok().and_then(|p| {
+                    let det = parse::detect(&bytes[..bytes.len().min(DETECT_LEN)], p.forced);
+                    read_clean(bytes, &det.ok()?, &p, &opts)
+                });
+                fast_taken += usize::from(clean.is_some());
+            }
+        }
+        assert!(files.len() >= 10, "{} files", files.len());
+        assert!(fast_taken >= 6, "the fast path read {fast_taken} files");
+    }
+
+    /// A take whose first `BATCH` frames are a body `near` metres across and whose later
+    /// frames are `far` across, so that the fast path's first guess of the full scale is not
+    /// the whole take's choice.
+    fn two_sized_take(near: f64, far: f64) -> Recording {
+        let mut rec = take(5, 300, 11);
+        for (k, s) in rec.sensors.iter_mut().enumerate() {
+            for (f, p) in s.positions.iter_mut().enumerate() {
+                let size = if f < BATCH { near } else { far };
+                let t = f as f64 * 0.05;
+                *p = DVec3::new(0.1 * t.sin(), size * (k as f64 / 4.0 - 0.5), 0.2);
+            }
+        }
+        rec
+    }
+
+    #[test]
+    fn a_first_guess_of_the_scale_that_the_whole_take_overturns_is_decoded_again() {
+        use kokkaku_model::WriteOptions;
+        for (near, far, mode) in [
+            (0.4, 1.7, "position-quaternion"),
+            (1.7, 0.4, "position-angles"),
+            (0.45, 1.6, "position"),
+            (0.4, 1.7, "position-matrix"),
+        ] {
+            let opts = WriteOptions {
+                params: [
+                    ("mode".to_owned(), mode.to_owned()),
+                    ("scale".to_owned(), "36".to_owned()),
+                ]
+                .into(),
+                ..WriteOptions::default()
+            };
+            let bytes = crate::writer::write(&two_sized_take(near, far), &opts).expect("writes");
+            let read_opts = ReadOptions {
+                params: [("mode".to_owned(), mode.to_owned())].into(),
+                ..ReadOptions::default()
+            };
+            let p = params(&read_opts, "t").expect("options");
+            let det = parse::detect(&bytes, p.forced).expect("detects");
+            // The guess from the first batch of frames, as `read_clean` makes it.
+            let len = det.layout.len();
+            let cycle = bird_cycle(&bytes, det.layout);
+            let prefix = &bytes[..BATCH * len * cycle.len()];
+            let guess = pick_scale(match det.layout.mode.words() {
+                6 => clean_scale_stats::<6>(prefix, len, &cycle),
+                7 => clean_scale_stats::<7>(prefix, len, &cycle),
+                12 => clean_scale_stats::<12>(prefix, len, &cycle),
+                _ => clean_scale_stats::<3>(prefix, len, &cycle),
+            });
+            let fast = read_with(&bytes, "t", &read_opts, true).expect("reads");
+            let general = read_with(&bytes, "t", &read_opts, false).expect("reads");
+            let chosen: f64 = general.metadata["full_scale_in"].parse().expect("a scale");
+            assert_ne!(
+                guess.0.to_bits(),
+                chosen.to_bits(),
+                "{mode}: the take does not overturn the guess"
+            );
+            assert!(read_clean(&bytes, &det, &p, &read_opts).is_some(), "{mode}");
+            assert_eq!(fast, general, "{mode}");
+        }
+    }
+
     #[test]
     fn the_integer_scale_choice_is_the_float_one() {
         // The float statistics the integer ones replace, on random records of 3-8 birds at
@@ -1074,13 +1226,15 @@ mod tests {
     #[test]
     fn record_words_are_the_grammars_words() {
         fn check<const W: usize>(r: &[u8]) {
-            let (w, nonzero) = words_of::<W>(r);
+            let (w, nonzero, phasing) = words_of::<W>(r);
             let want: Vec<i16> = r[..2 * W]
                 .chunks(2)
                 .map(|p| parse::word(p[0], p[1]))
                 .collect();
             assert_eq!(w.to_vec(), want, "{r:02x?}");
             assert_eq!(nonzero, want.iter().any(|v| *v != 0), "{r:02x?}");
+            let right = r[0] & 0x80 != 0 && r[1..2 * W].iter().all(|b| b & 0x80 == 0);
+            assert_eq!(phasing == 0, right, "{r:02x?}");
         }
         let mut x = 0x2545_f491_4f6c_dd1du64;
         for case in 0..5000 {
@@ -1089,13 +1243,19 @@ mod tests {
                     x ^= x << 13;
                     x ^= x >> 7;
                     x ^= x << 17;
-                    // Zero words now and then, and the phasing bit on the first byte.
+                    // Zero words now and then, the phasing bit on the first byte, and now
+                    // and then a stray one elsewhere.
                     let b = if (x >> 20).is_multiple_of(5) {
                         0
                     } else {
                         (x >> 32) as u8 & 0x7f
                     };
-                    if i == 0 && case % 2 == 0 { b | 0x80 } else { b }
+                    let stray = i > 0 && (x >> 40).is_multiple_of(37);
+                    if (i == 0 && case % 2 == 0) || stray {
+                        b | 0x80
+                    } else {
+                        b
+                    }
                 })
                 .collect();
             check::<3>(&r);
@@ -1106,24 +1266,6 @@ mod tests {
             check::<12>(&r);
             check::<3>(&[0x80, 0, 0, 0, 0, 0]);
         }
-    }
-
-    #[test]
-    fn phasing_bits_are_counted_as_byte_by_byte() {
-        let mut x = 0x9e37_79b9_7f4a_7c15u64;
-        for len in [0, 1, 7, 8, 9, 2039, 2040, 2041, 2048, 5000] {
-            let bytes: Vec<u8> = (0..len)
-                .map(|_| {
-                    x ^= x << 13;
-                    x ^= x >> 7;
-                    x ^= x << 17;
-                    (x >> 32) as u8
-                })
-                .collect();
-            let plain = bytes.iter().filter(|b| **b >= 0x80).count();
-            assert_eq!(count_phasing_bits(&bytes), plain, "{len}");
-        }
-        assert_eq!(count_phasing_bits(&[0xff; 4096]), 4096);
     }
 
     /// One read's outcome, comparable: the recording, or the error's kind and message.
