@@ -158,6 +158,16 @@ pub(crate) enum BvhUnits {
     In,
 }
 
+/// What a BVH makes of a segment without a sensor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum BvhMissing {
+    /// Absent: the child part hangs off the parent by one joint (default).
+    Absent,
+    /// A virtual joint named by the missing part, swinging from the parent's end to the
+    /// child's joint (6-DOF takes; positions-only takes keep missing parts absent).
+    Virtual,
+}
+
 #[derive(Debug, Args)]
 #[allow(
     clippy::struct_excessive_bools,
@@ -179,6 +189,10 @@ pub(crate) struct ConvertArgs {
     /// Length unit of BVH output.
     #[arg(long, value_enum, default_value = "cm")]
     pub(crate) bvh_units: BvhUnits,
+    /// Missing segments in BVH output: absent (the parent links to the next present part) or
+    /// a virtual joint for each.
+    #[arg(long, value_enum, default_value = "absent")]
+    pub(crate) bvh_missing: BvhMissing,
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N")]
     pub(crate) jobs: Option<usize>,

@@ -6,10 +6,10 @@ use kokkaku_engine::{
     EngineError, LabelOptions, LabelOutcome, clean, cleaned_recording, skeleton_of,
 };
 use kokkaku_export::{BvhOptions, BvhUnit, GraphStep};
-use kokkaku_model::{Recording, Skeleton};
+use kokkaku_model::{MissingParts, Recording, Skeleton};
 use serde::Serialize;
 
-use crate::args::BvhUnits;
+use crate::args::{BvhMissing, BvhUnits};
 use crate::report::round;
 
 /// A take labelled and fitted, as the writers need it.
@@ -61,10 +61,24 @@ pub(crate) fn bvh_unit(u: BvhUnits) -> BvhUnit {
     }
 }
 
-/// The BVH text (bytes: it goes to a file as it is) and the skeleton's warnings.
-pub(crate) fn bvh(fitted: &Fitted, unit: BvhUnit) -> Result<(Vec<u8>, Vec<String>), String> {
+/// What BVH output makes of missing segments, for the command-line choice.
+pub(crate) fn bvh_missing(m: BvhMissing) -> MissingParts {
+    match m {
+        BvhMissing::Absent => MissingParts::Absent,
+        BvhMissing::Virtual => MissingParts::Virtual,
+    }
+}
+
+/// The BVH text (bytes: it goes to a file as it is) and the skeleton's warnings, with a line
+/// per virtual joint written.
+pub(crate) fn bvh(
+    fitted: &Fitted,
+    unit: BvhUnit,
+    missing: MissingParts,
+) -> Result<(Vec<u8>, Vec<String>), String> {
     let skeleton = fitted.skeleton.as_ref().map_err(Clone::clone)?;
     let mut warnings = skeleton.warnings.clone();
+    warnings.extend(virtual_warnings(skeleton, missing));
     if fitted.recording.frame_rate.is_none() {
         warnings.push(format!(
             "the file gives no frame rate: Frame Time {} s written",
@@ -77,9 +91,39 @@ pub(crate) fn bvh(fitted: &Fitted, unit: BvhUnit) -> Result<(Vec<u8>, Vec<String
         &BvhOptions {
             unit,
             up: fitted.outcome.labeling.up,
+            missing,
         },
     );
     Ok((text, warnings))
+}
+
+/// One line per virtual joint `missing` writes: where it sits and how it moves. A take with
+/// missing segments but no orientations says that they stay absent.
+pub(crate) fn virtual_warnings(skeleton: &Skeleton, missing: MissingParts) -> Vec<String> {
+    if missing != MissingParts::Virtual {
+        return Vec::new();
+    }
+    if skeleton.positions_only && skeleton.joints.iter().any(|j| !j.spans_missing.is_empty()) {
+        return vec![
+            "positions only: missing parts stay absent (no sensor frame holds a virtual joint)"
+                .to_owned(),
+        ];
+    }
+    skeleton
+        .joints
+        .iter()
+        .filter_map(|j| {
+            let v = skeleton.virtual_of(j, missing)?;
+            Some(format!(
+                "virtual joint {} for the missing segment: fixed on {}, {:.1} mm to {}'s joint (RMS {:.1} mm), swing only",
+                v.part,
+                j.parent,
+                v.length * 1e3,
+                j.part,
+                v.rms * 1e3
+            ))
+        })
+        .collect()
 }
 
 /// The labelled CSV text.
@@ -104,10 +148,30 @@ pub(crate) struct JointLine {
     free_axes: u8,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     spans_missing: Vec<kokkaku_model::Part>,
+    /// With `--bvh-missing virtual`: the virtual joint the BVH writes for the missing segment
+    /// between `parent` and this part.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    virtual_joint: Option<VirtualLine>,
 }
 
-/// The skeleton section of the report.
-pub(crate) fn joint_lines(skeleton: &Skeleton) -> Vec<JointLine> {
+/// A virtual joint's entry under the joint spanning its missing segment.
+#[derive(Serialize)]
+pub(crate) struct VirtualLine {
+    /// The missing part (the BVH joint's name).
+    part: kokkaku_model::Part,
+    /// From the parent's joint to the virtual joint, millimetres.
+    offset_mm: f64,
+    /// The virtual segment's length (to this part's joint), millimetres.
+    bone_mm: f64,
+    /// RMS deviation of that length over the take, millimetres.
+    rms_mm: f64,
+    /// Directions the take leaves the virtual joint free along on the parent's sensor.
+    free_axes: u8,
+}
+
+/// The skeleton section of the report; with [`MissingParts::Virtual`] each spanning joint
+/// also names its virtual joint.
+pub(crate) fn joint_lines(skeleton: &Skeleton, missing: MissingParts) -> Vec<JointLine> {
     skeleton
         .joints
         .iter()
@@ -118,6 +182,16 @@ pub(crate) fn joint_lines(skeleton: &Skeleton) -> Vec<JointLine> {
             bone_mm: round(skeleton.bone_in_parent(j).length() * 1e3, 1),
             free_axes: j.free_axes,
             spans_missing: j.spans_missing.clone(),
+            virtual_joint: skeleton.virtual_of(j, missing).map(|v| VirtualLine {
+                part: v.part,
+                offset_mm: round(
+                    (v.proximal - skeleton.proximal_offset(j.parent)).length() * 1e3,
+                    1,
+                ),
+                bone_mm: round(v.length * 1e3, 1),
+                rms_mm: round(v.rms * 1e3, 2),
+                free_axes: v.free_axes,
+            }),
         })
         .collect()
 }

@@ -35,7 +35,9 @@
 //! left them) and its labelling. Pure: no I/O.
 
 use glam::{DMat3, DQuat, DVec3};
-use kokkaku_model::{Labeling, Limb, Part, Recording, Sensor, Skeleton, SkeletonJoint};
+use kokkaku_model::{
+    Labeling, Limb, Part, Recording, Sensor, Skeleton, SkeletonJoint, VirtualJoint,
+};
 
 use crate::clean::CleanTake;
 use crate::jointfit::{
@@ -161,6 +163,13 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
                 rms: span.rms,
                 frames: scratch.samples.len(),
                 free_axes: span.free_axes,
+                virtual_joint: Some(VirtualJoint {
+                    part: spans_missing[0],
+                    proximal: span.proximal,
+                    length: span.length,
+                    rms: span.bone_rms,
+                    free_axes: span.proximal_free,
+                }),
                 spans_missing,
             }
         } else if oriented {
@@ -208,6 +217,7 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
                 frames: fit.frames,
                 free_axes: u8::try_from(free.len()).unwrap_or(3),
                 spans_missing,
+                virtual_joint: None,
             }
         } else {
             let (rms, used) = distance_spread(ps, cs);
@@ -222,6 +232,7 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
                 frames: used,
                 free_axes: 0,
                 spans_missing,
+                virtual_joint: None,
             }
         };
         if !joint.spans_missing.is_empty() {
@@ -516,6 +527,13 @@ struct Span {
     rms: f64,
     /// Directions of the child's joint on its sensor the take leaves free (after anchoring).
     free_axes: u8,
+    /// The fit's constant distance between `proximal` and `distal` (the missing segment's
+    /// length, the virtual joint's bone).
+    length: f64,
+    /// RMS deviation of that distance.
+    bone_rms: f64,
+    /// Directions of `proximal` on the parent's sensor the take leaves free (after anchoring).
+    proximal_free: u8,
 }
 
 /// The two-point fit of a spanning joint, regularised: first towards the sensors (the
@@ -555,6 +573,7 @@ fn span_fit(samples: &[RelSample], prox: Option<DVec3>, distal: Option<DVec3>) -
     // (`determined.rs`): on noise-free sweeps the anchored knees land within a millimetre,
     // the anchored elbows of a take whose arms barely move within 15 mm.
     let free_axes = cl - usize::from(anchor_c.is_some());
+    let proximal_free = pl - usize::from(anchor_p.is_some());
     let c = b.child_offset;
     let n = samples.len().max(1) as f64;
     let mean = samples.iter().map(|s| s.q * c + s.e).sum::<DVec3>() / n;
@@ -573,6 +592,9 @@ fn span_fit(samples: &[RelSample], prox: Option<DVec3>, distal: Option<DVec3>) -
             spread.sqrt()
         },
         free_axes: u8::try_from(free_axes).unwrap_or(3),
+        length: b.length,
+        bone_rms: b.rms,
+        proximal_free: u8::try_from(proximal_free).unwrap_or(3),
     }
 }
 
@@ -661,5 +683,92 @@ mod tests {
             vec![Part::RightUpperArm]
         );
         assert!(spanned(Part::Head, Part::Chest).is_empty());
+    }
+
+    /// Noise-free takes with a missing segment in every limb, written with virtual joints:
+    /// every virtual joint and every joint through one that the take determines
+    /// (`determined::undetermined_in`) lies within 5 mm RMS of the true joint centre, as
+    /// the issue asks of joint centres on noise-free takes; and the fit determines at least a
+    /// quarter of them (measured: 48 of 128, worst 1.6 mm; the others are left free by
+    /// motions that barely bend the joints across the gap, as the idle and walking takes'
+    /// arms, judged for a tracker's 1 mm noise by `jointfit::conditioning_of`).
+    #[test]
+    fn virtual_joints_of_noise_free_takes_are_within_5_mm() {
+        use kokkaku_model::MissingParts;
+        use kokkaku_synth::{Motion, TakeSpec, generate, joint_name};
+
+        use crate::determined::undetermined_in;
+        use crate::{Handedness, LabelOptions, clean, label_clean};
+
+        let (mut determined, mut total, mut worst) = (0usize, 0usize, 0.0f64);
+        for motion in Motion::ALL {
+            for seed in [3u64, 12] {
+                // One segment per limb, the proximal or the distal one by the seed.
+                let pick = |a: Part, b: Part, bit: u64| if (seed >> bit) & 1 == 0 { a } else { b };
+                let mut spec = TakeSpec::new(motion, seed);
+                spec.missing = vec![
+                    pick(Part::LeftUpperArm, Part::LeftForearm, 0),
+                    pick(Part::RightForearm, Part::RightUpperArm, 1),
+                    pick(Part::LeftShin, Part::LeftThigh, 2),
+                    pick(Part::RightThigh, Part::RightShin, 3),
+                ];
+                let take = generate(&spec);
+                let mut clean_take = clean(&take.recording, None, Handedness::Right);
+                let mut labeling = label_clean(&mut clean_take, &LabelOptions::default()).labeling;
+                // The true labels: this tests the skeleton, not the labelling.
+                for s in &mut labeling.sensors {
+                    s.part = Some(take.truth.parts[s.index]);
+                }
+                let skeleton = estimate_skeleton(&clean_take, &labeling).unwrap();
+                let rec = cleaned_recording(&clean_take);
+                let pose = |i: usize, t: usize| {
+                    let s = &rec.sensors[i];
+                    (s.orientations.as_ref().unwrap()[t], s.positions[t])
+                };
+                // The virtual joints and the joints spanning their segments.
+                let through: Vec<Part> = skeleton
+                    .joints
+                    .iter()
+                    .filter_map(|j| j.virtual_joint.map(|v| [v.part, j.part]))
+                    .flatten()
+                    .collect();
+                assert_eq!(through.len(), 8, "{motion:?} {seed}: four virtual joints");
+                let mut sq = vec![0.0; through.len()];
+                for t in 0..rec.frame_count() {
+                    let at = skeleton.world_joints_with(MissingParts::Virtual, |i| pose(i, t));
+                    for (k, part) in through.iter().enumerate() {
+                        let p = at.iter().find(|(q, _)| q == part).unwrap().1;
+                        sq[k] += p.distance_squared(take.truth.joints[joint_name(*part)][t]);
+                    }
+                }
+                for (k, part) in through.iter().enumerate() {
+                    total += 1;
+                    let rms = (sq[k] / rec.frame_count() as f64).sqrt();
+                    let why = undetermined_in(&skeleton, *part, 0.005, MissingParts::Virtual);
+                    println!(
+                        "{motion:?} {seed}: {part} {:.2} mm{}",
+                        rms * 1e3,
+                        why.as_ref().map_or(String::new(), |w| format!(" ({w})"))
+                    );
+                    if why.is_none() {
+                        determined += 1;
+                        worst = worst.max(rms);
+                        assert!(
+                            rms <= 0.005,
+                            "{motion:?} {seed}: {part} {:.2} mm",
+                            rms * 1e3
+                        );
+                    }
+                }
+            }
+        }
+        println!(
+            "{determined} of {total} determined, worst {:.2} mm",
+            worst * 1e3
+        );
+        assert!(
+            4 * determined >= total,
+            "{determined} of {total} determined"
+        );
     }
 }

@@ -74,6 +74,7 @@ fn bench(c: &mut Criterion) {
     let opts = BvhOptions {
         unit: BvhUnit::Centimetres,
         up: labeling.up,
+        missing: kokkaku_export::MissingParts::Absent,
     };
     if std::env::var_os("KOKKAKU_BENCH_ONCE").is_some() {
         black_box(write_bvh(black_box(&rec), &skeleton, &opts));

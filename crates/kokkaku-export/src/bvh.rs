@@ -3,7 +3,17 @@
 //! - Joints are named by part; `hips` is the root with 6 channels (`Xposition Yposition
 //!   Zposition Zrotation Xrotation Yrotation`), every other joint has 3 (`Zrotation Xrotation
 //!   Yrotation`: R = Rz·Rx·Ry). Missing parts are absent; a part hangs off its nearest
-//!   present ancestor. Head, hands and feet end in an `End Site`.
+//!   present ancestor ([`MissingParts::Absent`], the default). Head, hands and feet end in an
+//!   `End Site`.
+//! - With [`MissingParts::Virtual`] (`--bvh-missing virtual`) a segment without a sensor is a
+//!   joint named by its part (a missing forearm: `left_forearm`, at the elbow) between the
+//!   parent and the child: its OFFSET is the two-point fit's proximal point on the parent
+//!   (fixed in the parent's sensor frame), its rotation a swing only, relative to the parent,
+//!   that turns its rest direction to point at the child's own joint on the child's sensor
+//!   ([`Skeleton::virtual_direction`]), and the child hangs off it at the fit's constant
+//!   length, its rotation local to the virtual joint's. Forward kinematics is then
+//!   [`Skeleton::world_joints_with`]. Positions-only takes keep missing parts absent (no
+//!   sensor frame holds the point).
 //! - The root's OFFSET is `0 0 0`; its position channels carry the absolute hips joint
 //!   position (tools disagree on whether a root offset adds to them).
 //! - y up (the labelled up turned to `+y`), right-handed, centimetres by default.
@@ -25,7 +35,7 @@
 use std::fmt::Write as _;
 
 use glam::{DQuat, DVec3};
-use kokkaku_model::{Part, Recording, SensorPose, SignedAxis, Skeleton};
+use kokkaku_model::{MissingParts, Part, Recording, SensorPose, SignedAxis, Skeleton};
 
 use crate::motion::{MotionText, PoseStream, fmt_num};
 
@@ -59,6 +69,8 @@ pub struct BvhOptions {
     pub unit: BvhUnit,
     /// The recording's axis that labelling took as up; turned to `+y`.
     pub up: SignedAxis,
+    /// Missing segments absent (the default) or written as virtual joints.
+    pub missing: MissingParts,
 }
 
 /// The frame time written when the recording has no rate.
@@ -69,16 +81,23 @@ pub const DEFAULT_FRAME_TIME: f64 = 1.0 / 30.0;
 /// numbers are written by [`MotionText::num6`], which has this fixed.
 const DECIMALS: usize = 6;
 
-/// The joints of a skeleton in BVH order (depth first, children in [`Part::ALL`] order).
+/// The joints of a skeleton in BVH order (depth first, children in [`Part::ALL`] order),
+/// missing parts absent.
 pub fn joint_order(skeleton: &Skeleton) -> Vec<Part> {
-    fn visit(s: &Skeleton, p: Part, out: &mut Vec<Part>) {
+    joint_order_with(skeleton, MissingParts::Absent)
+}
+
+/// [`joint_order`] with missing segments as `missing` says (virtual joints included).
+pub fn joint_order_with(skeleton: &Skeleton, missing: MissingParts) -> Vec<Part> {
+    fn visit(tree: &[(Part, Option<Part>)], p: Part, out: &mut Vec<Part>) {
         out.push(p);
-        for c in s.children_of(p) {
-            visit(s, c, out);
+        for &(c, _) in tree.iter().filter(|(_, q)| *q == Some(p)) {
+            visit(tree, c, out);
         }
     }
-    let mut out = Vec::new();
-    visit(skeleton, Part::Hips, &mut out);
+    let tree = skeleton.tree(missing);
+    let mut out = Vec::with_capacity(tree.len());
+    visit(&tree, Part::Hips, &mut out);
     out
 }
 
@@ -109,23 +128,28 @@ pub fn write_bvh_bytes(recording: &Recording, skeleton: &Skeleton, opts: &BvhOpt
     let mut poses = PoseStream::new(recording, opts.up);
     let t_ref = reference_frame(recording, skeleton);
     let scale = opts.unit.per_metre();
-    let order = joint_order(skeleton);
+    let tree = skeleton.tree(opts.missing);
+    let order = joint_order_with(skeleton, opts.missing);
     let mut rig = if skeleton.positions_only {
         positions_only_rig(skeleton, &poses, t_ref)
     } else {
-        oriented_rig(skeleton, &poses, t_ref)
+        oriented_rig(skeleton, &poses, t_ref, opts.missing)
     };
     // Each joint's parent, looked up once rather than per frame.
     let parents: Vec<Option<usize>> = order
         .iter()
-        .map(|&p| skeleton.parent_of(p).map(Part::index))
+        .map(|&p| {
+            tree.iter()
+                .find(|(q, _)| *q == p)
+                .and_then(|(_, parent)| parent.map(Part::index))
+        })
         .collect();
 
     let mut head = String::with_capacity(4096);
     head.push_str("HIERARCHY\n");
     write_joint(
         &mut head,
-        skeleton,
+        &tree,
         Part::Hips,
         0,
         &rig.offsets,
@@ -414,8 +438,37 @@ struct Rig<'a> {
 /// Fills the segments' world rotations at a frame.
 type SegmentRotations<'a> = dyn FnMut(&[SensorPose], &mut [DQuat; 15]) + 'a;
 
+/// A rotation that turns `from` into `to` by the shortest arc (a swing: no twist about
+/// either), both normalised first (`+y` for a zero vector): the segments whose direction is
+/// all the data give (positions-only bones, virtual joints).
+fn swing(from: DVec3, to: DVec3) -> DQuat {
+    DQuat::from_rotation_arc(from.normalize_or(DVec3::Y), to.normalize_or(DVec3::Y))
+}
+
+/// A virtual joint of the rig (see the module doc), found once.
+struct VirtualSegment<'a> {
+    /// Its segment (the missing part's index).
+    seg: usize,
+    /// The parent's segment.
+    parent_seg: usize,
+    /// The parent's and the child's sensors.
+    parent_sensor: usize,
+    child_sensor: usize,
+    /// The joint spanning the missing segment, and the virtual joint.
+    joint: &'a kokkaku_model::SkeletonJoint,
+    virt: &'a kokkaku_model::VirtualJoint,
+    /// The segment's direction at the reference frame: its rest direction, in the parent's
+    /// rest frame (where every segment's rotation is the identity).
+    rest: DVec3,
+}
+
 /// The rig of a 6-DOF take.
-fn oriented_rig<'a>(skeleton: &'a Skeleton, poses: &PoseStream<'_>, t_ref: usize) -> Rig<'a> {
+fn oriented_rig<'a>(
+    skeleton: &'a Skeleton,
+    poses: &PoseStream<'_>,
+    t_ref: usize,
+    missing: MissingParts,
+) -> Rig<'a> {
     // (segment, sensor, rest alignment) of every present part, found once.
     let segments: Vec<(usize, usize, DQuat)> = skeleton
         .parts()
@@ -426,9 +479,30 @@ fn oriented_rig<'a>(skeleton: &'a Skeleton, poses: &PoseStream<'_>, t_ref: usize
         })
         .collect();
     let mut offsets = [DVec3::ZERO; 15];
+    let mut virtuals = Vec::new();
     for j in &skeleton.joints {
-        // W_p⁻¹·(joint − parent joint) = R_p(t_ref)·bone: constant over the take.
-        offsets[j.part.index()] = poses.at(j.parent_sensor, t_ref).0 * skeleton.bone_in_parent(j);
+        let parent_pose = poses.at(j.parent_sensor, t_ref);
+        if let Some(v) = skeleton.virtual_of(j, missing) {
+            // The virtual joint as any joint fixed on the parent's sensor; the child at the
+            // segment's length along its rest direction (the virtual segment's rotation is
+            // the identity at the reference frame, as every segment's is).
+            offsets[v.part.index()] =
+                parent_pose.0 * (v.proximal - skeleton.proximal_offset(j.parent));
+            let rest = Skeleton::virtual_direction(j, v, parent_pose, poses.at(j.sensor, t_ref));
+            offsets[j.part.index()] = rest * v.length;
+            virtuals.push(VirtualSegment {
+                seg: v.part.index(),
+                parent_seg: j.parent.index(),
+                parent_sensor: j.parent_sensor,
+                child_sensor: j.sensor,
+                joint: j,
+                virt: v,
+                rest,
+            });
+        } else {
+            // W_p⁻¹·(joint − parent joint) = R_p(t_ref)·bone: constant over the take.
+            offsets[j.part.index()] = parent_pose.0 * skeleton.bone_in_parent(j);
+        }
     }
     let mut ends = [None; 15];
     for &(part, end) in &skeleton.end_sites {
@@ -443,6 +517,19 @@ fn oriented_rig<'a>(skeleton: &'a Skeleton, poses: &PoseStream<'_>, t_ref: usize
         rotations: Box::new(move |pose, w| {
             for &(seg, s, rest) in &segments {
                 w[seg] = (pose[s].0 * rest).normalize();
+            }
+            // Parents' rotations are set above (a virtual joint's parent has a sensor). The
+            // swing is taken in the parent's rest frame, so the virtual joint's local
+            // rotation is that swing: no twist of its own.
+            for v in &virtuals {
+                let wp = w[v.parent_seg];
+                let now = Skeleton::virtual_direction(
+                    v.joint,
+                    v.virt,
+                    pose[v.parent_sensor],
+                    pose[v.child_sensor],
+                );
+                w[v.seg] = (wp * swing(v.rest, wp.inverse() * now)).normalize();
             }
         }),
     }
@@ -479,10 +566,7 @@ fn positions_only_rig<'a>(skeleton: &'a Skeleton, poses: &PoseStream<'_>, t_ref:
             let cur_v = |c: Part| cur[c.index()] - cur[part.index()];
             w[part.index()] = match children.as_slice() {
                 [] => sk.parent_of(part).map_or(DQuat::IDENTITY, |p| w[p.index()]),
-                [c] => DQuat::from_rotation_arc(
-                    rest_v(*c).normalize_or(DVec3::Y),
-                    cur_v(*c).normalize_or(DVec3::Y),
-                ),
+                [c] => swing(rest_v(*c), cur_v(*c)),
                 [first, rest @ ..] => {
                     let lateral = |v: &dyn Fn(Part) -> DVec3| {
                         let l: DVec3 = rest
@@ -520,9 +604,11 @@ fn triad(a: DVec3, b: DVec3) -> DQuat {
     DQuat::from_mat3(&glam::DMat3::from_cols(x, y, z)).normalize()
 }
 
+/// The HIERARCHY section from `part` down: every joint of `tree` (`Skeleton::tree`) depth
+/// first, children in [`Part::ALL`] order.
 fn write_joint(
     out: &mut String,
-    skeleton: &Skeleton,
+    tree: &[(Part, Option<Part>)],
     part: Part,
     depth: usize,
     offsets: &[DVec3; 15],
@@ -551,8 +637,8 @@ fn write_joint(
         let _ = writeln!(out, "{ind}\tOFFSET {}", v(offsets[part.index()]));
         let _ = writeln!(out, "{ind}\tCHANNELS 3 Zrotation Xrotation Yrotation");
     }
-    for c in skeleton.children_of(part) {
-        write_joint(out, skeleton, c, depth + 1, offsets, ends, scale);
+    for &(c, _) in tree.iter().filter(|(_, p)| *p == Some(part)) {
+        write_joint(out, tree, c, depth + 1, offsets, ends, scale);
     }
     if let Some(end) = ends[part.index()] {
         let _ = writeln!(

@@ -12,7 +12,11 @@ mod csv;
 mod motion;
 mod svg;
 
-pub use bvh::{BvhOptions, BvhUnit, DEFAULT_FRAME_TIME, joint_order, write_bvh, write_bvh_bytes};
+pub use bvh::{
+    BvhOptions, BvhUnit, DEFAULT_FRAME_TIME, joint_order, joint_order_with, write_bvh,
+    write_bvh_bytes,
+};
 pub use csv::{CSV_HEADER, write_csv};
+pub use kokkaku_model::MissingParts;
 pub use motion::{Poses, fmt_num, push_num, up_rotation};
 pub use svg::{GraphStep, render_skeleton, render_step, upright_frame};

@@ -20,21 +20,30 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use glam::{DMat3, DVec3};
-use kokkaku_engine::determined::undetermined;
+use kokkaku_engine::determined::undetermined_in;
 use kokkaku_export::{BvhOptions, BvhUnit, Poses, up_rotation, write_bvh};
 use kokkaku_formats as _;
-use kokkaku_model::{Part, ReadOptions, Registry};
+use kokkaku_model::{MissingParts, Part, ReadOptions, Registry};
 use kokkaku_synth::{read_truth, truth_path};
 
-struct Case {
+/// A scene fixture, labelled and fitted, with its truth.
+struct Fixture {
     name: String,
-    bvh: PathBuf,
     fitted: common::Fitted,
     frames: Vec<usize>,
     truth: kokkaku_synth::Truth,
     /// The linear map from the truth's canonical metres to what the reader made of the file
     /// (axes and unit the file was written in, as read), if it is a scaled rotation.
     to_read: Option<DMat3>,
+}
+
+/// One BVH written from a fixture.
+struct Case {
+    /// Index into the fixtures.
+    fixture: usize,
+    /// What the BVH makes of missing segments.
+    mode: MissingParts,
+    bvh: PathBuf,
 }
 
 /// How the reader sees the canonical frame: the least-squares linear map from the
@@ -81,6 +90,22 @@ fn read_frame(name: &str, read: &kokkaku_model::Recording) -> Option<DMat3> {
     (proper && residual <= 1e-8 * size).then_some(m)
 }
 
+/// Per export mode, what the checks found (for the closing lines and assertions).
+#[derive(Default)]
+struct Tally {
+    /// Files compared with the truth, and the worst RMS over their determined joints.
+    compared: usize,
+    worst_truth_rms: f64,
+    worst_engine: f64,
+    determined_joints: usize,
+    undetermined_joints: usize,
+    worst_joint: f64,
+    /// Joints spanning a missing segment, and virtual joints, among the determined ones.
+    determined_spanning: usize,
+    /// Files whose RMS over every joint (determined or not) is 2 cm or more.
+    over_2cm_every_joint: Vec<String>,
+}
+
 #[test]
 fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joints() {
     let dir = common::root().join("fixtures/scenes/bva");
@@ -94,6 +119,7 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
         .collect();
     paths.sort();
     assert!(paths.len() >= 10, "fixtures missing in {}", dir.display());
+    let mut fixtures = Vec::new();
     for path in &paths {
         let bytes = std::fs::read(path).unwrap();
         let origin = path.display().to_string();
@@ -104,30 +130,41 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
         let to_read = read_frame(&name, &recording);
         let fitted = common::fit(&recording);
-        let text = write_bvh(
-            &fitted.recording,
-            &fitted.skeleton,
-            &BvhOptions {
-                unit: BvhUnit::Centimetres,
-                up: fitted.labeling.up,
-            },
-        );
-        let bvh = out.join(format!("{name}.bvh"));
-        std::fs::write(&bvh, text).unwrap();
         let truth = read_truth(truth_path(path));
         // Three frames of the truth's subsample, spread over the take.
         let tf = &truth.joint_frames;
         let frames = vec![tf[0], tf[tf.len() / 2], tf[tf.len() - 1]];
-        cases.push(Case {
+        // Every fixture both ways: missing parts absent (the default) and virtual joints.
+        for (mode, suffix) in [
+            (MissingParts::Absent, ""),
+            (MissingParts::Virtual, ".virtual"),
+        ] {
+            let text = write_bvh(
+                &fitted.recording,
+                &fitted.skeleton,
+                &BvhOptions {
+                    unit: BvhUnit::Centimetres,
+                    up: fitted.labeling.up,
+                    missing: mode,
+                },
+            );
+            let bvh = out.join(format!("{name}{suffix}.bvh"));
+            std::fs::write(&bvh, text).unwrap();
+            cases.push(Case {
+                fixture: fixtures.len(),
+                mode,
+                bvh,
+            });
+        }
+        fixtures.push(Fixture {
             name,
-            bvh,
             fitted,
             frames,
             truth,
             to_read,
         });
     }
-    let mut all_frames: Vec<usize> = cases.iter().flat_map(|c| c.frames.clone()).collect();
+    let mut all_frames: Vec<usize> = fixtures.iter().flat_map(|c| c.frames.clone()).collect();
     all_frames.sort_unstable();
     all_frames.dedup();
     let tsv = out.join("joints.tsv");
@@ -171,17 +208,22 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
             .insert(f[2].to_owned(), v);
     }
     let mut failures: Vec<String> = Vec::new();
-    let (mut compared, mut worst_engine, mut worst_truth_rms): (usize, f64, f64) = (0, 0.0, 0.0);
-    let (mut determined_joints, mut undetermined_joints, mut worst_joint) =
-        (0usize, 0usize, 0.0f64);
+    let mut tallies: BTreeMap<&str, Tally> = BTreeMap::new();
     let (mut own_compared, mut worst_own) = (0usize, 0.0f64);
-    for c in &cases {
-        let key = c.bvh.display().to_string();
+    for case in &cases {
+        let c = &fixtures[case.fixture];
+        let mode = case.mode;
+        let label = match mode {
+            MissingParts::Absent => "absent",
+            MissingParts::Virtual => "virtual",
+        };
+        let tally = tallies.entry(label).or_default();
+        let key = case.bvh.display().to_string();
         let f = &c.fitted;
         assert_eq!(
             bones[&key],
-            f.skeleton.parts().len(),
-            "{}: one bone per joint",
+            f.skeleton.tree(mode).len(),
+            "{} ({label}): one bone per joint",
             c.name
         );
         let poses = Poses::new(&f.recording, f.labeling.up);
@@ -200,13 +242,16 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
         let to_read = c.to_read.unwrap_or(DMat3::IDENTITY);
         let to_bvh = DMat3::from_quat(up_rotation(f.labeling.up)) * to_read;
         let metres = 1.0 / to_read.determinant().cbrt();
-        // Per spanning joint determined on its sensor: squared distances of its own joint,
-        // as the child sensor carries it, from the truth.
+        // Per spanning joint determined on its sensor (missing parts absent: the BVH cannot
+        // follow it there): squared distances of its own joint, as the child sensor carries
+        // it, from the truth.
         let own_joints: Vec<&kokkaku_model::SkeletonJoint> = f
             .skeleton
             .joints
             .iter()
-            .filter(|j| j.spans_missing.len() == 1 && j.free_axes == 0)
+            .filter(|j| {
+                mode == MissingParts::Absent && j.spans_missing.len() == 1 && j.free_axes == 0
+            })
             .collect();
         let mut own_sq = vec![0.0; own_joints.len()];
         let mut engine_err: f64 = 0.0;
@@ -215,7 +260,7 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
         for &t in &c.frames {
             let blender = &got[&key][&t];
             let ti = c.truth.joint_frames.iter().position(|x| *x == t).unwrap();
-            for (part, p) in f.skeleton.world_joints(|i| poses.at(i, t)) {
+            for (part, p) in f.skeleton.world_joints_with(mode, |i| poses.at(i, t)) {
                 let b = blender[part.name()] / 100.0;
                 engine_err = engine_err.max(b.distance(p));
                 let truth = |name: &str| c.truth.joints[name][ti];
@@ -236,20 +281,27 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
         }
         assert!(
             engine_err < 1e-3,
-            "{}: Blender puts a joint {} mm from the engine",
+            "{} ({label}): Blender puts a joint {} mm from the engine",
             c.name,
             engine_err * 1e3
         );
-        worst_engine = worst_engine.max(engine_err);
+        tally.worst_engine = tally.worst_engine.max(engine_err);
         let rms = |(sq, n): (f64, usize)| (sq / n.max(1) as f64).sqrt();
         if !labels_right {
             println!(
-                "{}: Blender vs engine max {:.4} mm (labels, frame or drift differ from the truth: engine only)",
+                "{} ({label}): Blender vs engine max {:.4} mm (labels, frame or drift differ from the truth: engine only)",
                 c.name,
                 engine_err * 1e3
             );
             continue;
         }
+        // A joint through a missing segment: the spanning joint, or a virtual joint.
+        let spanning = |part: Part| {
+            f.skeleton
+                .joint(part)
+                .is_none_or(|j| !j.spans_missing.is_empty())
+                && part != Part::Hips
+        };
         // Every joint the take determines is compared with the truth, one by one and
         // together; the others are listed with the reason.
         let (mut sq, mut n, mut sq_all, mut n_all) = (0.0, 0usize, 0.0, 0usize);
@@ -257,27 +309,29 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
         for (&part, &(s, k)) in &per_joint {
             sq_all += s;
             n_all += k;
-            if let Some(why) = undetermined(&f.skeleton, part, 0.01) {
+            if let Some(why) = undetermined_in(&f.skeleton, part, 0.01, mode) {
                 free.push(format!("{part} {:.1} mm ({why})", rms((s, k)) * 1e3));
                 continue;
             }
             sq += s;
             n += k;
-            determined_joints += 1;
-            worst_joint = worst_joint.max(rms((s, k)));
+            tally.determined_joints += 1;
+            tally.determined_spanning += usize::from(spanning(part));
+            tally.worst_joint = tally.worst_joint.max(rms((s, k)));
             if rms((s, k)) >= 0.02 {
                 failures.push(format!(
-                    "{}: {part} RMS {:.1} mm from the true joint centre",
+                    "{} ({label}): {part} RMS {:.1} mm from the true joint centre",
                     c.name,
                     rms((s, k)) * 1e3
                 ));
             }
         }
+        let every = rms((sq_all, n_all));
         println!(
-            "{}: Blender vs engine max {:.4} mm; vs truth RMS over every joint {:.1} mm, over the {} determined joints {}",
+            "{} ({label}): Blender vs engine max {:.4} mm; vs truth RMS over every joint {:.1} mm, over the {} determined joints {}",
             c.name,
             engine_err * 1e3,
-            rms((sq_all, n_all)) * 1e3,
+            every * 1e3,
             per_joint.len() - free.len(),
             if n > 0 {
                 format!("{:.1} mm", rms((sq, n)) * 1e3)
@@ -285,6 +339,11 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
                 "-".to_owned()
             },
         );
+        if every >= 0.02 {
+            tally
+                .over_2cm_every_joint
+                .push(format!("{} {:.1} mm", c.name, every * 1e3));
+        }
         for why in &free {
             println!("  not compared: {why}");
         }
@@ -307,26 +366,33 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
                 ));
             }
         }
-        undetermined_joints += free.len();
+        tally.undetermined_joints += free.len();
         if n > 0 {
-            compared += 1;
-            worst_truth_rms = worst_truth_rms.max(rms((sq, n)));
+            tally.compared += 1;
+            tally.worst_truth_rms = tally.worst_truth_rms.max(rms((sq, n)));
             if rms((sq, n)) >= 0.02 {
                 failures.push(format!(
-                    "{}: RMS {:.1} mm from the true joint centres",
+                    "{} ({label}): RMS {:.1} mm from the true joint centres",
                     c.name,
                     rms((sq, n)) * 1e3
                 ));
             }
         }
     }
-    println!(
-        "{} files imported; worst Blender vs engine {:.4} mm; {compared} compared with the truth, worst RMS {:.1} mm; {determined_joints} joints determined (worst {:.1} mm), {undetermined_joints} not",
-        cases.len(),
-        worst_engine * 1e3,
-        worst_truth_rms * 1e3,
-        worst_joint * 1e3
-    );
+    for (label, t) in &tallies {
+        println!(
+            "missing parts {label}: {} files imported; worst Blender vs engine {:.4} mm; {} compared with the truth, worst RMS {:.1} mm; {} joints determined (worst {:.1} mm; {} of them through a missing segment), {} not; RMS over every joint 2 cm or more: {:?}",
+            fixtures.len(),
+            t.worst_engine * 1e3,
+            t.compared,
+            t.worst_truth_rms * 1e3,
+            t.determined_joints,
+            t.worst_joint * 1e3,
+            t.determined_spanning,
+            t.undetermined_joints,
+            t.over_2cm_every_joint
+        );
+    }
     println!(
         "{own_compared} spanning joints determined on their sensor compared there, worst RMS {:.1} mm",
         worst_own * 1e3
@@ -335,8 +401,11 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
     // Fixtures whose file breaks the convention (labelled up not +y: the BVH is turned, the
     // truth is not), with field drift, or labelled differently from the truth are compared
     // with the engine only.
-    assert!(
-        compared >= 5,
-        "too few fixtures compared with the truth: {compared}"
-    );
+    for (label, t) in &tallies {
+        assert!(
+            t.compared >= 5,
+            "{label}: too few fixtures compared with the truth: {}",
+            t.compared
+        );
+    }
 }

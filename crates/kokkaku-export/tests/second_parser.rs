@@ -1,6 +1,6 @@
 //! An independent reading: the written BVH parses with the `PyPI` `bvh` package (another
 //! lineage than the parser in `tests/common`), joint count, channel count, frames, frame
-//! time, parents and offsets agreeing. Needs `python3` with `bvh` installed (`.ci/run` does
+//! time, parents and offsets agreeing; with missing parts absent and as virtual joints. Needs `python3` with `bvh` installed (`.ci/run` does
 //! it); fails, not skips, without them.
 #![allow(clippy::unwrap_used)]
 
@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use kokkaku_export::{BvhOptions, BvhUnit, joint_order, write_bvh};
+use kokkaku_export::{BvhOptions, BvhUnit, MissingParts, joint_order_with, write_bvh};
 use kokkaku_model::Part;
 use kokkaku_synth::{Motion, TakeSpec, generate};
 
@@ -19,11 +19,21 @@ fn the_pypi_bvh_package_reads_what_we_write() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("second-parser");
     std::fs::create_dir_all(&dir).unwrap();
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/second_parser/read_bvh.py");
-    for (k, missing) in [vec![], vec![Part::LeftForearm, Part::RightThigh]]
-        .into_iter()
-        .enumerate()
-    {
-        let mut spec = TakeSpec::new(Motion::Kata, 40 + k as u64);
+    let takes = [
+        (0, vec![], MissingParts::Absent),
+        (
+            1,
+            vec![Part::LeftForearm, Part::RightThigh],
+            MissingParts::Absent,
+        ),
+        (
+            1,
+            vec![Part::LeftForearm, Part::RightThigh],
+            MissingParts::Virtual,
+        ),
+    ];
+    for (k, (seed, missing, mode)) in takes.into_iter().enumerate() {
+        let mut spec = TakeSpec::new(Motion::Kata, 40 + seed);
         spec.frames = 90;
         spec.missing = missing;
         let take = generate(&spec);
@@ -34,6 +44,7 @@ fn the_pypi_bvh_package_reads_what_we_write() {
             &BvhOptions {
                 unit: BvhUnit::Centimetres,
                 up: f.labeling.up,
+                missing: mode,
             },
         );
         let path = dir.join(format!("take{k}.bvh"));
@@ -69,8 +80,11 @@ fn the_pypi_bvh_package_reads_what_we_write() {
                 }
             }
         }
-        let order = joint_order(&f.skeleton);
+        let order = joint_order_with(&f.skeleton, mode);
         let n = order.len();
+        if mode == MissingParts::Virtual {
+            assert_eq!(n, 15, "the two missing parts are virtual joints");
+        }
         assert_eq!(kv["joints"], n.to_string());
         assert_eq!(kv["channels"], (6 + 3 * (n - 1)).to_string());
         assert_eq!(kv["frames"], "90");

@@ -29,7 +29,7 @@ pub use labeling::{Labeling, SensorLabel};
 pub use part::{Limb, Part, Side};
 pub use recording::{Recording, Sensor, SourceFrame, rate_from_period_text};
 pub use registry::{DuplicateFormatId, Registry};
-pub use skeleton::{SensorPose, Skeleton, SkeletonJoint};
+pub use skeleton::{MissingParts, SensorPose, Skeleton, SkeletonJoint, VirtualJoint};
 pub use summary::{RecordingSummary, SensorSummary};
 
 /// Re-exports used by [`register_format!`]; not part of the public API.

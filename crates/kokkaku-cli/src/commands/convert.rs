@@ -18,6 +18,8 @@ pub(crate) struct Converter {
     pub(crate) to: OutputKind,
     /// Length unit of BVH output.
     pub(crate) bvh_unit: kokkaku_export::BvhUnit,
+    /// Missing segments in BVH output: absent or virtual joints.
+    pub(crate) bvh_missing: kokkaku_export::MissingParts,
 }
 
 impl Converter {
@@ -50,18 +52,23 @@ impl Converter {
                     .skeleton
                     .as_ref()
                     .ok()
-                    .map(crate::export::joint_lines);
+                    .map(|s| crate::export::joint_lines(s, self.bvh_missing));
                 if let Ok(s) = &fitted.skeleton {
-                    report
-                        .warnings
-                        .extend(s.warnings.iter().map(|w| format!("skeleton: {w}")));
+                    report.warnings.extend(
+                        s.warnings
+                            .iter()
+                            .cloned()
+                            .chain(crate::export::virtual_warnings(s, self.bvh_missing))
+                            .map(|w| format!("skeleton: {w}")),
+                    );
                 }
                 crate::report::to_yaml(&report)
                     .map_err(|e| fail(e.to_string()))?
                     .into_bytes()
             }
             OutputKind::Bvh => {
-                let (text, warnings) = crate::export::bvh(&fitted, self.bvh_unit).map_err(fail)?;
+                let (text, warnings) =
+                    crate::export::bvh(&fitted, self.bvh_unit, self.bvh_missing).map_err(fail)?;
                 report
                     .warnings
                     .extend(warnings.into_iter().map(|w| format!("skeleton: {w}")));
@@ -88,6 +95,7 @@ pub(crate) fn run(args: &ConvertArgs) -> miette::Result<Outcome> {
         label: crate::labelling::options(&args.label, false)?,
         to: args.to,
         bvh_unit: crate::export::bvh_unit(args.bvh_units),
+        bvh_missing: crate::export::bvh_missing(args.bvh_missing),
     };
     if let Some(output) = &args.output {
         return convert_single(args, &converter, output);

@@ -107,3 +107,92 @@ fn render_draws_the_skeleton_and_every_step() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A take without a left upper arm and a right thigh.
+const MISSING: &str =
+    "fixtures/scenes/bva/walk-back-forth_n13_shuffled_no-left-upper-arm_no-right-thigh_z-up_cm.bva";
+
+#[test]
+fn bvh_missing_virtual_writes_a_joint_for_each_missing_segment() {
+    let dir = scratch("virtual");
+    let convert = |extra: &[&str], out: &PathBuf| {
+        let mut args = vec!["convert", MISSING, "-o", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = kokkaku(&args);
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+        std::fs::read_to_string(out).unwrap()
+    };
+    let absent = convert(&["--to", "bvh"], &dir.join("absent.bvh"));
+    let explicit = convert(
+        &["--to", "bvh", "--bvh-missing", "absent"],
+        &dir.join("explicit.bvh"),
+    );
+    assert_eq!(absent, explicit, "absent is the default");
+    let virt = convert(
+        &["--to", "bvh", "--bvh-missing", "virtual"],
+        &dir.join("virtual.bvh"),
+    );
+    for name in ["left_upper_arm", "right_thigh"] {
+        let joint = format!("JOINT {name}\n");
+        assert!(!absent.contains(&joint), "{name} absent by default");
+        assert!(virt.contains(&joint), "{name} a virtual joint");
+    }
+    // The virtual joint sits between the parent and the child.
+    let at = |s: &str| virt.find(s).unwrap();
+    assert!(at("JOINT left_upper_arm\n") < at("JOINT left_forearm\n"));
+    assert_eq!(
+        virt.matches("JOINT ").count(),
+        absent.matches("JOINT ").count() + 2
+    );
+    // The report names each virtual joint under the joint spanning its segment.
+    let yaml = convert(
+        &["--to", "yaml", "--bvh-missing", "virtual"],
+        &dir.join("virtual.yaml"),
+    );
+    let plain = convert(&["--to", "yaml"], &dir.join("absent.yaml"));
+    assert!(!plain.contains("virtual_joint:"));
+    assert_eq!(
+        yaml.matches("  virtual_joint:\n    part: ").count(),
+        2,
+        "{yaml}"
+    );
+    assert!(yaml.contains("skeleton: virtual joint right_thigh for the missing segment"));
+    let o = kokkaku(&[
+        "convert",
+        MISSING,
+        "--bvh-missing",
+        "sometimes",
+        "-o",
+        dir.join("bad.bvh").to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "an unknown choice is a usage error"
+    );
+    // A collection takes the option too.
+    let out = dir.join("bulk");
+    let o = kokkaku(&[
+        "convert",
+        MISSING,
+        "--out-dir",
+        out.to_str().unwrap(),
+        "--bvh-missing",
+        "virtual",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let name = std::path::Path::new(MISSING)
+        .file_stem()
+        .unwrap()
+        .to_string_lossy()
+        .into_owned();
+    let bulk = std::fs::read_to_string(out.join(format!("{name}.bvh"))).unwrap();
+    assert_eq!(bulk, virt, "bulk and single-file conversion agree");
+    let summary = std::fs::read_to_string(out.join("kokkaku-summary.yaml")).unwrap();
+    assert!(
+        summary.contains("virtual joint left_upper_arm"),
+        "{summary}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
