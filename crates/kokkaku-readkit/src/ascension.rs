@@ -241,24 +241,25 @@ impl<const W: usize> Batch<W> {
                 for (ok, l) in self.usable[..n].iter_mut().zip(length.iter()) {
                     *ok = *l > 0.5;
                 }
-                // The conjugate flips the sign bits of x, y and z.
-                let flip = if inverse { 1u64 << 63 } else { 0 };
-                for f in 0..n {
-                    let (ok, r) = (length[f] > 0.5, recip[f]);
-                    let vector = |v: f64| {
-                        if ok {
-                            f64::from_bits((v * r).to_bits() ^ flip)
-                        } else {
-                            0.0
-                        }
-                    };
-                    (qx[f], qy[f], qz[f]) = (vector(qx[f]), vector(qy[f]), vector(qz[f]));
-                    qw[f] = if ok { qw[f] * r } else { 1.0 };
-                }
+                // The conjugate negates x, y and z: a product by −r is the product by r
+                // negated, bit for bit (IEEE rounding is symmetric). Unusable records get
+                // the identity through masks, not branches, so that the loop vectorises;
+                // then the turn into the canonical frame.
+                let sign = if inverse { -1.0 } else { 1.0 };
                 let (x, y, z) = (Z_DOWN.x_axis, Z_DOWN.y_axis, Z_DOWN.z_axis);
                 for f in 0..n {
+                    let keep = 0u64.wrapping_sub(u64::from(length[f] > 0.5));
+                    let pick = |v: f64, or: f64| {
+                        f64::from_bits((v.to_bits() & keep) | (or.to_bits() & !keep))
+                    };
+                    let (r, rs) = (recip[f], recip[f] * sign);
+                    let (a, b, c) = (
+                        pick(qx[f] * rs, 0.0),
+                        pick(qy[f] * rs, 0.0),
+                        pick(qz[f] * rs, 0.0),
+                    );
+                    qw[f] = pick(qw[f] * r, 1.0);
                     // `DMat3::mul_vec3`'s order of operations.
-                    let (a, b, c) = (qx[f], qy[f], qz[f]);
                     qx[f] = x.x * a + y.x * b + z.x * c;
                     qy[f] = x.y * a + y.y * b + z.y * c;
                     qz[f] = x.z * a + y.z * b + z.z * c;

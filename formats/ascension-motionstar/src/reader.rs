@@ -711,48 +711,47 @@ fn read_clean(input: &[u8], p: &Params, opts: &ReadOptions) -> Option<(Recording
         tail,
     } = log;
     let packets = &input[..n * len];
-    let scale = p.scale.map_or_else(
-        || pick_scale(clean_scale_stats(packets, len, &birds)),
+    // Without a scale option the choice needs every packet, which the decoding pass gathers
+    // as it goes: the positions are written at the scale the first batch of packets would
+    // choose, and decoded again in the rare log whose whole choice differs.
+    let guess = p.scale.map_or_else(
+        || {
+            pick_scale(clean_scale_stats(
+                &packets[..len * n.min(BATCH)],
+                len,
+                &birds,
+            ))
+        },
         |v| (v, Chosen::Param),
     );
-    let mut recording = recording_for(scale.0);
     let mut order: Vec<usize> = (0..birds.len()).collect();
     order.sort_by_key(|&j| birds[j].address);
     let status: Vec<u8> = frames.iter().map(|f| f.error).collect();
-    let pos_scale = scale.0 / 32768.0 * LengthUnit::Inches.metres();
-    for &j in &order {
-        let bird = &birds[j];
-        let mut sensor = Sensor {
-            name: bird.address.to_string(),
-            positions: Vec::with_capacity(n),
-            orientations: bird.format.has_orientation().then(|| Vec::with_capacity(n)),
-            valid: Vec::with_capacity(n),
-            status: Some(status.clone()),
-        };
-        let column = Column {
-            bytes: &packets[bird.at + 2..],
+    let fill = |scale: f64, stats: Option<&mut ScaleStats>| {
+        let columns = Columns {
+            packets,
             stride: len,
-            n,
-            format: bird.format,
-            pos_scale,
+            birds: &birds,
+            pos_scale: scale / 32768.0 * LengthUnit::Inches.metres(),
             inverse: p.inverse,
         };
-        match bird.format.words() {
-            0 => {
-                // No data: what the general path computes for a block without words.
-                let origin = TRACKER_MATRIX * DVec3::ZERO * pos_scale;
-                sensor.positions.resize(n, origin);
-                sensor.valid.resize(n, false);
-            }
-            3 => column.fill::<3>(&mut sensor),
-            4 => column.fill::<4>(&mut sensor),
-            6 => column.fill::<6>(&mut sensor),
-            7 => column.fill::<7>(&mut sensor),
-            9 => column.fill::<9>(&mut sensor),
-            _ => column.fill::<12>(&mut sensor),
+        columns.fill(&order, &status, stats)
+    };
+    let choose = p.scale.is_none();
+    let mut stats = ScaleStats::default();
+    let mut sensors = fill(guess.0, choose.then_some(&mut stats));
+    let scale = if choose {
+        let chosen = pick_scale(stats);
+        // The scales are the exact constants of SCALES.
+        if chosen.0.to_bits() != guess.0.to_bits() {
+            sensors = fill(chosen.0, None);
         }
-        recording.sensors.push(sensor);
-    }
+        chosen
+    } else {
+        guess
+    };
+    let mut recording = recording_for(scale.0);
+    recording.sensors = sensors;
     // Formats and nibble orders in order of first appearance: every packet has the first's
     // blocks.
     let mut formats: Vec<Format> = Vec::new();
@@ -785,23 +784,133 @@ fn words_of<const W: usize>(r: &[u8]) -> [i16; W] {
     std::array::from_fn(|k| i16::from_be_bytes([b[2 * k], b[2 * k + 1]]))
 }
 
-/// One bird's blocks in a clean log: its words at `bytes`, one packet (`stride` bytes)
-/// apart, `n` packets.
-struct Column<'a> {
-    bytes: &'a [u8],
+/// The birds' blocks in the packets of a clean log (`stride` bytes each), decoded a batch of
+/// [`BATCH`] packets at a time and, within a batch, one bird at a time, so that the batch's
+/// bytes stay in the first cache level while every bird takes its blocks from them.
+struct Columns<'a> {
+    packets: &'a [u8],
     stride: usize,
-    n: usize,
-    format: Format,
+    birds: &'a [BirdBlock],
     pos_scale: f64,
     inverse: bool,
 }
 
-impl Column<'_> {
-    /// Appends the bird's `n` samples to `sensor` (reserved), a batch of packets at a time
-    /// through readkit's batch decoders: the values of [`decode`], bit for bit.
-    fn fill<const W: usize>(&self, sensor: &mut Sensor) {
-        let (format, stride) = (self.format, self.stride);
-        let mut batch = Batch::<W>::default();
+/// One [`Batch`] for each block length, so that birds of different formats in one log each
+/// decode through their own (a batch holds its words across its stages).
+#[derive(Default)]
+struct Batches {
+    b3: Batch<3>,
+    b4: Batch<4>,
+    b6: Batch<6>,
+    b7: Batch<7>,
+    b9: Batch<9>,
+    b12: Batch<12>,
+}
+
+impl Columns<'_> {
+    /// The sensors in address order (`order`), each bird's samples decoded from its blocks
+    /// with exactly the values of [`decode`] (readkit's batch decoders), `status` the
+    /// packets' error bytes; with `stats`, [`choose_scale`]'s statistics gathered on the way.
+    fn fill(
+        &self,
+        order: &[usize],
+        status: &[u8],
+        mut stats: Option<&mut ScaleStats>,
+    ) -> Vec<Sensor> {
+        let n = self.packets.len() / self.stride;
+        let mut sensors: Vec<Sensor> = order
+            .iter()
+            .map(|&j| Sensor {
+                name: self.birds[j].address.to_string(),
+                positions: Vec::with_capacity(n),
+                orientations: self.birds[j]
+                    .format
+                    .has_orientation()
+                    .then(|| Vec::with_capacity(n)),
+                valid: Vec::with_capacity(n),
+                status: Some(status.to_vec()),
+            })
+            .collect();
+        let mut slot = vec![0; self.birds.len()];
+        for (rank, &j) in order.iter().enumerate() {
+            slot[j] = rank;
+        }
+        let mut batches = Box::<Batches>::default();
+        let mut bounds = FrameBounds::default();
+        let mut seen = vec![false; self.birds.len()];
+        let want = stats.is_some();
+        for chunk in self.packets.chunks(BATCH * self.stride) {
+            let frames = chunk.len() / self.stride;
+            for (j, bird) in self.birds.iter().enumerate() {
+                let s = &mut sensors[slot[j]];
+                let bytes = &chunk[bird.at + 2..];
+                let count = want && bird.format.has_position();
+                let b = &mut *batches;
+                let f = bird.format;
+                seen[j] |= match f.words() {
+                    0 => {
+                        // No data: what the general path computes for a block without words.
+                        let origin = TRACKER_MATRIX * DVec3::ZERO * self.pos_scale;
+                        s.positions.extend(std::iter::repeat_n(origin, frames));
+                        s.valid.extend(std::iter::repeat_n(false, frames));
+                        false
+                    }
+                    3 => self.bird(&mut b.b3, bytes, frames, f, s, count.then_some(&mut bounds)),
+                    4 => self.bird(&mut b.b4, bytes, frames, f, s, count.then_some(&mut bounds)),
+                    6 => self.bird(&mut b.b6, bytes, frames, f, s, count.then_some(&mut bounds)),
+                    7 => self.bird(&mut b.b7, bytes, frames, f, s, count.then_some(&mut bounds)),
+                    9 => self.bird(&mut b.b9, bytes, frames, f, s, count.then_some(&mut bounds)),
+                    _ => self.bird(
+                        &mut b.b12,
+                        bytes,
+                        frames,
+                        f,
+                        s,
+                        count.then_some(&mut bounds),
+                    ),
+                };
+            }
+            if let Some(stats) = stats.as_deref_mut() {
+                bounds.finish(frames, &mut stats.spans);
+            }
+        }
+        if let Some(stats) = stats {
+            stats.max_square = bounds.top;
+            stats.birds = seen.iter().filter(|s| **s).count();
+        }
+        sensors
+    }
+
+    /// Appends `frames` samples (at most [`BATCH`]) of a bird of `format` to `s` from its
+    /// blocks' words at `bytes`, a packet apart, through `batch`; with `bounds`, adds the
+    /// batch's positions to the full-scale statistics and says whether one was non-zero.
+    #[inline(always)]
+    #[allow(
+        clippy::inline_always,
+        reason = "inlined into each block length's arm so that the format checks fold"
+    )]
+    fn bird<const W: usize>(
+        &self,
+        batch: &mut Batch<W>,
+        bytes: &[u8],
+        frames: usize,
+        format: Format,
+        s: &mut Sensor,
+        bounds: Option<&mut FrameBounds>,
+    ) -> bool {
+        batch.start(frames);
+        let frames = batch.len();
+        for (f, r) in bytes.chunks(self.stride).take(frames).enumerate() {
+            for (i, v) in words_of::<W>(r).into_iter().enumerate() {
+                batch.words[i][f] = v;
+            }
+        }
+        if format.has_position() {
+            batch.extend_positions(&mut s.positions, self.pos_scale);
+        } else {
+            let origin = TRACKER_MATRIX * DVec3::ZERO * self.pos_scale;
+            s.positions.extend(std::iter::repeat_n(origin, frames));
+        }
         let at = if format.has_position() { 3 } else { 0 };
         let kind = match format {
             Format::None | Format::Position => None,
@@ -809,25 +918,16 @@ impl Column<'_> {
             Format::Matrix | Format::PositionMatrix => Some(OrientationWords::Matrix),
             Format::Quaternion | Format::PositionQuaternion => Some(OrientationWords::Quaternion),
         };
-        for (c, chunk) in self.bytes.chunks(BATCH * stride).enumerate() {
-            let frames = (self.n - c * BATCH).min(BATCH);
-            batch.start(frames);
-            for (f, r) in chunk.chunks(stride).take(frames).enumerate() {
-                for (i, v) in words_of::<W>(r).into_iter().enumerate() {
-                    batch.words[i][f] = v;
-                }
-            }
-            if format.has_position() {
-                batch.extend_positions(&mut sensor.positions, self.pos_scale);
-            } else {
-                let origin = TRACKER_MATRIX * DVec3::ZERO * self.pos_scale;
-                sensor.positions.extend(std::iter::repeat_n(origin, frames));
-            }
-            if let (Some(kind), Some(o)) = (kind, sensor.orientations.as_mut()) {
-                batch.extend_orientations(kind, o, at, self.inverse);
-            }
-            batch.extend_valid(&mut sensor.valid);
+        if let (Some(kind), Some(o)) = (kind, s.orientations.as_mut()) {
+            batch.extend_orientations(kind, o, at, self.inverse);
         }
+        batch.extend_valid(&mut s.valid);
+        bounds.is_some_and(|b| {
+            // A block counts when its position words are not all zero.
+            let mut live = [0; BATCH];
+            batch.live(3, &mut live);
+            batch.add_bounds(&live, b)
+        })
     }
 }
 
@@ -977,6 +1077,139 @@ mod tests {
             }
         }
         assert_eq!(cases, 84);
+    }
+
+    /// Every fixture and scene of the dialect (options from its name), strict and lenient:
+    /// the fast path gives what the general path gives, and takes the scenes.
+    #[test]
+    fn every_fixture_and_scene_reads_the_same_both_ways() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let files = kokkaku_readkit::testing::dialect_files(&root, ID);
+        let mut fast_taken = 0;
+        for (path, bytes, opts) in &files {
+            for strict in [false, true] {
+                let opts = ReadOptions {
+                    strict,
+                    ..opts.clone()
+                };
+                let fast = outcome(read_with(bytes, "f", &opts, true));
+                let general = outcome(read_with(bytes, "f", &opts, false));
+                assert_eq!(fast, general, "{}", path.display());
+                let clean = params(&opts, "f")
+                    .ok()
+                    .and_then(|p| read_clean(bytes, &p, &opts));
+                fast_taken += usize::from(clean.is_some());
+            }
+        }
+        assert!(files.len() >= 10, "{} files", files.len());
+        assert!(fast_taken >= 6, "the fast path read {fast_taken} files");
+    }
+
+    /// A log of `frames` packets whose blocks are those of `a`'s, then `b`'s with their
+    /// addresses moved up by 40, then a no-data block of bird 100: birds of three formats in
+    /// every packet.
+    fn mixed_log(a: &str, b: &str, frames: usize) -> Vec<u8> {
+        let write = |mode: &str, seed: u64| {
+            let opts = WriteOptions {
+                params: [("mode".to_owned(), mode.to_owned())].into(),
+                ..WriteOptions::default()
+            };
+            let mut rec = take(3, frames, seed);
+            rec.sensors[1].valid[frames / 2] = false;
+            crate::writer::write(&rec, &opts).expect("writes")
+        };
+        let (x, y) = (write(a, 3), write(b, 4));
+        let (lx, ly) = (x.len() / frames, y.len() / frames);
+        let block = 2 + 2 * Format::from_name(b).expect("a mode").words();
+        let mut out = Vec::new();
+        for k in 0..frames {
+            let (px, py) = (&x[k * lx..(k + 1) * lx], &y[k * ly..(k + 1) * ly]);
+            let size = (lx - HEADER_LEN + ly - HEADER_LEN + 2) as u16;
+            out.extend_from_slice(&px[..14]);
+            out.extend_from_slice(&size.to_be_bytes());
+            out.extend_from_slice(&px[HEADER_LEN..]);
+            let mut blocks = py[HEADER_LEN..].to_vec();
+            for at in (0..blocks.len()).step_by(block) {
+                blocks[at] += 40;
+            }
+            out.extend_from_slice(&blocks);
+            out.extend_from_slice(&[100, 0]);
+        }
+        out
+    }
+
+    #[test]
+    fn a_log_of_birds_in_different_formats_reads_the_same_both_ways() {
+        for (a, b) in [
+            ("position-quaternion", "position-angles"),
+            ("position-matrix", "position"),
+            ("quaternion", "matrix"),
+            ("angles", "position-quaternion"),
+        ] {
+            let bytes = mixed_log(a, b, 150);
+            let opts = ReadOptions::default();
+            let p = params(&opts, "t").expect("options");
+            let clean = read_clean(&bytes, &p, &opts);
+            assert!(clean.is_some(), "{a} {b}: the fast path declined");
+            let fast = read_with(&bytes, "t", &opts, true).expect("reads");
+            let general = read_with(&bytes, "t", &opts, false).expect("reads");
+            assert_eq!(fast.sensors.len(), 7, "{a} {b}");
+            assert_eq!(fast, general, "{a} {b}");
+        }
+    }
+
+    /// A take whose first `BATCH` frames are a body `near` metres across and whose later
+    /// frames are `far` across, so that the fast path's first guess of the full scale is not
+    /// the whole take's choice.
+    fn two_sized_take(near: f64, far: f64) -> Recording {
+        let mut rec = take(5, 300, 11);
+        for (k, s) in rec.sensors.iter_mut().enumerate() {
+            for (f, p) in s.positions.iter_mut().enumerate() {
+                let size = if f < BATCH { near } else { far };
+                let t = f as f64 * 0.05;
+                *p = DVec3::new(0.1 * t.sin(), size * (k as f64 / 4.0 - 0.5), 0.2);
+            }
+        }
+        rec
+    }
+
+    #[test]
+    fn a_first_guess_of_the_scale_that_the_whole_take_overturns_is_decoded_again() {
+        for (near, far, mode) in [
+            (0.4, 1.7, "position-quaternion"),
+            (1.7, 0.4, "position-angles"),
+            (0.45, 1.6, "position"),
+            (0.4, 1.7, "position-matrix"),
+        ] {
+            let opts = WriteOptions {
+                params: [
+                    ("mode".to_owned(), mode.to_owned()),
+                    ("scale".to_owned(), "36".to_owned()),
+                ]
+                .into(),
+                ..WriteOptions::default()
+            };
+            let bytes = crate::writer::write(&two_sized_take(near, far), &opts).expect("writes");
+            let read_opts = ReadOptions::default();
+            let p = params(&read_opts, "t").expect("options");
+            // The guess from the first batch of packets, as `read_clean` makes it.
+            let log = clean_layout(&bytes, &read_opts).expect("a clean log");
+            let guess = pick_scale(clean_scale_stats(
+                &bytes[..BATCH * log.len],
+                log.len,
+                &log.birds,
+            ));
+            let fast = read_with(&bytes, "t", &read_opts, true).expect("reads");
+            let general = read_with(&bytes, "t", &read_opts, false).expect("reads");
+            let chosen: f64 = general.metadata["full_scale_in"].parse().expect("a scale");
+            assert_ne!(
+                guess.0.to_bits(),
+                chosen.to_bits(),
+                "{mode}: the take does not overturn the guess"
+            );
+            assert!(read_clean(&bytes, &p, &read_opts).is_some(), "{mode}");
+            assert_eq!(fast, general, "{mode}");
+        }
     }
 
     #[test]

@@ -1,0 +1,65 @@
+//! Reads the criterion bench's take (5,000 frames × 15 sensors) `N` times in one mode, for
+//! instruction counts and CPU time that other processes' load does not distort:
+//! `valgrind --tool=callgrind target/release/examples/readloop position-quaternion 4` minus a
+//! run of 0 reads, or `perf stat -e task-clock` of 40 reads minus 0.
+//!
+//! Usage: `readloop MODE READS [fresh]`; `fresh` skips the allocator setting the bench and the
+//! CLI make (so every read faults its output in afresh).
+
+#![allow(missing_docs, clippy::print_stdout, reason = "a measuring tool")]
+
+use std::hint::black_box;
+
+use glam::{DQuat, DVec3};
+use kokkaku_format_ascension_motionstar::AscensionMotionstarReader;
+use kokkaku_model::{FormatReader, ReadOptions, Recording, Sensor, SourceFrame, WriteOptions};
+
+/// The bench's take (`benches/read.rs`).
+fn take() -> Recording {
+    let mut rec = Recording::new(SourceFrame::canonical());
+    for s in 0..15u32 {
+        let k = f64::from(s);
+        let mut sensor = Sensor::new(format!("{}", s + 1), 5000, true);
+        for f in 0..5000 {
+            let t = f as f64 / 100.0;
+            sensor.positions[f] = DVec3::new(
+                0.3 * (t + k).sin(),
+                0.1 * k - 0.7,
+                0.5 + 0.2 * (t * 0.7).cos(),
+            );
+            sensor.orientations.as_mut().expect("oriented")[f] =
+                DQuat::from_rotation_y(t * 0.3 + k) * DQuat::from_rotation_x(0.2 * t.sin());
+        }
+        rec.sensors.push(sensor);
+    }
+    rec
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let mode = args.get(1).map_or("position-quaternion", String::as_str);
+    let reads: usize = args.get(2).and_then(|n| n.parse().ok()).unwrap_or(1);
+    if args.get(3).map(String::as_str) != Some("fresh") {
+        // What the bench's `keep_freed_memory` does.
+        let block: Vec<u8> = Vec::with_capacity(31 << 20);
+        drop(black_box(block));
+    }
+    let opts = WriteOptions {
+        params: [("mode".to_owned(), mode.to_owned())].into(),
+        ..WriteOptions::default()
+    };
+    let bytes = AscensionMotionstarReader
+        .write(&take(), &opts)
+        .expect("writes");
+    let mut frames = 0;
+    for _ in 0..reads {
+        let rec = AscensionMotionstarReader
+            .read(black_box(&bytes), "bench", &ReadOptions::default())
+            .expect("reads");
+        frames += rec.frame_count();
+    }
+    println!(
+        "{mode}: {} bytes, {reads} reads, {frames} frames",
+        bytes.len()
+    );
+}
