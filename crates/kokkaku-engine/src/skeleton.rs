@@ -8,12 +8,17 @@
 //! sensors and with a single free hinge axis anchored at a neighbouring joint) finds the
 //! child's own joint on its sensor (the ankle on the foot) and the missing segment's proximal
 //! joint on the parent (the knee on the thigh; for a shin on the hips, the hip joint, which
-//! the root uses). One joint must stand for two in the chain (missing parts are absent from
-//! the BVH), so the child's joint is held on the parent at its mean position in the parent's
-//! frame; its residual is how far the missing segment's motion carries the child's joint
-//! from there, and `free_axes` counts the directions the take leaves it free on its sensor
-//! (standard error over `SPAN_LOOSE_M`). The joint is marked as spanning the missing parts
-//! and the warnings say so and whether it is determined. Positions-only
+//! the root uses). With missing parts absent from the BVH (the default), one joint must
+//! stand for two in the chain, so the child's joint is held on the parent at its mean
+//! position in the parent's frame; its residual is how far the missing segment's motion
+//! carries the child's joint from there, and `free_axes` counts the directions the take
+//! leaves it free on its sensor (standard error over `SPAN_LOOSE_M`). The joint is marked as
+//! spanning the missing parts and the warnings say so and whether it is determined. The
+//! fit's two points also make the missing segment a joint of its own
+//! ([`VirtualJoint`]: the proximal point on the parent, the
+//! constant length, its RMS and the proximal point's free directions), which a BVH written
+//! with virtual joints (`kokkaku_model::MissingParts::Virtual`) swings from the parent to
+//! the child's joint, so that the child follows the missing segment's bending. Positions-only
 //! takes have nothing to fit: the sensor positions stand in for the joints. The joint
 //! definitions (root at the midpoint of the legs' joints, end sites) are the model's
 //! (`kokkaku_model::Skeleton`).
@@ -544,7 +549,8 @@ struct Span {
 /// distal joint for the child's point (a knee on the shin, nearest the ankle). The child's
 /// joint is then held on the parent at its mean position in the parent's frame: the point
 /// fixed on the parent nearest it over the take, so that a BVH with one joint for two (the
-/// contract: missing parts absent) carries the child's subtree from its own joint.
+/// contract's default: missing parts absent) carries the child's subtree from its own joint.
+/// The proximal point, the length and their conditioning are kept for the virtual joint.
 fn span_fit(samples: &[RelSample], prox: Option<DVec3>, distal: Option<DVec3>) -> Span {
     let mut b = bone_anchored(samples, DVec3::ZERO, DVec3::ZERO);
     let cond = conditioning_of(samples, &b);

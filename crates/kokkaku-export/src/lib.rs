@@ -3,7 +3,8 @@
 //! caller hands over the cleaned recording, the labelling and the estimated
 //! [`Skeleton`](kokkaku_model::Skeleton).
 //!
-//! - [`write_bvh`]: the labelled skeleton as BVH (layout in `shared/spec/cli.md`);
+//! - [`write_bvh`]: the labelled skeleton as BVH (layout in `shared/spec/cli.md`; missing
+//!   segments absent or as virtual joints, [`MissingParts`]);
 //! - [`write_csv`]: long-format labelled CSV in the canonical frame;
 //! - [`render_skeleton`], [`render_step`]: SVG pictures, front and top views.
 

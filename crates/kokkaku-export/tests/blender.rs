@@ -9,6 +9,13 @@
 //! joint is determined on its sensor is also compared there (the child sensor's estimate of
 //! it, which the BVH's one joint for two cannot follow) with the truth, within 2 cm RMS.
 //!
+//! Every fixture is written twice: missing parts absent (the default) and as virtual joints
+//! (`MissingParts::Virtual`), each checked as above against the engine's joints for that
+//! mode (`Skeleton::world_joints_with`, virtual joints included) and the truth, where
+//! `determined::undetermined_in` says the take determines them for that mode. The closing
+//! lines list per mode the files whose RMS over every joint, determined or not, reaches
+//! 2 cm.
+//!
 //! Needs `blender` on the PATH (`.ci/run` installs Debian's); the test fails, not skips,
 //! without it. The script is `tests/blender/joints.py`.
 #![allow(clippy::unwrap_used, clippy::print_stdout, clippy::too_many_lines)]
