@@ -129,6 +129,63 @@ pub fn decide_up(
     }
 }
 
+/// The up decisions one labelling asks for, kept by head and feet, with the mean heights in
+/// each one's upright frames: the robust method weighs the same plan's up several times (the
+/// reflection test, the tie-break, the height check, the final decision), over the same
+/// frames of the same take, and every answer is a pure function of those. Each is computed
+/// as [`decide_up`] and `stats::mean_heights` compute it, once.
+pub(crate) struct UpMemo<'t, 'a> {
+    take: &'t CleanTake<'a>,
+    frames: &'t [usize],
+    forced: Option<SignedAxis>,
+    kept: std::cell::RefCell<Vec<([usize; 3], std::rc::Rc<Upright>)>>,
+}
+
+/// One kept up decision and, once asked for, the mean heights (unsigned, along its axis) in
+/// its upright frames.
+pub(crate) struct Upright {
+    pub(crate) up: UpDecision,
+    heights: std::cell::OnceCell<Vec<f64>>,
+}
+
+impl<'t, 'a> UpMemo<'t, 'a> {
+    /// A memo for `take`, deciding over `frames` with the user's `forced` axis.
+    pub(crate) fn new(
+        take: &'t CleanTake<'a>,
+        frames: &'t [usize],
+        forced: Option<SignedAxis>,
+    ) -> Self {
+        UpMemo {
+            take,
+            frames,
+            forced,
+            kept: std::cell::RefCell::new(Vec::new()),
+        }
+    }
+
+    /// [`decide_up`] for this head and these feet.
+    pub(crate) fn get(&self, head: usize, feet: [usize; 2]) -> std::rc::Rc<Upright> {
+        let key = [head, feet[0], feet[1]];
+        if let Some((_, u)) = self.kept.borrow().iter().find(|(k, _)| *k == key) {
+            return u.clone();
+        }
+        let up = decide_up(self.take, head, feet, self.frames, self.forced);
+        let u = std::rc::Rc::new(Upright {
+            up,
+            heights: std::cell::OnceCell::new(),
+        });
+        self.kept.borrow_mut().push((key, u.clone()));
+        u
+    }
+
+    /// `stats::mean_heights` along the decision's axis over its upright frames.
+    pub(crate) fn heights<'u>(&self, u: &'u Upright) -> &'u [f64] {
+        u.heights.get_or_init(|| {
+            crate::stats::mean_heights(self.take, u.up.axis.unit(), Some(&u.up.upright))
+        })
+    }
+}
+
 /// Spread (10th to 90th percentile, relative to the body scale) of the lowest valid sensor's
 /// height along each of [`SignedAxis::ALL`] over the frames: small for the true up (the
 /// floor). One pass: the lowest along −x is minus the highest along +x.

@@ -14,11 +14,11 @@
 //! plan's own upright frames), and only those no posture explains: hands and forearms may be
 //! raised above the head, a foot may be lifted above the other leg.
 
-use kokkaku_model::{Limb, SignedAxis};
+use kokkaku_model::Limb;
 
 use super::plan::{self, Plan};
 use crate::clean::CleanTake;
-use crate::up::decide_up;
+use crate::up::UpMemo;
 
 /// A height order counts as broken beyond this fraction of the take's body size (the median
 /// distance of a sensor from the body's centre, about a quarter of the stature): about 9 cm
@@ -32,12 +32,7 @@ const WIDE_KEEP: usize = 64;
 
 /// Clear breaks of the height order in `plan`'s own upright frames among `frames`; `None`
 /// where the plan has no upright frames.
-fn breaks(
-    take: &CleanTake<'_>,
-    plan: &Plan,
-    frames: &[usize],
-    forced: Option<SignedAxis>,
-) -> Option<usize> {
+fn breaks(ups: &UpMemo<'_, '_>, take: &CleanTake<'_>, plan: &Plan) -> Option<usize> {
     let n = take.sensors();
     let leg_end = |c: usize| {
         let ch = &plan.chains[c];
@@ -52,15 +47,12 @@ fn breaks(
     let [Some(f0), Some(f1)] = [feet[0].or(feet[1]), feet[1].or(feet[0])] else {
         return None;
     };
-    let up = decide_up(take, plan.head, [f0, f1], frames, forced);
-    if up.upright.is_empty() {
+    let upright = ups.get(plan.head, [f0, f1]);
+    if upright.up.upright.is_empty() {
         return None;
     }
-    let sign = if up.reflect { -1.0 } else { 1.0 };
-    let h: Vec<f64> = crate::stats::mean_heights(take, up.axis.unit(), Some(&up.upright))
-        .into_iter()
-        .map(|v| v * sign)
-        .collect();
+    let sign = if upright.up.reflect { -1.0 } else { 1.0 };
+    let h: Vec<f64> = ups.heights(&upright).iter().map(|v| v * sign).collect();
     let margin = MARGIN * take.scale();
     // Which sensors may rise above the head (forearms and hands), and which may be below a
     // foot (the legs).
@@ -102,14 +94,13 @@ pub(crate) const HEIGHTS_BROKEN: f64 = 0.05;
 /// Checks `best` against the height order and, where it breaks it, looks for the cheapest
 /// plan within [`BAND`] of its cost that does not.
 pub(crate) fn height_check(
+    ups: &UpMemo<'_, '_>,
     take: &CleanTake<'_>,
     joint: &[f64],
     skip: &[f64],
     best: &Plan,
-    frames: &[usize],
-    forced: Option<SignedAxis>,
 ) -> HeightCheck {
-    let Some(own) = breaks(take, best, frames, forced).filter(|&b| b > 0) else {
+    let Some(own) = breaks(ups, take, best).filter(|&b| b > 0) else {
         return HeightCheck::Sound;
     };
     let n = take.sensors();
@@ -118,7 +109,7 @@ pub(crate) fn height_check(
         .plans
         .iter()
         .take_while(|p| p.cost <= best.cost * BAND)
-        .find(|p| breaks(take, p, frames, forced) == Some(0));
+        .find(|p| breaks(ups, take, p) == Some(0));
     match alt {
         Some(alt) => HeightCheck::Switch(
             alt.clone(),
@@ -180,7 +171,8 @@ mod tests {
             let clean = clean(&take.recording, None, Handedness::Right);
             let frames = crate::clean::spread(&(0..clean.frames()).collect::<Vec<_>>(), 300);
             let truth = true_plan(&take.truth.parts);
-            assert_eq!(breaks(&clean, &truth, &frames, None), Some(0), "{motion:?}");
+            let ups = UpMemo::new(&clean, &frames, None);
+            assert_eq!(breaks(&ups, &clean, &truth), Some(0), "{motion:?}");
 
             // A leg hung from the chest and an arm from the hips: a foot at hand height.
             let mut limbs = truth.clone();
@@ -190,18 +182,12 @@ mod tests {
             );
             limbs.chains[0].sensors = leg;
             limbs.chains[2].sensors = arm;
-            assert!(
-                breaks(&clean, &limbs, &frames, None) > Some(0),
-                "{motion:?}"
-            );
+            assert!(breaks(&ups, &clean, &limbs) > Some(0), "{motion:?}");
 
             // The hips sensor read as the head, the head as the hips.
             let mut spine = truth.clone();
             (spine.hips, spine.head) = (truth.head, truth.hips);
-            assert!(
-                breaks(&clean, &spine, &frames, None) > Some(0),
-                "{motion:?}"
-            );
+            assert!(breaks(&ups, &clean, &spine) > Some(0), "{motion:?}");
         }
     }
 }

@@ -23,7 +23,7 @@ use kokkaku_model::{Axis, Part, Side, SignedAxis};
 
 use crate::clean::CleanTake;
 use crate::trace::{TraceStep, step};
-use crate::up::decide_up;
+use crate::up::UpMemo;
 use crate::{LabelOptions, MethodResult, UpChoice};
 use fits::{FitTable, Samples};
 use plan::Plan;
@@ -154,7 +154,8 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     // declared up) is as good a fit as the true plan of a reflected take: fits cannot tell
     // them apart. Where the fits barely separate plans (a body that hardly bends), an
     // upright plan of almost the same cost is the likelier reading; prefer it.
-    if decide_up(take, best.head, feet_of(&best), &all_frames, forced).reflect {
+    let ups = UpMemo::new(take, &all_frames, forced);
+    if ups.get(best.head, feet_of(&best)).up.reflect {
         let (uj, us) = (used_fits.joint_costs(), used_fits.skip_costs());
         let mut forbid = 0u32;
         let mut cur = best.clone();
@@ -171,7 +172,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
             if alt.cost > best.cost * 1.1 {
                 break;
             }
-            if !decide_up(take, alt.head, feet_of(&alt), &all_frames, forced).reflect {
+            if !ups.get(alt.head, feet_of(&alt)).up.reflect {
                 warnings.push(format!(
                     "robust: the cheapest plan would be upside down; an upright plan costing {:.1} % more was taken",
                     100.0 * (alt.cost / best.cost - 1.0)
@@ -182,7 +183,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
             cur = alt;
         }
     }
-    if let Some(alt) = upright_tiebreak(take, &result.plans, &best, &all_frames, forced) {
+    if let Some(alt) = upright_tiebreak(&ups, n, &result.plans, &best) {
         warnings.push(format!(
             "robust: plans within {:.0} % fit alike; the one whose head is highest and feet lowest in upright frames was taken",
             100.0 * (TIE - 1.0)
@@ -191,7 +192,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     }
     let (used_joint, used_skip) = (used_fits.joint_costs(), used_fits.skip_costs());
     let mut heights_broken = false;
-    match anatomy::height_check(take, &used_joint, &used_skip, &best, &all_frames, forced) {
+    match anatomy::height_check(&ups, take, &used_joint, &used_skip, &best) {
         anatomy::HeightCheck::Sound => {}
         anatomy::HeightCheck::Switch(alt, note) => {
             warnings.push(note);
@@ -224,7 +225,8 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     trace.push(step("plan_search", &parts, best.edges(), roles_note));
 
     // Up axis and hemisphere, from the plan's head and feet.
-    let up = decide_up(take, best.head, feet_of(&best), &all_frames, forced);
+    let upright = ups.get(best.head, feet_of(&best));
+    let up = &upright.up;
     if up.reflect {
         warnings.push(
             "hemisphere: the body is upside down along the declared up; positions point-reflected through the transmitter"
@@ -242,10 +244,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     }
     let pos_sign = if up.reflect { -1.0 } else { 1.0 };
     if !up.upright.is_empty() {
-        let heights: Vec<f64> = crate::stats::mean_heights(take, up.axis.unit(), Some(&up.upright))
-            .into_iter()
-            .map(|h| h * pos_sign)
-            .collect();
+        let heights: Vec<f64> = ups.heights(&upright).iter().map(|h| h * pos_sign).collect();
         warnings.extend(order_rigid_chains(&mut best, &used_joint, &heights));
     }
     let (sides, _left, notes) =
@@ -448,14 +447,7 @@ const TIE: f64 = 1.02;
 /// Among plans that fit alike (a spine held rigid makes chest and hips interchangeable to the
 /// fits), the paper's cue decides: in upright frames the head is the highest sensor and the
 /// feet the lowest. Returns the plan to take instead of `best`, if one scores better.
-fn upright_tiebreak(
-    take: &CleanTake<'_>,
-    plans: &[Plan],
-    best: &Plan,
-    frames: &[usize],
-    forced: Option<SignedAxis>,
-) -> Option<Plan> {
-    let n = take.sensors();
+fn upright_tiebreak(ups: &UpMemo<'_, '_>, n: usize, plans: &[Plan], best: &Plan) -> Option<Plan> {
     let ties: Vec<&Plan> = plans.iter().filter(|p| p.cost <= best.cost * TIE).collect();
     if ties.len() < 2 {
         return None;
@@ -465,11 +457,11 @@ fn upright_tiebreak(
             *p.chains[2].sensors.last().unwrap_or(&0),
             *p.chains[3].sensors.last().unwrap_or(&0),
         ];
-        let up = decide_up(take, p.head, feet, frames, forced);
-        if up.reflect || up.upright.is_empty() {
+        let upright = ups.get(p.head, feet);
+        if upright.up.reflect || upright.up.upright.is_empty() {
             return usize::MAX;
         }
-        let h: Vec<f64> = crate::stats::mean_heights(take, up.axis.unit(), Some(&up.upright));
+        let h = ups.heights(&upright);
         let above = |s: usize| (0..n).filter(|&o| h[o] > h[s]).count();
         let below = |s: usize| (0..n).filter(|&o| h[o] < h[s]).count();
         above(p.head) + below(feet[0]) + below(feet[1])
