@@ -1,7 +1,7 @@
 //! What the Ascension binary dialects (the RS-232 Bird protocol, BirdNet packets) share: the
 //! orientation words of a record and what they mean.
 
-use crate::rotation::CountAngles;
+use crate::rotation::{CountAngles, compose};
 use glam::{DMat3, DQuat, DVec3};
 
 /// How a record carries its orientation.
@@ -194,9 +194,26 @@ impl<const W: usize> Batch<W> {
         let word = |i: usize| &self.words[(at + i).min(W - 1)][..n];
         match kind {
             OrientationWords::Angles => {
+                // What `CountAngles::quat_zyx` and `rotate_quat` compute, in stages over the
+                // batch: the table's half-angle sines and cosines into six arrays (loads),
+                // their composition and the turn into the canonical frame (a loop of
+                // products that vectorises), then one loop that only interleaves.
                 let t = CountAngles::get();
                 let (a, b, c) = (word(0), word(1), word(2));
-                out.extend((0..n).map(|f| z_down_quat(t.quat_zyx(a[f], b[f], c[f]))));
+                let [sa, ca, sb, cb] = &mut self.quat;
+                let (sc, cc) = (&mut self.length, &mut self.recip);
+                for f in 0..n {
+                    [sa[f], ca[f]] = t.half(a[f]);
+                    [sb[f], cb[f]] = t.half(b[f]);
+                    [sc[f], cc[f]] = t.half(c[f]);
+                }
+                for f in 0..n {
+                    let q = compose(sa[f], ca[f], sb[f], cb[f], sc[f], cc[f]);
+                    let q = z_down_quat(q);
+                    (sa[f], ca[f], sb[f], cb[f]) = (q.x, q.y, q.z, q.w);
+                }
+                let (x, y, z, w) = (&sa[..n], &ca[..n], &sb[..n], &cb[..n]);
+                out.extend((0..n).map(|f| DQuat::from_xyzw(x[f], y[f], z[f], w[f])));
             }
             OrientationWords::Matrix => {
                 // The nine words of every record to units first, a loop of conversions the

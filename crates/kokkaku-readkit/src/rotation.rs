@@ -127,7 +127,7 @@ pub fn quat_from_euler_zyx_deg(a: f64, b: f64, c: f64) -> DQuat {
 
 /// The half-angle sines and cosines composed: qz(a)·qy(b)·qx(c).
 #[inline]
-fn compose(sa: f64, ca: f64, sb: f64, cb: f64, sc: f64, cc: f64) -> DQuat {
+pub(crate) fn compose(sa: f64, ca: f64, sb: f64, cb: f64, sc: f64, cc: f64) -> DQuat {
     let c_c = ca * cc;
     let c_s = ca * sc;
     let s_c = sa * cc;
@@ -207,6 +207,13 @@ impl CountAngles {
     #[inline]
     fn index(count: i16) -> usize {
         usize::from(count.cast_unsigned().rotate_right(2))
+    }
+
+    /// `[sin, cos]` of half the angle of word `count`: what [`CountAngles::quat_zyx`]
+    /// composes, for callers that compose a batch at a time.
+    #[inline]
+    pub(crate) fn half(&self, count: i16) -> [f64; 2] {
+        self.half[Self::index(count)]
     }
 
     /// The degrees a word means.
