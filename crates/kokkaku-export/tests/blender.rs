@@ -408,6 +408,13 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
     // Fixtures whose file breaks the convention (labelled up not +y: the BVH is turned, the
     // truth is not), with field drift, or labelled differently from the truth are compared
     // with the engine only.
+    // Virtual joints make the joints through a missing segment comparable where the fit
+    // pins both of its points (measured: 13 of them, none with missing parts absent).
+    let through = tallies["virtual"].determined_spanning;
+    assert!(
+        through >= 10,
+        "virtual: only {through} joints through a missing segment determined"
+    );
     for (label, t) in &tallies {
         assert!(
             t.compared >= 5,
