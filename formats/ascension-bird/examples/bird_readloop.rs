@@ -1,17 +1,17 @@
 //! Reads the criterion bench's take (5,000 frames × 15 sensors) `N` times in one mode, for
 //! instruction counts and CPU time that other processes' load does not distort:
-//! `valgrind --tool=callgrind target/release/examples/readloop position-quaternion 4` minus a
-//! run of 0 reads, or `perf stat -e task-clock` of 40 reads minus 0.
+//! `valgrind --tool=callgrind target/release/examples/bird_readloop position-quaternion 4`
+//! minus a run of 0 reads, or `perf stat -e task-clock` of 300 reads minus 0.
 //!
-//! Usage: `readloop MODE READS [fresh]`; `fresh` skips the allocator setting the bench and the
-//! CLI make (so every read faults its output in afresh).
+//! Usage: `bird_readloop MODE READS [fresh]`; `fresh` skips the allocator setting the bench
+//! and the CLI make (so every read faults its output in afresh).
 
 #![allow(missing_docs, clippy::print_stdout, reason = "a measuring tool")]
 
 use std::hint::black_box;
 
 use glam::{DQuat, DVec3};
-use kokkaku_format_ascension_motionstar::AscensionMotionstarReader;
+use kokkaku_format_ascension_bird::AscensionBirdReader;
 use kokkaku_model::{FormatReader, ReadOptions, Recording, Sensor, SourceFrame, WriteOptions};
 
 /// The bench's take (`benches/read.rs`).
@@ -48,12 +48,10 @@ fn main() {
         params: [("mode".to_owned(), mode.to_owned())].into(),
         ..WriteOptions::default()
     };
-    let bytes = AscensionMotionstarReader
-        .write(&take(), &opts)
-        .expect("writes");
+    let bytes = AscensionBirdReader.write(&take(), &opts).expect("writes");
     let mut frames = 0;
     for _ in 0..reads {
-        let rec = AscensionMotionstarReader
+        let rec = AscensionBirdReader
             .read(black_box(&bytes), "bench", &ReadOptions::default())
             .expect("reads");
         frames += rec.frame_count();
