@@ -168,7 +168,13 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
                 rms: span.rms,
                 frames: scratch.samples.len(),
                 free_axes: span.free_axes,
-                virtual_joint: Some(VirtualJoint {
+                // A fit with nothing to fit (the two sensors never valid together) gives
+                // no segment to write: the child stays on the parent as without the option.
+                virtual_joint: (span.proximal.is_finite()
+                    && span.distal.is_finite()
+                    && span.length.is_finite()
+                    && !scratch.samples.is_empty())
+                .then(|| VirtualJoint {
                     part: spans_missing[0],
                     proximal: span.proximal,
                     length: span.length,

@@ -340,3 +340,44 @@ fn positions_only_takes_follow_the_sensor_directions() {
         "bones point where the sensors do: {worst_deg}°"
     );
 }
+
+/// A spanning joint whose two sensors are never valid together has no two-point fit: no
+/// virtual joint is made of it, and the virtual BVH is the absent one, every number finite.
+#[test]
+fn a_missing_segment_without_a_fit_stays_absent() {
+    let mut spec = TakeSpec::new(Motion::Kata, 15);
+    spec.frames = 60;
+    spec.missing = vec![Part::LeftForearm];
+    let take = generate(&spec);
+    let mut f = common::fit_truth(&take.recording, &take.truth.parts);
+    let hand = f.labeling.sensor_of(Part::LeftHand).unwrap();
+    let arm = f.labeling.sensor_of(Part::LeftUpperArm).unwrap();
+    // The hand valid only where the upper arm is not.
+    for t in 0..f.recording.frame_count() {
+        let even = t % 2 == 0;
+        f.recording.sensors[hand].valid[t] = even;
+        f.recording.sensors[arm].valid[t] = !even;
+    }
+    let skeleton = kokkaku_engine::skeleton_of(&f.recording, &f.labeling).unwrap();
+    assert!(
+        skeleton
+            .joint(Part::LeftHand)
+            .unwrap()
+            .virtual_joint
+            .is_none()
+    );
+    let write = |missing| {
+        write_bvh(
+            &f.recording,
+            &skeleton,
+            &BvhOptions {
+                unit: BvhUnit::Centimetres,
+                up: Y_UP,
+                missing,
+            },
+        )
+    };
+    let text = write(MissingParts::Virtual);
+    assert_eq!(text, write(MissingParts::Absent));
+    assert!(!text.contains("NaN") && !text.contains("inf"));
+}
