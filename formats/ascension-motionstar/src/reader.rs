@@ -470,7 +470,8 @@ fn rate(frames: &[FramePacket]) -> Option<f64> {
     if dts.is_empty() {
         return None;
     }
-    dts.sort_by(f64::total_cmp);
+    // Unstable is the stable order here: values equal under `total_cmp` are the same bits.
+    dts.sort_unstable_by(f64::total_cmp);
     let median = dts[dts.len() / 2];
     let normal: Vec<f64> = dts.into_iter().filter(|d| *d <= 1.5 * median).collect();
     let r = normal.len() as f64 / normal.iter().sum::<f64>();
@@ -682,7 +683,7 @@ fn clean_frames(input: &[u8], log: &CleanLog) -> Option<Vec<FramePacket>> {
         if !same {
             return None;
         }
-        let (_, h) = parse::header(packet).ok()?;
+        let h = data_header(packet);
         frames.push(FramePacket {
             blocks: k * birds..(k + 1) * birds,
             time: h.time(),
@@ -691,6 +692,24 @@ fn clean_frames(input: &[u8], log: &CleanLog) -> Option<Vec<FramePacket>> {
         });
     }
     Some(frames)
+}
+
+/// The header of a packet whose type byte is a data type (210 or 212) and whose protocol
+/// byte is 3: all that the header rule checks, so its fields are read straight from their
+/// bytes (big-endian, in `parse::Header`'s order). A test holds it to the rule.
+fn data_header(packet: &[u8]) -> parse::Header {
+    let be16 = |at: usize| u16::from_be_bytes([packet[at], packet[at + 1]]);
+    parse::Header {
+        sequence: be16(0),
+        milliseconds: be16(2),
+        seconds: u32::from_be_bytes([packet[4], packet[5], packet[6], packet[7]]),
+        kind: packet[8],
+        xtype: packet[9],
+        protocol: packet[10],
+        error: packet[11],
+        ext_error: be16(12),
+        size: be16(14),
+    }
 }
 
 /// The fast path for the common log, packets all alike: data packets (type 210 or 212) of
@@ -1209,6 +1228,29 @@ mod tests {
             );
             assert!(read_clean(&bytes, &p, &read_opts).is_some(), "{mode}");
             assert_eq!(fast, general, "{mode}");
+        }
+    }
+
+    #[test]
+    fn data_headers_are_read_as_the_rule_reads_them() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for case in 0..2000 {
+            let mut h: Vec<u8> = (0..16)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    (x >> 24) as u8
+                })
+                .collect();
+            h[8] = if case % 2 == 0 {
+                parse::DATA_MULTI
+            } else {
+                parse::DATA_SINGLE
+            };
+            h[10] = parse::PROTOCOL;
+            let (_, want) = parse::header(&h).expect("a data header");
+            assert_eq!(data_header(&h), want, "{h:02x?}");
         }
     }
 
