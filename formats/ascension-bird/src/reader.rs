@@ -715,8 +715,10 @@ impl Fill<'_> {
         let mut live = [0i16; BATCH];
         let mut buttons = [0u8; BATCH];
         let mut wrong = 0u64;
-        for (f, r) in bytes.chunks(stride).take(frames).enumerate() {
-            let r = &r[..len];
+        for f in 0..frames {
+            // Indexed rather than through `chunks`, whose bookkeeping cost more per record
+            // than one bounds check.
+            let r = &bytes[f * stride..f * stride + len];
             let (w, nonzero, phasing) = words_of::<W>(r);
             for (i, v) in w.into_iter().enumerate() {
                 batch.words[i][f] = v;
