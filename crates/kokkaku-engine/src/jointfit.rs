@@ -177,7 +177,7 @@ pub fn fit_joint(parent: &Sensor, child: &Sensor, valid_frames: &[usize]) -> Joi
 pub fn fit_bone(parent: &Sensor, child: &Sensor, valid_frames: &[usize]) -> BoneFit {
     let mut samples = Vec::with_capacity(valid_frames.len());
     for_samples(parent, child, valid_frames, |s| samples.push(s));
-    bone_from_samples(&samples)
+    bone_from_samples(&samples, START_SAMPLES)
 }
 
 fn for_samples(parent: &Sensor, child: &Sensor, frames: &[usize], mut f: impl FnMut(RelSample)) {
@@ -198,9 +198,10 @@ fn for_samples(parent: &Sensor, child: &Sensor, frames: &[usize], mut f: impl Fn
 }
 
 /// The bone fit from relative samples, each point pulled weakly towards its sensor (the
-/// [`bone_anchored`] prior with both anchors at the sensors).
-pub(crate) fn bone_from_samples(samples: &[RelSample]) -> BoneFit {
-    bone_anchored(samples, DVec3::ZERO, DVec3::ZERO)
+/// [`bone_anchored`] prior with both anchors at the sensors), its starts tried on an even
+/// subsample of about `start_samples` of them where there are more (see [`START_SAMPLES`]).
+pub(crate) fn bone_from_samples(samples: &[RelSample], start_samples: usize) -> BoneFit {
+    bone_anchored_with(samples, DVec3::ZERO, DVec3::ZERO, start_samples)
 }
 
 /// Prior scale of a point's distance from its anchor, in units of the samples' RMS sensor
@@ -234,11 +235,21 @@ pub(crate) fn bone_anchored(
     anchor_parent: DVec3,
     anchor_child: DVec3,
 ) -> BoneFit {
+    bone_anchored_with(samples, anchor_parent, anchor_child, START_SAMPLES)
+}
+
+/// [`bone_anchored`] with its starts tried on about `start_samples` of the samples.
+fn bone_anchored_with(
+    samples: &[RelSample],
+    anchor_parent: DVec3,
+    anchor_child: DVec3,
+    start_samples: usize,
+) -> BoneFit {
     let n = samples.len();
     let scale =
         (samples.iter().map(|s| s.e.length_squared()).sum::<f64>() / n.max(1) as f64).sqrt();
     if !(scale > 0.0 && scale.is_finite()) {
-        return bone_unit(samples, anchor_parent, anchor_child);
+        return bone_unit(samples, anchor_parent, anchor_child, start_samples);
     }
     let scaled: Vec<RelSample> = samples
         .iter()
@@ -247,7 +258,12 @@ pub(crate) fn bone_anchored(
             e: s.e / scale,
         })
         .collect();
-    let b = bone_unit(&scaled, anchor_parent / scale, anchor_child / scale);
+    let b = bone_unit(
+        &scaled,
+        anchor_parent / scale,
+        anchor_child / scale,
+        start_samples,
+    );
     BoneFit {
         parent_offset: b.parent_offset * scale,
         child_offset: b.child_offset * scale,
@@ -281,10 +297,16 @@ impl Prior {
 
 /// Above this many samples the starts are tried on an even subsample of about this many and
 /// only the best is carried on over all of them: a long take's frames are redundant for
-/// choosing a basin, and each start costs a full Levenberg–Marquardt run.
+/// choosing a basin, and each start costs a full Levenberg–Marquardt run. (The labelling's
+/// fits, on a hundred-odd spread frames, choose on fewer: `robust::fits`.)
 const START_SAMPLES: usize = 512;
 
-fn bone_unit(samples: &[RelSample], anchor_parent: DVec3, anchor_child: DVec3) -> BoneFit {
+fn bone_unit(
+    samples: &[RelSample],
+    anchor_parent: DVec3,
+    anchor_child: DVec3,
+    start_samples: usize,
+) -> BoneFit {
     let n = samples.len();
     let fail = BoneFit {
         parent_offset: DVec3::ZERO,
@@ -297,10 +319,10 @@ fn bone_unit(samples: &[RelSample], anchor_parent: DVec3, anchor_child: DVec3) -
         return fail;
     }
     let sub: Vec<RelSample>;
-    let trial: &[RelSample] = if n > START_SAMPLES {
+    let trial: &[RelSample] = if n > start_samples {
         sub = samples
             .iter()
-            .step_by(n.div_ceil(START_SAMPLES))
+            .step_by(n.div_ceil(start_samples))
             .copied()
             .collect();
         &sub
@@ -334,7 +356,7 @@ fn bone_unit(samples: &[RelSample], anchor_parent: DVec3, anchor_child: DVec3) -
     // The prior's weight follows the residual (a noisier take trusts its data less along a
     // weakly determined direction): polish from the best fit with the weight of its RMS,
     // over every sample where the starts saw a subsample.
-    if b.rms > PRIOR_NOISE || n > START_SAMPLES {
+    if b.rms > PRIOR_NOISE || n > start_samples {
         let prior = Prior::new(b.rms, anchor_parent, anchor_child);
         return gauss_newton(samples, b.parent_offset, b.child_offset, &prior).0;
     }
@@ -690,10 +712,24 @@ mod tests {
             .collect()
     }
 
+    /// The labelling's fits choose the basin on every other frame and polish on all: the
+    /// same segment, to well within the noise-free fit's precision.
+    #[test]
+    fn starts_on_a_subsample_find_the_same_segment() {
+        let s = chain(120);
+        let all = bone_from_samples(&s, START_SAMPLES);
+        let half = bone_from_samples(&s, 60);
+        assert!(half.rms < 1e-4, "{half:?}");
+        assert!((half.length - 0.3).abs() < 1e-3, "{half:?}");
+        assert!((half.length - all.length).abs() < 1e-6, "{half:?} {all:?}");
+        assert!(half.parent_offset.distance(all.parent_offset) < 1e-5);
+        assert!(half.child_offset.distance(all.child_offset) < 1e-5);
+    }
+
     #[test]
     fn bone_fit_recovers_a_missing_segment() {
         let s = chain(300);
-        let b = bone_from_samples(&s);
+        let b = bone_from_samples(&s, START_SAMPLES);
         assert!(b.rms < 1e-4, "{b:?}");
         assert!((b.length - 0.3).abs() < 1e-3, "{b:?}");
         let mut acc = JointAccum::default();

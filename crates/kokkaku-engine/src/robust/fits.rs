@@ -97,6 +97,12 @@ impl Samples {
     }
 }
 
+/// The bone fits try their three starts on every other sampled frame (about this many of
+/// them) and carry only the best on over all frames: half the frames choose the basin as
+/// well (labels and plans unchanged on every sweep and fixture), and the starts were most of
+/// the bone fits' cost, which is most of labelling a take with missing segments.
+const BONE_START_SAMPLES: usize = super::FIT_FRAMES / 2;
+
 /// Weight of the joint's distance from its sensors in an edge's cost (dimensionless).
 pub(crate) const GEOMETRY: f64 = 0.02;
 
@@ -170,7 +176,7 @@ impl FitTable {
                             buf.push(RelSample::new(s.r(k, i), s.p(k, i), s.r(k, j), s.p(k, j)));
                         }
                     }
-                    let f = bone_from_samples(&buf);
+                    let f = bone_from_samples(&buf, BONE_START_SAMPLES);
                     out[i * n + j] = f;
                     out[j * n + i] = BoneFit {
                         parent_offset: f.child_offset,
