@@ -1,7 +1,8 @@
 //! Reads the criterion bench's take (5,000 frames × 15 sensors) `N` times in one mode, for
 //! instruction counts and CPU time that other processes' load does not distort:
 //! `valgrind --tool=callgrind target/release/examples/motionstar_readloop position-quaternion 4`
-//! minus a run of 0 reads, or `perf stat -e task-clock` of 300 reads minus 0.
+//! minus a run of 0 reads, or `perf stat -e task-clock` of 300 reads minus 0; it also
+//! prints the best and the median wall time of one read.
 //!
 //! Usage: `motionstar_readloop MODE READS [fresh]`; `fresh` skips the allocator setting the bench
 //! and the CLI make (so every read faults its output in afresh).
@@ -52,14 +53,31 @@ fn main() {
         .write(&take(), &opts)
         .expect("writes");
     let mut frames = 0;
+    let mut times = Vec::with_capacity(reads);
     for _ in 0..reads {
+        let start = std::time::Instant::now();
         let rec = AscensionMotionstarReader
             .read(black_box(&bytes), "bench", &ReadOptions::default())
             .expect("reads");
+        times.push(start.elapsed().as_secs_f64());
         frames += rec.frame_count();
+        drop(black_box(rec));
     }
+    // The best read is the one least disturbed by other processes; the median for scale.
+    times.sort_by(f64::total_cmp);
+    let mib = bytes.len() as f64 / f64::from(1 << 20);
+    let (best, median) = (times.first(), times.get(reads / 2));
     println!(
         "{mode}: {} bytes, {reads} reads, {frames} frames",
         bytes.len()
     );
+    if let (Some(best), Some(median)) = (best, median) {
+        println!(
+            "best {:.3} ms ({:.0} MiB/s), median {:.3} ms ({:.0} MiB/s)",
+            best * 1e3,
+            mib / best,
+            median * 1e3,
+            mib / median
+        );
+    }
 }
