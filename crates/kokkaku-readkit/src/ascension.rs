@@ -132,8 +132,8 @@ pub struct Batch<const W: usize> {
     recip: [f64; BATCH],
     /// A quaternion's x, y, z, w per frame, between the stages.
     quat: [[f64; BATCH]; 4],
-    /// A matrix's nine words in units per frame.
-    units: [[f64; 9]; BATCH],
+    /// A matrix's nine words in units, word by word.
+    units: [[f64; BATCH]; 9],
 }
 
 impl<const W: usize> Default for Batch<W> {
@@ -145,7 +145,7 @@ impl<const W: usize> Default for Batch<W> {
             length: [0.0; BATCH],
             recip: [0.0; BATCH],
             quat: [[0.0; BATCH]; 4],
-            units: [[0.0; 9]; BATCH],
+            units: [[0.0; BATCH]; 9],
         }
     }
 }
@@ -183,6 +183,10 @@ impl<const W: usize> Batch<W> {
     /// Appends the orientations (sensor to canonical: `rotate_quat(Z_DOWN, _)` of what
     /// [`orientation`] gives) of orientation words of `kind` starting at word `at`, and notes
     /// which were usable for [`Batch::extend_valid`].
+    #[allow(
+        clippy::too_many_lines,
+        reason = "the three kinds' stages share the batch's scratch arrays and its words"
+    )]
     pub fn extend_orientations(
         &mut self,
         kind: OrientationWords,
@@ -216,20 +220,98 @@ impl<const W: usize> Batch<W> {
                 out.extend((0..n).map(|f| DQuat::from_xyzw(x[f], y[f], z[f], w[f])));
             }
             OrientationWords::Matrix => {
-                // The nine words of every record to units first, a loop of conversions the
-                // compiler vectorises, then the matrix to quaternion per record.
-                let units = &mut self.units[..n];
-                for (i, u) in (0..9).map(|i| (i, word(i))) {
-                    for (dst, v) in units.iter_mut().zip(u) {
-                        dst[i] = f64::from(*v) / 32768.0;
+                // What `matrix_units` and `rotate_quat` compute, in loops over arrays with
+                // no branch per record, so that they vectorise: the nine words to units;
+                // glam's `from_rotation_axes` with its four cases chosen by masks (each
+                // case's own expressions, so the same bits); the usability test and the
+                // normalisation; the turn into the canonical frame; then one loop that only
+                // interleaves.
+                let m = &mut self.units;
+                for (i, dst) in m.iter_mut().enumerate() {
+                    for (d, v) in dst[..n].iter_mut().zip(word(i)) {
+                        *d = f64::from(*v) / 32768.0;
                     }
                 }
+                // Element k of the j-th axis handed to `from_rotation_axes`: word k of column
+                // j, or of the transpose (word j of column k).
+                let e = |j: usize, k: usize| {
+                    let i = if inverse { 3 * k + j } else { 3 * j + k };
+                    &m[i][..n]
+                };
+                let (m00, m01, m02) = (e(0, 0), e(0, 1), e(0, 2));
+                let (m10, m11, m12) = (e(1, 0), e(1, 1), e(1, 2));
+                let (m20, m21, m22) = (e(2, 0), e(2, 1), e(2, 2));
+                let [qx, qy, qz, qw] = &mut self.quat;
+                let (qx, qy, qz, qw) = (&mut qx[..n], &mut qy[..n], &mut qz[..n], &mut qw[..n]);
+                let four = &mut self.length[..n];
+                let inv = &mut self.recip[..n];
+                let mask = |c: bool| 0u64.wrapping_sub(u64::from(c));
+                let pick =
+                    |c: u64, a: f64, b: f64| f64::from_bits((a.to_bits() & c) | (b.to_bits() & !c));
+                for f in 0..n {
+                    // `m22 <= 0`: x² + y² ≥ z² + w²; then x² ≥ y² (`dif10 <= 0`), else
+                    // z² ≥ w² (`sum10 <= 0`) picks the first of the pair.
+                    let upper = mask(m22[f] <= 0.0);
+                    let (dif10, omm22) = (m11[f] - m00[f], 1.0 - m22[f]);
+                    let (sum10, opm22) = (m11[f] + m00[f], 1.0 + m22[f]);
+                    let first = mask(pick(upper, dif10, sum10) <= 0.0);
+                    let (base, d) = (pick(upper, omm22, opm22), pick(upper, dif10, sum10));
+                    four[f] = pick(first, base - d, base + d);
+                }
+                for (v, q) in inv.iter_mut().zip(four.iter()) {
+                    *v = 0.5 / q.sqrt();
+                }
+                for f in 0..n {
+                    let upper = mask(m22[f] <= 0.0);
+                    let first = mask(pick(upper, m11[f] - m00[f], m11[f] + m00[f]) <= 0.0);
+                    let (p01, n01) = (m01[f] + m10[f], m01[f] - m10[f]);
+                    let (p02, n02) = (m02[f] + m20[f], m20[f] - m02[f]);
+                    let (p12, n12) = (m12[f] + m21[f], m12[f] - m21[f]);
+                    let fs = four[f];
+                    // The cases' components: x² (four, p01, p02, n12), y² (p01, four, p12,
+                    // n02), z² (p02, p12, four, n01), w² (n12, n02, n01, four).
+                    let case = |x: f64, y: f64, z: f64, w: f64| {
+                        pick(upper, pick(first, x, y), pick(first, z, w))
+                    };
+                    let r = inv[f];
+                    qx[f] = case(fs, p01, p02, n12) * r;
+                    qy[f] = case(p01, fs, p12, n02) * r;
+                    qz[f] = case(p02, p12, fs, n01) * r;
+                    qw[f] = case(n12, n02, n01, fs) * r;
+                }
+                // `q.is_finite() && q.length() > 0.5`, then `q.normalize()`: the product by
+                // the length's reciprocal; the identity where unusable.
+                for f in 0..n {
+                    let (a, b, c, d) = (qx[f], qy[f], qz[f], qw[f]);
+                    four[f] = ((a * a) + (b * b) + (c * c) + (d * d)).sqrt();
+                }
+                for (r, l) in inv.iter_mut().zip(four.iter()) {
+                    *r = l.recip();
+                }
+                let (x, y, z) = (Z_DOWN.x_axis, Z_DOWN.y_axis, Z_DOWN.z_axis);
                 let usable = &mut self.usable[..n];
-                out.extend(units.iter().zip(usable.iter_mut()).map(|(u, ok)| {
-                    let (q, good) = matrix_units(u, inverse);
-                    *ok = good;
-                    z_down_quat(q)
-                }));
+                for f in 0..n {
+                    let (a, b, c, d) = (qx[f], qy[f], qz[f], qw[f]);
+                    let finite = a.is_finite() & b.is_finite() & c.is_finite() & d.is_finite();
+                    // `&`, not `&&`: a branch here kept the loop from vectorising.
+                    #[allow(clippy::needless_bitwise_bool, reason = "no branch")]
+                    let ok = finite & (four[f] > 0.5);
+                    usable[f] = ok;
+                    let keep = mask(ok);
+                    let r = inv[f];
+                    let (a, b, c) = (
+                        pick(keep, a * r, 0.0),
+                        pick(keep, b * r, 0.0),
+                        pick(keep, c * r, 0.0),
+                    );
+                    qw[f] = pick(keep, d * r, 1.0);
+                    // `DMat3::mul_vec3`'s order of operations.
+                    qx[f] = x.x * a + y.x * b + z.x * c;
+                    qy[f] = x.y * a + y.y * b + z.y * c;
+                    qz[f] = x.z * a + y.z * b + z.z * c;
+                }
+                let (qx, qy, qz, qw) = (&*qx, &*qy, &*qz, &*qw);
+                out.extend((0..n).map(|f| DQuat::from_xyzw(qx[f], qy[f], qz[f], qw[f])));
             }
             OrientationWords::Quaternion => {
                 // What `quaternion_words` and `rotate_quat` compute, a stage at a time over
