@@ -547,22 +547,46 @@ fn square(q: [i16; 3]) -> u32 {
 }
 
 /// The first `W` words of a record, whether any of them is non-zero, and whether its
-/// phasing is right (`0`; other bits set where the first byte lacks its phasing bit or a
-/// later word byte has one), from word-sized loads within the words' bytes: eight bytes
-/// (four words) at a time, the last load overlapping the one before, or two overlapping
-/// four-byte loads for a 3-word record. A load's 16-bit lanes hold `lsb | msb << 8`, and the
-/// word `(msb & 0x7f) << 9 | (lsb & 0x7f) << 2` is taken on all lanes at once (no carry
-/// crosses a lane: each result's top bit is bit 15); only the first load holds the first
-/// byte. A test holds it to [`parse::word`] and to a byte-by-byte look at the bits.
+/// phasing is right: [`lanes_of`] with each lane made its word ([`word_of_lane`]).
+#[inline(always)]
+#[allow(
+    clippy::inline_always,
+    reason = "the scale guess decodes a record per iteration; a call would cost more than the decoding"
+)]
+fn words_of<const W: usize>(r: &[u8]) -> ([i16; W], bool, u64) {
+    let (lanes, nonzero, phasing) = lanes_of::<W>(r);
+    (lanes.map(word_of_lane), nonzero, phasing)
+}
+
+/// A word's two bytes as a little-endian lane (`lsb | msb << 8`) to the word,
+/// `(msb & 0x7f) << 9 | (lsb & 0x7f) << 2`: no carry crosses from one byte's bits to the
+/// other's, so it is the same on 16-bit lanes of any width of register.
+#[inline(always)]
+#[allow(
+    clippy::inline_always,
+    reason = "a few bit operations the batch loops vectorise; a call would cost more"
+)]
+fn word_of_lane(lane: u16) -> i16 {
+    (((lane & 0x7f00) << 1) | ((lane & 0x007f) << 2)).cast_signed()
+}
+
+/// The first `W` word lanes of a record (each word's bytes as `lsb | msb << 8`, for
+/// [`word_of_lane`]), whether any word is non-zero, and whether its phasing is right (`0`;
+/// other bits set where the first byte lacks its phasing bit or a later word byte has one),
+/// from word-sized loads within the words' bytes: eight bytes (four words) at a time, the
+/// last load overlapping the one before, or two overlapping four-byte loads for a 3-word
+/// record; only the first load holds the first byte. The lanes are made words later, a
+/// batch at a time in a loop that vectorises. A test holds [`words_of`] to [`parse::word`]
+/// and to a byte-by-byte look at the bits.
 #[inline(always)]
 #[allow(
     clippy::inline_always,
     reason = "the clean-stream loops decode a record per iteration; a call would cost more than the decoding"
 )]
-fn words_of<const W: usize>(r: &[u8]) -> ([i16; W], bool, u64) {
+fn lanes_of<const W: usize>(r: &[u8]) -> ([u16; W], bool, u64) {
     const HIGH: u64 = 0x8080_8080_8080_8080;
     let b = &r[..2 * W];
-    let mut out = [0i16; W];
+    let mut out = [0u16; W];
     let mut any = 0u64;
     let mut phasing = 0u64;
     if 2 * W >= 8 {
@@ -573,9 +597,8 @@ fn words_of<const W: usize>(r: &[u8]) -> ([i16; W], bool, u64) {
             let x = u64::from_le_bytes(lanes);
             any |= x;
             phasing |= (x & HIGH) ^ u64::from(at == 0) << 7;
-            let v = ((x & 0x7f00_7f00_7f00_7f00) << 1) | ((x & 0x007f_007f_007f_007f) << 2);
             for (j, w) in out[at / 2..at / 2 + 4].iter_mut().enumerate() {
-                *w = ((v >> (16 * j)) as u16).cast_signed();
+                *w = (x >> (16 * j)) as u16;
             }
         }
     } else {
@@ -585,9 +608,8 @@ fn words_of<const W: usize>(r: &[u8]) -> ([i16; W], bool, u64) {
             let x = u32::from_le_bytes(lanes);
             any |= u64::from(x);
             phasing |= u64::from((x & 0x8080_8080) ^ u32::from(at == 0) << 7);
-            let v = ((x & 0x7f00_7f00) << 1) | ((x & 0x007f_007f) << 2);
             for (j, w) in out[at / 2..at / 2 + 2].iter_mut().enumerate() {
-                *w = ((v >> (16 * j)) as u16).cast_signed();
+                *w = (x >> (16 * j)) as u16;
             }
         }
     }
@@ -719,9 +741,9 @@ impl Fill<'_> {
             // Indexed rather than through `chunks`, whose bookkeeping cost more per record
             // than one bounds check.
             let r = &bytes[f * stride..f * stride + len];
-            let (w, nonzero, phasing) = words_of::<W>(r);
+            let (w, nonzero, phasing) = lanes_of::<W>(r);
             for (i, v) in w.into_iter().enumerate() {
-                batch.words[i][f] = v;
+                batch.words[i][f] = v.cast_signed();
             }
             live[f] = -i16::from(nonzero);
             wrong |= phasing;
@@ -734,6 +756,11 @@ impl Fill<'_> {
             }
         }
         *bad |= wrong;
+        for w in &mut batch.words {
+            for v in &mut w[..frames] {
+                *v = word_of_lane(v.cast_unsigned());
+            }
+        }
         if mode.has_position() {
             batch.extend_positions(&mut s.positions, self.pos_scale);
         } else {
