@@ -104,7 +104,7 @@ pub(crate) fn height_check(
         return HeightCheck::Sound;
     };
     let n = take.sensors();
-    let wide = plan::search(n, joint, skip, WIDE_KEEP);
+    let wide = plan::search_fits(n, joint, skip, WIDE_KEEP);
     let alt = wide
         .plans
         .iter()

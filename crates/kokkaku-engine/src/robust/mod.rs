@@ -88,7 +88,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     let bones = n < 15;
     let fits = FitTable::new(&samples, bones);
     let (joint, skip) = (fits.joint_costs(), fits.skip_costs());
-    let mut result = plan::search(n, &joint, &skip, KEEP_PLANS);
+    let mut result = plan::search_fits(n, &joint, &skip, KEEP_PLANS);
     let mut used_fits = fits;
     let mut used_samples = samples;
     // Field drift: fit the fast part of the motion too, and keep it where the body plan fits
@@ -114,7 +114,8 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     {
         let hp = used_samples.high_passed(window);
         let hp_fits = FitTable::new(&hp, bones);
-        let hp_result = plan::search(n, &hp_fits.joint_costs(), &hp_fits.skip_costs(), KEEP_PLANS);
+        let hp_result =
+            plan::search_fits(n, &hp_fits.joint_costs(), &hp_fits.skip_costs(), KEEP_PLANS);
         if let Some(hp_best) = hp_result.plans.first() {
             // Compare the relative margin of each: cost of the best plan against its typical
             // non-edge residual, so the two scales (high-passed residuals are smaller) agree.
@@ -601,13 +602,14 @@ pub(crate) fn debug(rec: &kokkaku_model::Recording, truth: &[Part]) -> String {
             }
         }
     }
-    let r = plan::search(n, &j, &k, KEEP_PLANS);
+    let r = plan::search_fits(n, &j, &k, KEEP_PLANS);
     let _ = writeln!(
         out,
-        "true plan cost {true_cost:.4}, scale {:.3}; search on these costs: {:?} exhaustive {}",
+        "true plan cost {true_cost:.4}, scale {:.3}; search on these costs: {:?} exhaustive {} ({} nodes)",
         take.scale(),
         r.plans.iter().map(|p| p.cost).collect::<Vec<_>>(),
-        r.exhaustive
+        r.exhaustive,
+        r.nodes
     );
     out
 }

@@ -296,6 +296,12 @@ struct Search<'a> {
     skip: &'a [f64],
     /// Cheapest parent edge per sensor (bound).
     min_in: Vec<f64>,
+    /// Cheapest joint parent edge per sensor, less its cheapest parent edge (0 where a joint
+    /// edge is the cheapest): what a skip edge can save on the sensor's joint edge.
+    saving: Vec<f64>,
+    /// Bound nodes by [`Search::node_bound`] too (off only for the test that holds the
+    /// search to the one without it).
+    tight: bool,
     /// One-middle chains the plan must hold.
     short: usize,
     keep: usize,
@@ -377,6 +383,40 @@ impl Search<'_> {
 
     fn all(&self) -> u32 {
         (1u32 << self.n) - 1
+    }
+
+    /// A bound of the parent edges still to place when at most `skips` of them may be skip
+    /// edges (one per one-middle chain still to place): every sensor not in `used` pays at
+    /// least its cheapest joint edge, but for the `skips` with the largest savings, which pay
+    /// at least their cheapest edge of any kind. Never below [`Self::bound`] (which lets every
+    /// sensor take a skip edge), and above it where more sensors have a cheap skip parent
+    /// than skip edges are left. Exact pruning either way: a plan below a node costs at
+    /// least this much.
+    #[inline]
+    fn node_bound(&self, used: u32, skips: usize) -> f64 {
+        let plain = self.bound(used);
+        if !self.tight || self.short == 0 {
+            return plain;
+        }
+        // The `skips` largest savings among the unused sensors, largest first (at most 4).
+        let mut top = [0.0f64; 4];
+        let k = skips.min(top.len());
+        let mut rest = !used & self.all();
+        let mut total = 0.0;
+        while rest != 0 {
+            let v = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            let mut x = self.saving[v];
+            total += x;
+            for slot in &mut top[..k] {
+                if x > *slot {
+                    std::mem::swap(&mut x, slot);
+                }
+            }
+        }
+        // Σ cheapest edge + the savings no skip edge is left for.
+        let kept: f64 = top[..k].iter().sum();
+        plain.max(plain + (total - kept))
     }
 
     fn offer(&mut self, plan: Plan) {
@@ -523,7 +563,7 @@ impl Search<'_> {
             chains: [0; 3],
             from: 0,
         };
-        if self.prune(hc + self.bound(used), || node) {
+        if self.prune(hc + self.node_bound(used, self.short), || node) {
             return;
         }
         let mut heads: Vec<(f64, usize)> = (0..n)
@@ -558,7 +598,7 @@ impl Search<'_> {
             chains: [0; 3],
             from: 0,
         };
-        if self.prune(cost + self.bound(used), || node) {
+        if self.prune(cost + self.node_bound(used, self.short), || node) {
             return;
         }
         let at = Placed {
@@ -603,6 +643,30 @@ impl Search<'_> {
             shorts_used += usize::from(self.cand_at(hk, pos).len == 2);
         }
         let shorts_left = self.short - shorts_used;
+        // The whole node, where fewer skip edges are left than sensors with a cheap skip
+        // parent: one test instead of one per candidate. (With three or four left the bound
+        // is hardly above the plain one, and the test costs more than it prunes: measured on
+        // 11-sensor takes.)
+        if self.tight && self.short > 0 && shorts_left <= 2 {
+            let x = at.cost + self.node_bound(at.used, shorts_left);
+            let node = || {
+                let mut kept = [0u16; 3];
+                kept.copy_from_slice(&chains[..3]);
+                Node {
+                    x: 0.0,
+                    cost: at.cost,
+                    used: at.used,
+                    pair: at.pair,
+                    head: at.e as u8,
+                    placed: placed as u8,
+                    chains: kept,
+                    from,
+                }
+            };
+            if self.prune(x, node) {
+                return;
+            }
+        }
         let chains_left = 4 - placed;
         let rules = Rules {
             allow_short: shorts_left > 0,
@@ -809,14 +873,28 @@ pub(crate) struct PlanSearch {
     pub(crate) plans: Vec<Plan>,
     /// `false` if the node budget ran out (the best found may not be the best).
     pub(crate) exhaustive: bool,
+    /// Nodes visited (for the tests of the bounds).
+    pub(crate) nodes: u64,
 }
 
-/// Searches all body plans of `n` sensors (11 to 15) and returns the `keep` cheapest.
+/// Searches all body plans of `n` sensors (11 to 15) and returns the `keep` cheapest, its
+/// nodes bounded by the cheapest edges alone: the positional fallback's wide searches, which
+/// can run out of budget, where any other bound would change which plans a budget-limited
+/// search finds.
 pub(crate) fn search(n: usize, joint: &[f64], skip: &[f64], keep: usize) -> PlanSearch {
+    search_bounded(n, joint, skip, keep, 0, true, false)
+}
+
+/// [`search`] on the joint fits' costs: the same plans, its nodes bounded by the skip edges
+/// left too ([`Search::node_bound`]).
+pub(crate) fn search_fits(n: usize, joint: &[f64], skip: &[f64], keep: usize) -> PlanSearch {
     search_without_heads(n, joint, skip, keep, 0)
 }
 
-/// [`search`] among plans whose head is none of the sensors in the bit set `forbid_head`.
+/// [`search_fits`] among plans whose head is none of the sensors in the bit set
+/// `forbid_head`. A search that runs out of budget is done again as [`search`] does it, so
+/// that even then the plans are the ones the plain bound finds (an exhaustive search finds
+/// the same plans either way).
 pub(crate) fn search_without_heads(
     n: usize,
     joint: &[f64],
@@ -824,7 +902,12 @@ pub(crate) fn search_without_heads(
     keep: usize,
     forbid_head: u32,
 ) -> PlanSearch {
-    search_with(n, joint, skip, keep, forbid_head, true)
+    let r = search_with(n, joint, skip, keep, forbid_head, true);
+    if r.exhaustive {
+        r
+    } else {
+        search_bounded(n, joint, skip, keep, forbid_head, true, false)
+    }
 }
 
 /// Each wider pass's limit over the last (and over the lowest value it pruned at).
@@ -839,8 +922,22 @@ fn search_with(
     forbid_head: u32,
     fast: bool,
 ) -> PlanSearch {
+    search_bounded(n, joint, skip, keep, forbid_head, fast, true)
+}
+
+/// [`search_with`], its nodes bounded by [`Search::node_bound`] where `tight` (the same plans
+/// in the same order either way; the test holds them to it).
+fn search_bounded(
+    n: usize,
+    joint: &[f64],
+    skip: &[f64],
+    keep: usize,
+    forbid_head: u32,
+    fast: bool,
+    tight: bool,
+) -> PlanSearch {
     debug_assert!((11..=15).contains(&n));
-    let min_in = (0..n)
+    let min_in: Vec<f64> = (0..n)
         .map(|v| {
             (0..n)
                 .filter(|&u| u != v)
@@ -854,11 +951,32 @@ fn search_with(
                 .fold(f64::INFINITY, f64::min)
         })
         .collect();
+    // What a skip edge saves on a sensor's cheapest joint edge (none without one-middle
+    // chains); an infinite joint cost saves nothing the bound could use (∞ − ∞ is no number).
+    let saving = if n < 15 {
+        (0..n)
+            .map(|v| {
+                let j = (0..n)
+                    .filter(|&u| u != v)
+                    .map(|u| joint[u * n + v])
+                    .fold(f64::INFINITY, f64::min);
+                if j.is_finite() {
+                    (j - min_in[v]).max(0.0)
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     let mut s = Search {
         n,
         joint,
         skip,
         min_in,
+        saving,
+        tight,
         short: 15 - n,
         keep: keep.max(1),
         best: Vec::new(),
@@ -894,6 +1012,7 @@ fn search_with(
     }
     PlanSearch {
         exhaustive: s.nodes <= s.budget,
+        nodes: s.nodes,
         plans: s.best,
     }
 }
@@ -1082,6 +1201,33 @@ mod tests {
             }
         }
         (j, k)
+    }
+
+    /// Bounding nodes by the skip edges left prunes nothing a plan can come from: the same
+    /// plans, in the same order, to the bit, as bounding them by the cheapest edges alone
+    /// (and in fewer nodes somewhere; on real 13-sensor takes the search costs a third to a
+    /// half less).
+    #[test]
+    fn the_skip_edges_bound_finds_the_same_plans() {
+        let (mut fewer, mut compared) = (0, 0);
+        for seed in 0..150u64 {
+            let n = 11 + (seed % 4) as usize;
+            let (j, k) = random_costs(n, seed, seed % 3 == 0);
+            for (keep, forbid) in [(6, 0), (1, 1u32 << (seed % n as u64))] {
+                let t = search_bounded(n, &j, &k, keep, forbid, true, true);
+                let l = search_bounded(n, &j, &k, keep, forbid, true, false);
+                let (tn, ln) = (t.nodes, l.nodes);
+                assert_eq!(t.exhaustive, l.exhaustive, "seed {seed}");
+                assert_eq!(t.plans, l.plans, "seed {seed} keep {keep}");
+                for (a, b) in t.plans.iter().zip(&l.plans) {
+                    assert_eq!(a.cost.to_bits(), b.cost.to_bits(), "seed {seed}");
+                }
+                fewer += usize::from(tn < ln);
+                compared += t.plans.len();
+            }
+        }
+        assert!(compared >= 600, "the searches must find plans");
+        assert!(fewer > 0, "the bound must prune somewhere");
     }
 
     /// The search that resumes pruned nodes and looks up the last chains by sensor set finds
