@@ -4,7 +4,8 @@
 //! `diff` the two outputs.
 //!
 //! `cargo run --release -p kokkaku-engine --example fingerprint -- [catalogue] [reseed N]
-//! [sweep FIRST..END] [bulk FIRST..END] [skeleton] > out.txt` (default: the catalogue, the
+//! [sweep FIRST..END] [bulk FIRST..END] [skeleton] [positions-only] > out.txt` (default: the
+//! catalogue, the
 //! sweep seeds 5000..5060 and bulk takes 0..12, with skeletons). The bulk takes are the label
 //! bench's (`cargo xtask bench bulk`'s specs); the sweep takes the `sweep` example's.
 #![allow(clippy::print_stdout, clippy::unwrap_used)]
@@ -47,6 +48,14 @@ fn range(arg: Option<&String>) -> Option<Range<u64>> {
 }
 
 fn print(name: &str, rec: &Recording, skeleton: bool) {
+    // Every take with its orientations stripped too, for the positional fallback.
+    let stripped;
+    let rec = if std::env::args().any(|a| a == "positions-only") {
+        stripped = common::positions_only(rec);
+        &stripped
+    } else {
+        rec
+    };
     let mut take = clean(rec, None, kokkaku_engine::Handedness::Right);
     let o = label_clean(&mut take, &LabelOptions::default());
     println!("== {name}");
