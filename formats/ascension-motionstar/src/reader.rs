@@ -919,8 +919,14 @@ impl Columns<'_> {
     ) -> bool {
         batch.start(frames);
         let frames = batch.len();
-        for (f, r) in bytes.chunks(self.stride).take(frames).enumerate() {
-            for (i, v) in words_of::<W>(r).into_iter().enumerate() {
+        for f in 0..frames {
+            // Indexed rather than through `chunks`, whose bookkeeping cost more per block
+            // than one bounds check.
+            let at = f * self.stride;
+            for (i, v) in words_of::<W>(&bytes[at..at + 2 * W])
+                .into_iter()
+                .enumerate()
+            {
                 batch.words[i][f] = v;
             }
         }
