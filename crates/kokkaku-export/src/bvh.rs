@@ -37,7 +37,7 @@ use std::fmt::Write as _;
 use glam::{DQuat, DVec3};
 use kokkaku_model::{MissingParts, Part, Recording, SensorPose, SignedAxis, Skeleton};
 
-use crate::motion::{MotionText, PoseStream, fmt_num};
+use crate::motion::{BLOCK, Lanes, MotionText, PoseStream, fmt_num, mul4, normalize4};
 
 /// Length unit of a BVH file.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -168,34 +168,159 @@ pub fn write_bvh_bytes(recording: &Recording, skeleton: &Skeleton, opts: &BvhOpt
     // allocation for the whole file.
     let channels = 3 + 3 * order.len();
     let mut out = MotionText::new(head.into_bytes(), frames * channels * 11);
-    let mut w = [DQuat::IDENTITY; 15];
-    // One frame's channels, written as one line; the angles stay there for the next frame's
-    // unwrapping.
+    // Each joint's segment and its parent's, the order of the channels.
+    let joints: Vec<(usize, Option<usize>)> = order
+        .iter()
+        .zip(&parents)
+        .map(|(p, parent)| (p.index(), *parent))
+        .collect();
+    // One frame's channels, written as one line (its first `channels` numbers); the angles
+    // stay there for the next frame's unwrapping.
     let mut line = [0.0; 3 + 3 * 15];
-    let line = &mut line[..channels];
+    let mut block = Box::new(Block::new(recording.sensors.len()));
     let mut angles = Channels::new();
-    while let Some(pose) = poses.next() {
-        (rig.rotations)(pose, &mut w);
-        // The root joint as `Skeleton::world_joints` places it (the other joints follow from
-        // the offsets and rotations; only the root's position is written).
-        let (rh, ph) = pose[skeleton.root_sensor];
-        let root = if skeleton.positions_only {
-            ph
-        } else {
-            rh * skeleton.root_offset + ph
-        } * scale;
-        line[..3].copy_from_slice(&[root.x, root.y, root.z]);
-        for (k, &part) in order.iter().enumerate() {
-            let local = match parents[k] {
-                None => w[part.index()],
-                Some(parent) => w[parent].inverse() * w[part.index()],
+    let mut t0 = 0;
+    while t0 < frames {
+        // A block of frames a stage at a time (the segments' rotations, the joints' local
+        // rotations and fast angles, over every frame of the block), then frame by frame the
+        // unwrapping, which needs the frame before, and the text.
+        let n = BLOCK.min(frames - t0);
+        rig.motion
+            .fill(&mut poses, t0, n, skeleton, scale, &mut block);
+        block.local_angles(&joints);
+        for i in 0..n {
+            let (root, slots) = line.split_at_mut(3);
+            root.copy_from_slice(&[block.root.x[i], block.root.y[i], block.root.z[i]]);
+            let Ok(slots) = <&mut [f64; 45]>::try_from(slots) else {
+                break;
             };
-            angles.joint(k, local.normalize(), &mut line[3 + 3 * k..6 + 3 * k]);
+            angles.frame(
+                joints.len(),
+                |c| block.angles[c][i],
+                |k| {
+                    let prev = if i > 0 {
+                        block.local[k].get(i - 1)
+                    } else {
+                        block.carry[k]
+                    };
+                    (block.local[k].get(i), prev)
+                },
+                slots,
+            );
+            out.line6(&line[..channels]);
         }
-        out.line6(line);
-        angles.next_frame();
+        for k in 0..joints.len() {
+            block.carry[k] = block.local[k].get(n - 1);
+        }
+        t0 += n;
     }
     out.into_bytes()
+}
+
+/// The stages' arrays for one block of [`BLOCK`] frames.
+struct Block {
+    /// Each segment's world rotation ([`Part::index`]); the identity for a part that has none.
+    world: [Lanes; 15],
+    /// The root joint's position (file units), `w` unused.
+    root: Lanes,
+    /// Each joint's local rotation ([`joint_order`] order), normalised.
+    local: [Lanes; 15],
+    /// Each joint's local rotation at the frame before the block.
+    carry: [DQuat; 15],
+    /// Each channel's fast angle (joint `k`'s `Zrotation Xrotation Yrotation` at `3k..3k + 3`),
+    /// not unwrapped.
+    angles: [[f64; BLOCK]; 45],
+    /// Which sample of each sensor every frame of the block reads, and each sensor's last
+    /// valid frame before the block (see [`PoseStream::picks`]).
+    picks: Vec<[usize; BLOCK]>,
+    last: Vec<Option<usize>>,
+}
+
+impl Block {
+    /// A block for a take of `sensors` sensors.
+    fn new(sensors: usize) -> Self {
+        Block {
+            world: [Lanes::IDENTITY; 15],
+            root: Lanes::IDENTITY,
+            local: [Lanes::IDENTITY; 15],
+            carry: [DQuat::IDENTITY; 15],
+            angles: [[0.0; BLOCK]; 45],
+            picks: vec![[0; BLOCK]; sensors],
+            last: vec![None; sensors],
+        }
+    }
+
+    /// The joints' local rotations, `W_parent⁻¹ · W` normalised (the root's `W` normalised),
+    /// and their fast ZXY angles, over the block. Every lane is computed, the ones past the
+    /// take's last frame too (they hold earlier frames' or the identity's numbers, and are
+    /// not written): loops of a constant count over whole arrays have no bounds checks, and
+    /// vectorise.
+    fn local_angles(&mut self, joints: &[(usize, Option<usize>)]) {
+        for (k, &(seg, parent)) in joints.iter().enumerate() {
+            let w = &self.world[seg];
+            let l = &mut self.local[k];
+            match parent {
+                None => {
+                    for i in 0..BLOCK {
+                        (l.x[i], l.y[i], l.z[i], l.w[i]) =
+                            normalize4(w.x[i], w.y[i], w.z[i], w.w[i]);
+                    }
+                }
+                Some(p) => {
+                    let pw = &self.world[p];
+                    for i in 0..BLOCK {
+                        // `inverse()` of a unit quaternion is glam's conjugate.
+                        let q = mul4(
+                            (-pw.x[i], -pw.y[i], -pw.z[i], pw.w[i]),
+                            (w.x[i], w.y[i], w.z[i], w.w[i]),
+                        );
+                        (l.x[i], l.y[i], l.z[i], l.w[i]) = normalize4(q.0, q.1, q.2, q.3);
+                    }
+                }
+            }
+            let Some(out) = self.angles.get_mut(3 * k..3 * k + 3) else {
+                continue;
+            };
+            zxy_deg_lanes(l, out);
+        }
+    }
+}
+
+/// [`zxy_deg_by`] with [`atan2_fast`] over a block's lanes into `out` (`Zrotation`,
+/// `Xrotation`, `Yrotation`), to the bit, in stages: the matrix elements and the `atan2`
+/// arguments first, then each `atan2` over all lanes. One loop doing it all is, to the
+/// compiler, too big to vectorise; these are not. Branch-free: the gimbal-lock case (`cy`
+/// not above `16ε`, NaN included, as `zxy_deg_by` branches) picks its first `atan2`'s
+/// arguments and a zero third angle by selects. Lane for lane the same operations, so the
+/// same bits (a test holds them equal).
+fn zxy_deg_lanes(q: &Lanes, out: &mut [[f64; BLOCK]]) {
+    let [az, ax, ay] = out else {
+        return;
+    };
+    let mut args = [[0.0; BLOCK]; 6];
+    let mut free = [false; BLOCK];
+    for i in 0..BLOCK {
+        let (c0x, c0y, c0z, c1x, c1y, c1z, c2z) = zxy_elements(q.x[i], q.y[i], q.z[i], q.w[i]);
+        let cy = (c2z * c2z + c0z * c0z).sqrt();
+        let f = cy > 16.0 * f64::EPSILON;
+        args[0][i] = if f { c1x } else { -c0y };
+        args[1][i] = if f { c1y } else { c0x };
+        args[2][i] = -c1z;
+        args[3][i] = cy;
+        args[4][i] = c0z;
+        args[5][i] = c2z;
+        free[i] = f;
+    }
+    for i in 0..BLOCK {
+        az[i] = (-atan2_fast(args[0][i], args[1][i])).to_degrees();
+    }
+    for i in 0..BLOCK {
+        ax[i] = (-atan2_fast(args[2][i], args[3][i])).to_degrees();
+    }
+    for i in 0..BLOCK {
+        let c = atan2_fast(args[4][i], args[5][i]);
+        ay[i] = (-(if free[i] { c } else { 0.0 })).to_degrees();
+    }
 }
 
 /// `EulerOrder::Zxy.angles_deg(q)` to the bit, for the one order BVH writes: glam's
@@ -240,6 +365,33 @@ fn zxy_deg_by(q: DQuat, atan2: impl Fn(f64, f64) -> f64) -> (f64, f64, f64) {
     ((-a).to_degrees(), (-b).to_degrees(), (-c).to_degrees())
 }
 
+/// The rotation matrix elements [`zxy_deg_by`] reads (`c0x, c0y, c0z, c1x, c1y, c1z, c2z`),
+/// by its expressions.
+#[inline]
+fn zxy_elements(qx: f64, qy: f64, qz: f64, qw: f64) -> (f64, f64, f64, f64, f64, f64, f64) {
+    let x2 = qx + qx;
+    let y2 = qy + qy;
+    let z2 = qz + qz;
+    let xx = qx * x2;
+    let xy = qx * y2;
+    let xz = qx * z2;
+    let yy = qy * y2;
+    let yz = qy * z2;
+    let zz = qz * z2;
+    let wx = qw * x2;
+    let wy = qw * y2;
+    let wz = qw * z2;
+    (
+        1.0 - (yy + zz),
+        xy + wz,
+        xz - wy,
+        xy - wz,
+        1.0 - (xx + zz),
+        yz + wx,
+        1.0 - (xx + yy),
+    )
+}
+
 /// `atan2(y, x)` within 1e-15 of libm's (tested to be within 2e-15 rad on millions of
 /// arguments): a third of libm's instructions, none of its special-case paths. NaN when
 /// both arguments are zero, both infinite or either NaN (`0/0`, `∞/∞` and NaN propagate;
@@ -268,12 +420,14 @@ fn atan2_fast(y: f64, x: f64) -> f64 {
     let ax = x.abs();
     let ay = y.abs();
     let swap = ay > ax;
-    let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
-    let (n, d, base) = if num > TAN_PI_8 * den {
-        (num - den, num + den, FRAC_PI_4)
-    } else {
-        (num, den, 0.0)
-    };
+    // Selects, not branches (each operand is cheap and safe to compute): the writer runs this
+    // over a block's lanes, and a branch there would stop the vectorisation.
+    let num = if swap { ax } else { ay };
+    let den = if swap { ay } else { ax };
+    let far = num > TAN_PI_8 * den;
+    let n = if far { num - den } else { num };
+    let d = if far { num + den } else { den };
+    let base = if far { FRAC_PI_4 } else { 0.0 };
     let u = n / d;
     let s = u * u;
     // Estrin's scheme: the powers and the pairs are independent, so the chain of dependent
@@ -287,29 +441,23 @@ fn atan2_fast(y: f64, x: f64) -> f64 {
     let p67 = R[6] + R[7] * s;
     let p89 = R[8] + R[9] * s;
     let p = (p01 + p23 * s2) + (p45 + p67 * s2) * s4 + (p89 + R[10] * s2) * s8;
-    let mut r = base + (u + u * s * p);
-    if swap {
-        r = FRAC_PI_2 - r;
-    }
-    if x < 0.0 {
-        r = PI - r;
-    }
+    let r = base + (u + u * s * p);
+    let r = if swap { FRAC_PI_2 - r } else { r };
+    let r = if x < 0.0 { PI - r } else { r };
     r.copysign(y)
 }
 
 /// The ZXY channels of every joint, frame after frame, unwrapped, as [`zxy_deg`] and
-/// [`unwrap_deg`] give them, but computed with [`atan2_fast`] (libm's `atan2` was a fifth of
-/// the writer): a fast angle differs from libm's by under 1e-12°, so it prints the same six
-/// decimals unless it lies within that of a rounding boundary, and unwraps by the same
-/// turns unless the turn is within that of a half. Both are checked with a wide margin
+/// [`unwrap_deg`] give them, but from angles computed with [`atan2_fast`] (libm's `atan2` was
+/// a fifth of the writer): a fast angle differs from libm's by under 1e-12°, so it prints the
+/// same six decimals unless it lies within that of a rounding boundary, and unwraps by the
+/// same turns unless the turn is within that of a half. Both are checked with a wide margin
 /// (1e-10°, a few hundredths of a percent of the values); a joint failing either check is
-/// recomputed with libm, from its previous frame's rotation and turns, so the text is
-/// libm's byte for byte.
+/// recomputed with libm, from its previous frame's rotation and turns, so the text is libm's
+/// byte for byte.
 struct Channels {
-    /// Each joint's local rotation at the previous frame.
-    prev: [DQuat; 15],
     /// Whole turns added to each channel at the previous frame (none at the first).
-    turns: [[f64; 3]; 15],
+    turns: [f64; 45],
     /// The frame being written.
     t: usize,
 }
@@ -317,53 +465,81 @@ struct Channels {
 impl Channels {
     fn new() -> Self {
         Channels {
-            prev: [DQuat::IDENTITY; 15],
-            turns: [[0.0; 3]; 15],
+            turns: [0.0; 45],
             t: 0,
         }
     }
 
-    fn next_frame(&mut self) {
+    /// The channels of the first `joints` joints at this frame into `slots` (three a joint),
+    /// which hold them at the previous frame: `fast(c)` is channel `c`'s fast angle, `rot(k)`
+    /// joint `k`'s local rotation now and at the previous frame (for the exact path).
+    ///
+    /// The checks run over all 45 slots, a constant count, without a branch (they vectorise;
+    /// the slots past the joints' hold numbers nobody writes); only a frame where some channel
+    /// is unsure looks at the joints one by one.
+    #[inline]
+    #[expect(
+        clippy::needless_bitwise_bool,
+        reason = "`&` of booleans is branch-free, so the loops vectorise"
+    )]
+    fn frame(
+        &mut self,
+        joints: usize,
+        fast: impl Fn(usize) -> f64,
+        rot: impl Fn(usize) -> (DQuat, DQuat),
+        slots: &mut [f64; 45],
+    ) {
+        let count = 3 * joints;
+        let mut turns = [0.0; 45];
+        let mut unsure = [false; 45];
+        let mut any = false;
+        if self.t > 0 {
+            for c in 0..45 {
+                let v = fast(c);
+                let h = (slots[c] - v) / 360.0;
+                let turn = round_half_away(h);
+                // NaN (a failed fast angle) fails every comparison, so it is never sure.
+                let turn_sure = 0.5 - (h - turn).abs() > 1e-9 + h.abs() * TOL_REL;
+                let v = v + 360.0 * turn;
+                let bad = !(turn_sure & prints_surely(v)) & (c < count);
+                slots[c] = v;
+                turns[c] = turn;
+                unsure[c] = bad;
+                any |= bad;
+            }
+        } else {
+            for c in 0..45 {
+                let v = fast(c);
+                let bad = !prints_surely(v) & (c < count);
+                slots[c] = v;
+                unsure[c] = bad;
+                any |= bad;
+            }
+        }
+        if any {
+            for k in 0..joints {
+                if unsure[3 * k] | unsure[3 * k + 1] | unsure[3 * k + 2] {
+                    let (now, prev) = rot(k);
+                    let (values, exact_turns) = self.exact(k, now, prev);
+                    slots[3 * k..3 * k + 3].copy_from_slice(&values);
+                    turns[3 * k..3 * k + 3].copy_from_slice(&exact_turns);
+                }
+            }
+        }
+        self.turns = turns;
         self.t += 1;
     }
 
-    /// Joint `k`'s channels at this frame from its local rotation `q`, into `slots`, which
-    /// hold its channels at the previous frame.
-    fn joint(&mut self, k: usize, q: DQuat, slots: &mut [f64]) {
-        let (z, x, y) = zxy_deg_by(q, atan2_fast);
-        let mut values = [z, x, y];
-        let mut turns = [0.0; 3];
-        let mut sure = true;
-        if self.t > 0 {
-            for c in 0..3 {
-                let h = (slots[c] - values[c]) / 360.0;
-                turns[c] = round_half_away(h);
-                // NaN (a failed fast angle) fails every comparison, so it is never sure.
-                sure &= 0.5 - (h - turns[c]).abs() > 1e-9 + h.abs() * TOL_REL;
-                values[c] += 360.0 * turns[c];
-            }
-        }
-        for v in values {
-            sure &= prints_surely(v);
-        }
-        if !sure {
-            (values, turns) = self.exact(k, q);
-        }
-        slots[..3].copy_from_slice(&values);
-        self.prev[k] = q;
-        self.turns[k] = turns;
-    }
-
-    /// What [`zxy_deg`] and [`unwrap_deg`] give, with the previous frame's channels
-    /// recomputed the same way from its rotation and turns.
+    /// What [`zxy_deg`] and [`unwrap_deg`] give for joint `k` at rotation `q`, with the
+    /// previous frame's channels recomputed the same way from its rotation `prev` and turns.
     #[cold]
-    fn exact(&self, k: usize, q: DQuat) -> ([f64; 3], [f64; 3]) {
+    fn exact(&self, k: usize, q: DQuat, prev: DQuat) -> ([f64; 3], [f64; 3]) {
         let (z, x, y) = zxy_deg(q);
         let now = [z, x, y];
         if self.t == 0 {
             return (now, [0.0; 3]);
         }
-        let (pz, px, py) = zxy_deg(self.prev[k]);
+        let (pz, px, py) = zxy_deg(prev);
         let mut values = [0.0; 3];
         let mut turns = [0.0; 3];
         for (c, p) in [pz, px, py].into_iter().enumerate() {
@@ -371,7 +547,7 @@ impl Channels {
             let prev = if self.t == 1 {
                 p
             } else {
-                p + 360.0 * self.turns[k][c]
+                p + 360.0 * self.turns[3 * k + c]
             };
             turns[c] = round_half_away((prev - now[c]) / 360.0);
             values[c] = unwrap_deg(now[c], prev, true);
@@ -390,12 +566,10 @@ fn prints_surely(v: f64) -> bool {
     /// 2⁵²: below it, `d + 2⁵² − 2⁵²` is `d` rounded to an integer.
     const ROUND: f64 = 4_503_599_627_370_496.0;
     let d = v.abs() * 1e6;
-    // Up to 2⁵¹ the rounding trick is exact.
-    if d.is_nan() || d >= 2_251_799_813_685_248.0 {
-        return false;
-    }
     let r = (d + ROUND) - ROUND;
-    (d - r).abs() < 0.5 - (1e-4 + d * TOL_REL)
+    // Up to 2⁵¹ the rounding trick is exact (NaN fails the comparison); without a branch, as
+    // `Channels::frame` runs this over every channel.
+    (d < 2_251_799_813_685_248.0) & ((d - r).abs() < 0.5 - (1e-4 + d * TOL_REL))
 }
 
 /// `a` shifted by whole turns to lie within 180° of `prev`.
@@ -406,37 +580,124 @@ fn unwrap_deg(a: f64, prev: f64, has_prev: bool) -> f64 {
     a + 360.0 * round_half_away((prev - a) / 360.0)
 }
 
-/// `v.round()` to the bit (half away from zero, the sign of a zero kept) without the library
-/// call `f64::round` is on a target without SSE4.1: truncating through an integer is exact
-/// below 2⁵², and the remainder `v − trunc(v)` is exact too.
+/// `v.round()` to the bit (half away from zero, the sign of a zero kept; a NaN stays a NaN,
+/// whatever its payload becomes, and prints as NaN either way) without the library
+/// call `f64::round` is on a target without SSE4.1, and without a branch, so that a loop of
+/// it vectorises. Below 2⁵², `|v| + 2⁵² − 2⁵²` is `|v|` rounded to an integer (ties to even),
+/// one less than that where it rounded up is `|v|` truncated, and the remainder `|v| − trunc`
+/// is exact, so comparing it with one half rounds half away; every step is exact. From 2⁵² on
+/// `v` is already an integer (or infinite, or NaN) and is its own rounding.
+#[inline]
 fn round_half_away(v: f64) -> f64 {
-    if v.is_nan() || v.abs() >= 4_503_599_627_370_496.0 {
-        // Already an integer, infinite or NaN.
-        return v.round();
-    }
-    let t = (v as i64 as f64).copysign(v);
-    let d = v - t;
-    if d >= 0.5 {
-        t + 1.0
-    } else if d <= -0.5 {
-        t - 1.0
-    } else {
-        t
-    }
+    const BIG: f64 = 4_503_599_627_370_496.0;
+    let a = v.abs();
+    let r = (a + BIG) - BIG;
+    let t = if r > a { r - 1.0 } else { r };
+    let up = if a - t >= 0.5 { t + 1.0 } else { t };
+    if a < BIG { up.copysign(v) } else { v }
 }
 
 /// What the motion section is drawn from: offsets (in the parent segment's rest frame,
-/// metres), end sites, and the segments' world rotations at a frame from the sensors' poses
-/// there (indexed by [`Part::index`], written into the array handed in so that no frame
-/// allocates).
+/// metres), end sites, and how the segments' world rotations follow the sensors.
 struct Rig<'a> {
     offsets: [DVec3; 15],
     ends: [Option<DVec3>; 15],
-    rotations: Box<SegmentRotations<'a>>,
+    motion: Motion<'a>,
+}
+
+/// How a rig's segments turn, frame by frame.
+enum Motion<'a> {
+    /// 6-DOF: a segment's world rotation is its sensor's orientation times the constant rest
+    /// alignment; virtual joints swing towards the child's joint.
+    Oriented {
+        /// (segment, sensor, rest alignment) of every present part.
+        segments: Vec<(usize, usize, DQuat)>,
+        virtuals: Vec<VirtualSegment<'a>>,
+        /// The sensors whose samples a frame reads (segments, root, virtual joints' ends).
+        sensors: Vec<usize>,
+    },
+    /// Positions only: the segments' world rotations at a frame from every sensor's pose
+    /// there (indexed by [`Part::index`], written into the array handed in).
+    PerFrame(Box<SegmentRotations<'a>>),
 }
 
 /// Fills the segments' world rotations at a frame.
 type SegmentRotations<'a> = dyn FnMut(&[SensorPose], &mut [DQuat; 15]) + 'a;
+
+impl Motion<'_> {
+    /// The segments' world rotations and the root joint's position (file units) at frames
+    /// `t0..t0 + n` into `block`.
+    fn fill(
+        &mut self,
+        poses: &mut PoseStream<'_>,
+        t0: usize,
+        n: usize,
+        skeleton: &Skeleton,
+        scale: f64,
+        block: &mut Block,
+    ) {
+        match self {
+            Motion::Oriented {
+                segments,
+                virtuals,
+                sensors,
+            } => {
+                for &s in sensors.iter() {
+                    poses.picks(s, t0, &mut block.last[s], &mut block.picks[s][..n]);
+                }
+                let mut q = Lanes::IDENTITY;
+                for &(seg, s, rest) in segments.iter() {
+                    poses.orientations(s, &block.picks[s][..n], &mut q);
+                    let w = &mut block.world[seg];
+                    let r = (rest.x, rest.y, rest.z, rest.w);
+                    // Every lane (see `PoseStream::orientations`).
+                    for i in 0..BLOCK {
+                        let p = mul4((q.x[i], q.y[i], q.z[i], q.w[i]), r);
+                        (w.x[i], w.y[i], w.z[i], w.w[i]) = normalize4(p.0, p.1, p.2, p.3);
+                    }
+                }
+                // Parents' rotations are set above (a virtual joint's parent has a sensor).
+                // The swing is taken in the parent's rest frame, so the virtual joint's local
+                // rotation is that swing: no twist of its own.
+                for v in virtuals.iter() {
+                    for i in 0..n {
+                        let wp = block.world[v.parent_seg].get(i);
+                        let now = Skeleton::virtual_direction(
+                            v.joint,
+                            v.virt,
+                            poses.raw(v.parent_sensor, block.picks[v.parent_sensor][i]),
+                            poses.raw(v.child_sensor, block.picks[v.child_sensor][i]),
+                        );
+                        block.world[v.seg]
+                            .set(i, (wp * swing(v.rest, wp.inverse() * now)).normalize());
+                    }
+                }
+                // The root joint as `Skeleton::world_joints` places it (the other joints
+                // follow from the offsets and rotations; only the root's position is written).
+                let s = skeleton.root_sensor;
+                for i in 0..n {
+                    let (rh, ph) = poses.raw(s, block.picks[s][i]);
+                    let root = (rh * skeleton.root_offset + ph) * scale;
+                    (block.root.x[i], block.root.y[i], block.root.z[i]) = (root.x, root.y, root.z);
+                }
+            }
+            Motion::PerFrame(rotations) => {
+                let mut w = [DQuat::IDENTITY; 15];
+                for i in 0..n {
+                    let Some(pose) = poses.next() else {
+                        break;
+                    };
+                    rotations(pose, &mut w);
+                    let root = pose[skeleton.root_sensor].1 * scale;
+                    (block.root.x[i], block.root.y[i], block.root.z[i]) = (root.x, root.y, root.z);
+                    for (lanes, q) in block.world.iter_mut().zip(w) {
+                        lanes.set(i, q);
+                    }
+                }
+            }
+        }
+    }
+}
 
 /// A rotation that turns `from` into `to` by the shortest arc (a swing: no twist about
 /// either), both normalised first (`+y` for a zero vector): the segments whose direction is
@@ -504,6 +765,18 @@ fn oriented_rig<'a>(
             offsets[j.part.index()] = parent_pose.0 * skeleton.bone_in_parent(j);
         }
     }
+    let mut sensors: Vec<usize> = segments
+        .iter()
+        .map(|&(_, s, _)| s)
+        .chain(
+            virtuals
+                .iter()
+                .flat_map(|v| [v.parent_sensor, v.child_sensor]),
+        )
+        .chain([skeleton.root_sensor])
+        .collect();
+    sensors.sort_unstable();
+    sensors.dedup();
     let mut ends = [None; 15];
     for &(part, end) in &skeleton.end_sites {
         if let Some(s) = skeleton.sensor_of(part) {
@@ -514,24 +787,11 @@ fn oriented_rig<'a>(
     Rig {
         offsets,
         ends,
-        rotations: Box::new(move |pose, w| {
-            for &(seg, s, rest) in &segments {
-                w[seg] = (pose[s].0 * rest).normalize();
-            }
-            // Parents' rotations are set above (a virtual joint's parent has a sensor). The
-            // swing is taken in the parent's rest frame, so the virtual joint's local
-            // rotation is that swing: no twist of its own.
-            for v in &virtuals {
-                let wp = w[v.parent_seg];
-                let now = Skeleton::virtual_direction(
-                    v.joint,
-                    v.virt,
-                    pose[v.parent_sensor],
-                    pose[v.child_sensor],
-                );
-                w[v.seg] = (wp * swing(v.rest, wp.inverse() * now)).normalize();
-            }
-        }),
+        motion: Motion::Oriented {
+            segments,
+            virtuals,
+            sensors,
+        },
     }
 }
 
@@ -591,7 +851,7 @@ fn positions_only_rig<'a>(skeleton: &'a Skeleton, poses: &PoseStream<'_>, t_ref:
     Rig {
         offsets,
         ends,
-        rotations: Box::new(rots),
+        motion: Motion::PerFrame(Box::new(rots)),
     }
 }
 
@@ -725,12 +985,14 @@ mod tests {
     /// `Channels` and through libm with `unwrap_deg`.
     fn both_ways(rotations: &[DQuat]) -> (String, String) {
         let mut channels = Channels::new();
-        let mut slots = [0.0; 3];
+        let mut slots = [0.0; 45];
         let mut reference = [0.0; 3];
         let (mut fast, mut libm) = (String::new(), String::new());
+        let mut prev = DQuat::IDENTITY;
         for (t, &q) in rotations.iter().enumerate() {
-            channels.joint(0, q, &mut slots);
-            channels.next_frame();
+            let (z, x, y) = zxy_deg_by(q, atan2_fast);
+            channels.frame(1, |c| [z, x, y, 0.0][c.min(3)], |_| (q, prev), &mut slots);
+            prev = q;
             let (z, x, y) = zxy_deg(q);
             for (r, a) in reference.iter_mut().zip([z, x, y]) {
                 *r = unwrap_deg(a, *r, t > 0);
@@ -810,6 +1072,83 @@ mod tests {
         assert_eq!(fast, libm);
     }
 
+    /// A random unit quaternion, now and then one with zero or negative-zero components, or
+    /// (gimbal lock) a turn of ±90° about x between two about z and y.
+    fn random_rotation(state: &mut u64, i: usize) -> DQuat {
+        let mut u = || uniform(state);
+        match i % 5 {
+            0 => DQuat::from_xyzw(0.0, -0.0, u(), u()).normalize(),
+            1 => (DQuat::from_rotation_z(u() * 3.0)
+                * DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2.copysign(u()))
+                * DQuat::from_rotation_y(u() * 3.0))
+            .normalize(),
+            _ => DQuat::from_xyzw(u(), u(), u(), u()).normalize(),
+        }
+    }
+
+    #[test]
+    fn angle_lanes_are_the_fast_angles_to_the_bit() {
+        let mut state = 31u64;
+        let mut locked = 0;
+        for b in 0..6000 {
+            let mut lanes = Lanes::IDENTITY;
+            let mut qs = [DQuat::IDENTITY; BLOCK];
+            for (i, q) in qs.iter_mut().enumerate() {
+                *q = random_rotation(&mut state, b * BLOCK + i);
+                if (b * BLOCK + i).is_multiple_of(997) {
+                    *q = DQuat::from_xyzw(f64::NAN, 0.0, 0.0, 1.0);
+                }
+                lanes.set(i, *q);
+            }
+            let mut out = [[0.0; BLOCK]; 3];
+            zxy_deg_lanes(&lanes, &mut out);
+            for (i, q) in qs.iter().enumerate() {
+                let (z, x, y) = zxy_deg_by(*q, atan2_fast);
+                let got = [out[0][i], out[1][i], out[2][i]].map(f64::to_bits);
+                assert_eq!(got, [z, x, y].map(f64::to_bits), "{q:?}");
+                locked += usize::from(y == 0.0 && q.x.is_finite());
+            }
+        }
+        assert!(locked > 0, "some rotations should be gimbal-locked");
+    }
+
+    #[test]
+    fn block_local_rotations_are_glams_to_the_bit() {
+        let mut state = 41u64;
+        let mut block = Block::new(0);
+        // Hips (root), chest on hips, head on chest: every joint kind of the stage.
+        let joints = [
+            (Part::Hips.index(), None),
+            (Part::Chest.index(), Some(Part::Hips.index())),
+            (Part::Head.index(), Some(Part::Chest.index())),
+        ];
+        let mut world = vec![[DQuat::IDENTITY; 3]; BLOCK];
+        for (i, w) in world.iter_mut().enumerate() {
+            for (k, &(seg, _)) in joints.iter().enumerate() {
+                // Normalised as the rig's are, and not quite (as a sum of products leaves them).
+                let q = random_rotation(&mut state, i + k) * (1.0 + 1e-12 * uniform(&mut state));
+                w[k] = q;
+                block.world[seg].set(i, q);
+            }
+        }
+        let n = BLOCK - 3;
+        block.local_angles(&joints);
+        let bits = |q: DQuat| q.to_array().map(f64::to_bits);
+        for (i, w) in world.iter().enumerate().take(n) {
+            let glam = [
+                w[0].normalize(),
+                (w[0].inverse() * w[1]).normalize(),
+                (w[1].inverse() * w[2]).normalize(),
+            ];
+            for (k, &q) in glam.iter().enumerate() {
+                assert_eq!(bits(block.local[k].get(i)), bits(q), "frame {i} joint {k}");
+                let (z, x, y) = zxy_deg_by(q, atan2_fast);
+                let got = [0, 1, 2].map(|c| block.angles[3 * k + c][i].to_bits());
+                assert_eq!(got, [z, x, y].map(f64::to_bits), "frame {i} joint {k}");
+            }
+        }
+    }
+
     #[test]
     fn round_half_away_is_round_to_the_bit() {
         let mut state = 5u64;
@@ -845,10 +1184,17 @@ mod tests {
                 _ => (z as f64 / u64::MAX as f64 - 0.5) * 20.0,
             });
         }
+        let mut nans = 0;
         for v in values {
+            if v.is_nan() {
+                // A NaN's payload is not kept (it prints as NaN either way).
+                assert!(round_half_away(v).is_nan());
+                nans += 1;
+                continue;
+            }
             assert_eq!(round_half_away(v).to_bits(), v.round().to_bits(), "{v:e}");
         }
-        assert!(round_half_away(f64::NAN).is_nan());
+        assert!(nans > 0 && round_half_away(f64::NAN).is_nan());
     }
 
     #[test]

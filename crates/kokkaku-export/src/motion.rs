@@ -63,6 +63,39 @@ impl Poses {
     }
 }
 
+/// Frames whose rotations and angles the BVH writer computes together, a stage at a time
+/// over [`Lanes`].
+pub(crate) const BLOCK: usize = 32;
+
+/// Quaternions (or vectors, `w` unused) of [`BLOCK`] frames, one array per component: loops
+/// over them are what the compiler vectorises.
+#[derive(Clone, Copy)]
+pub(crate) struct Lanes {
+    pub(crate) x: [f64; BLOCK],
+    pub(crate) y: [f64; BLOCK],
+    pub(crate) z: [f64; BLOCK],
+    pub(crate) w: [f64; BLOCK],
+}
+
+impl Lanes {
+    pub(crate) const IDENTITY: Lanes = Lanes {
+        x: [0.0; BLOCK],
+        y: [0.0; BLOCK],
+        z: [0.0; BLOCK],
+        w: [1.0; BLOCK],
+    };
+
+    /// Lane `i` as a quaternion.
+    pub(crate) fn get(&self, i: usize) -> DQuat {
+        DQuat::from_xyzw(self.x[i], self.y[i], self.z[i], self.w[i])
+    }
+
+    /// Sets lane `i`.
+    pub(crate) fn set(&mut self, i: usize, q: DQuat) {
+        (self.x[i], self.y[i], self.z[i], self.w[i]) = (q.x, q.y, q.z, q.w);
+    }
+}
+
 /// The poses [`Poses`] holds, computed frame by frame instead of stored: the BVH writer needs
 /// each frame once, in order, and a stored take is megabytes of fresh memory per file.
 pub(crate) struct PoseStream<'a> {
@@ -108,7 +141,7 @@ impl<'a> PoseStream<'a> {
     /// `(0, 0, 0, 1)` add only signed zeros to each component (`1·x + 0·w + 0·z − 0·y`), which
     /// leave a finite nonzero component as it is; a zero component (whose sign the zeros could
     /// flip), or anything not finite, goes through the product.
-    fn raw(&self, sensor: usize, t: usize) -> SensorPose {
+    pub(crate) fn raw(&self, sensor: usize, t: usize) -> SensorPose {
         let s = &self.recording.sensors[sensor];
         let q = s
             .orientations
@@ -126,6 +159,81 @@ impl<'a> PoseStream<'a> {
             self.u * p
         };
         (turned_q.normalize(), turned_p)
+    }
+
+    /// The sample [`at`](Self::at) reads for each of the frames `t0..t0 + picks.len()` of
+    /// `sensor`, into `picks`, with `last` the sensor's last valid frame before `t0` (updated):
+    /// the frame itself when valid, else the last valid one before it, else the first valid
+    /// one, else the frame (a sensor never valid keeps what the file had).
+    pub(crate) fn picks(
+        &self,
+        sensor: usize,
+        t0: usize,
+        last: &mut Option<usize>,
+        picks: &mut [usize],
+    ) {
+        let valid = &self.recording.sensors[sensor].valid[t0..t0 + picks.len()];
+        let first = self.first_valid[sensor];
+        for (i, (pick, &v)) in picks.iter_mut().zip(valid).enumerate() {
+            let t = t0 + i;
+            if v {
+                *last = Some(t);
+            }
+            *pick = last.or(first).unwrap_or(t);
+        }
+    }
+
+    /// The orientations [`raw`](Self::raw) gives for `sensor` at the samples `picks`, a
+    /// component per array (the first `picks.len()` lanes of `q`; the others hold anything): the same operations in the same order, run over all the samples
+    /// stage by stage so that the compiler vectorises them (each lane's result is the scalar
+    /// one to the bit: IEEE operations do not depend on their neighbours). The identity turn
+    /// is skipped per sample exactly where `raw` skips it.
+    #[expect(
+        clippy::needless_bitwise_bool,
+        reason = "`&` of booleans is branch-free, so the loop vectorises"
+    )]
+    pub(crate) fn orientations(&self, sensor: usize, picks: &[usize], q: &mut Lanes) {
+        let n = picks.len();
+        let (qx, qy, qz, qw) = (&mut q.x[..n], &mut q.y[..n], &mut q.z[..n], &mut q.w[..n]);
+        if let Some(o) = self.recording.sensors[sensor].orientations.as_ref() {
+            for (i, &pick) in picks.iter().enumerate() {
+                let r = o[pick];
+                (qx[i], qy[i], qz[i], qw[i]) = (r.x, r.y, r.z, r.w);
+            }
+        } else {
+            qx.fill(0.0);
+            qy.fill(0.0);
+            qz.fill(0.0);
+            qw.fill(1.0);
+        }
+        let (ux, uy, uz, uw) = (self.u.x, self.u.y, self.u.z, self.u.w);
+        let identity = self.identity;
+        // Every lane, the ones past `n` too (whatever they hold, only floats are computed):
+        // a loop of a constant count over whole arrays has no bounds checks to stop the
+        // vectorisation.
+        let (qx, qy, qz, qw) = (&mut q.x, &mut q.y, &mut q.z, &mut q.w);
+        for i in 0..BLOCK {
+            let (x, y, z, w) = normalize4(qx[i], qy[i], qz[i], qw[i]);
+            let turned = mul4((ux, uy, uz, uw), (x, y, z, w));
+            // `nonzero_finite` by comparisons, which vectorise (the same answer: a NaN fails
+            // `<`, a zero of either sign fails `!=`).
+            let keep = identity
+                & (x != 0.0)
+                & (y != 0.0)
+                & (z != 0.0)
+                & (w != 0.0)
+                & (x.abs() < f64::INFINITY)
+                & (y.abs() < f64::INFINITY)
+                & (z.abs() < f64::INFINITY)
+                & (w.abs() < f64::INFINITY);
+            let (x, y, z, w) = normalize4(
+                if keep { x } else { turned.0 },
+                if keep { y } else { turned.1 },
+                if keep { z } else { turned.2 },
+                if keep { w } else { turned.3 },
+            );
+            (qx[i], qy[i], qz[i], qw[i]) = (x, y, z, w);
+        }
     }
 
     /// `Poses::new(..).at(sensor, t)`, for any frame: a dropout holds the last valid sample
@@ -165,6 +273,27 @@ impl<'a> PoseStream<'a> {
         self.t += 1;
         Some(&self.current)
     }
+}
+
+/// `DQuat::normalize` on components: `q · (1 / √(x² + y² + z² + w²))`, summed in glam's order.
+#[inline]
+pub(crate) fn normalize4(x: f64, y: f64, z: f64, w: f64) -> (f64, f64, f64, f64) {
+    let r = 1.0 / (x * x + y * y + z * z + w * w).sqrt();
+    (x * r, y * r, z * r, w * r)
+}
+
+/// `a * b` of `DQuat`s (glam's `mul_quat`, the same expressions) on `(x, y, z, w)` components.
+#[inline]
+pub(crate) fn mul4(
+    (x0, y0, z0, w0): (f64, f64, f64, f64),
+    (x1, y1, z1, w1): (f64, f64, f64, f64),
+) -> (f64, f64, f64, f64) {
+    (
+        w0 * x1 + x0 * w1 + y0 * z1 - z0 * y1,
+        w0 * y1 - x0 * z1 + y0 * w1 + z0 * x1,
+        w0 * z1 + x0 * y1 - y0 * x1 + z0 * w1,
+        w0 * w1 - x0 * x1 - y0 * y1 - z0 * z1,
+    )
 }
 
 /// Every component finite and not zero.
@@ -707,6 +836,71 @@ mod tests {
             (u * z).to_array().map(f64::to_bits),
             z.to_array().map(f64::to_bits)
         );
+    }
+
+    #[test]
+    fn batched_orientations_are_raw_to_the_bit() {
+        use kokkaku_model::{Axis, Sensor, SourceFrame};
+        let frames = 3 * BLOCK + 5;
+        let mut state = 13;
+        let mut rec = Recording::new(SourceFrame::canonical());
+        for k in 0..4 {
+            // Orientations of any scale, signed zeros, a NaN and an infinity now and then;
+            // gaps at the start, in the middle, never valid; one sensor without orientations.
+            let mut s = Sensor::new(format!("s{k}"), frames, k != 3);
+            for t in 0..frames {
+                let r = next(&mut state);
+                let c = |b: u64| ((r >> b) & 0xff) as f64 / 64.0 - 2.0;
+                let q = match r % 17 {
+                    0 => DQuat::from_xyzw(0.0, -0.0, c(8), c(16)),
+                    1 => DQuat::from_xyzw(f64::NAN, c(8), c(16), 1.0),
+                    2 => DQuat::from_xyzw(c(8), f64::INFINITY, c(16), 1.0),
+                    3 => DQuat::from_xyzw(-0.0, -0.0, -0.0, -1.0),
+                    _ => DQuat::from_xyzw(c(8), c(16), c(24), c(32)),
+                };
+                if let Some(o) = s.orientations.as_mut() {
+                    o[t] = q;
+                }
+                s.positions[t] = DVec3::new(c(40), c(48), c(56));
+                s.valid[t] = match k {
+                    0 => t > 40 && !r.is_multiple_of(5),
+                    1 => !r.is_multiple_of(3),
+                    2 => false,
+                    _ => t % 7 != 0,
+                };
+            }
+            rec.sensors.push(s);
+        }
+        let bits = |q: DQuat| q.to_array().map(f64::to_bits);
+        for up in [
+            SignedAxis::new(Axis::Y, true),
+            SignedAxis::new(Axis::Z, true),
+            SignedAxis::new(Axis::X, false),
+        ] {
+            let stream = PoseStream::new(&rec, up);
+            for sensor in 0..rec.sensors.len() {
+                let mut last = None;
+                let mut t0 = 0;
+                while t0 < frames {
+                    let n = BLOCK.min(frames - t0);
+                    let mut picks = [0; BLOCK];
+                    stream.picks(sensor, t0, &mut last, &mut picks[..n]);
+                    let mut q = Lanes::IDENTITY;
+                    stream.orientations(sensor, &picks[..n], &mut q);
+                    for (i, &pick) in picks[..n].iter().enumerate() {
+                        let want = stream.at(sensor, t0 + i);
+                        let raw = stream.raw(sensor, pick);
+                        assert_eq!(bits(raw.0), bits(want.0), "{sensor} at {}", t0 + i);
+                        assert_eq!(
+                            raw.1.to_array().map(f64::to_bits),
+                            want.1.to_array().map(f64::to_bits)
+                        );
+                        assert_eq!(bits(q.get(i)), bits(want.0), "{sensor} at {}", t0 + i);
+                    }
+                    t0 += n;
+                }
+            }
+        }
     }
 
     /// `SplitMix64`, for reproducible random bit patterns.
