@@ -7,42 +7,45 @@ use glam::{DMat3, DVec3};
 /// `ridge · mean(diag)` to the diagonal first so that a rank-deficient system (too little
 /// motion) still gives the minimum-norm-like answer. Returns `None` if it still fails. On the
 /// stack: the bone fits call it in their innermost loop.
+// Index loops over fixed sizes: the compiler unrolls them and drops the bounds checks.
+#[allow(clippy::needless_range_loop)]
 pub(crate) fn solve_spd<const N: usize>(a: &[f64], b: &[f64; N], ridge: f64) -> Option<[f64; N]> {
     debug_assert_eq!(a.len(), N * N);
+    let a = &a[..N * N];
     let mean_diag = (0..N).map(|i| a[i * N + i]).sum::<f64>() / N as f64;
     let eps = ridge * mean_diag.max(f64::MIN_POSITIVE);
+    // Each entry sums its products in the same order as the textbook loops (`k` ascending),
+    // so the bits are theirs.
     let mut l = [[0.0; N]; N];
     for i in 0..N {
-        for j in 0..=i {
+        for j in 0..i {
             let mut s = a[i * N + j];
-            if i == j {
-                s += eps;
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
             }
-            for (x, y) in l[i][..j].iter().zip(&l[j][..j]) {
-                s -= x * y;
-            }
-            if i == j {
-                if s <= 0.0 || !s.is_finite() {
-                    return None;
-                }
-                l[i][i] = s.sqrt();
-            } else {
-                l[i][j] = s / l[j][j];
-            }
+            l[i][j] = s / l[j][j];
         }
+        let mut s = a[i * N + i] + eps;
+        for k in 0..i {
+            s -= l[i][k] * l[i][k];
+        }
+        if s <= 0.0 || !s.is_finite() {
+            return None;
+        }
+        l[i][i] = s.sqrt();
     }
     let mut y = *b;
     for i in 0..N {
         let mut s = y[i];
-        for (x, yk) in l[i][..i].iter().zip(&y[..i]) {
-            s -= x * yk;
+        for k in 0..i {
+            s -= l[i][k] * y[k];
         }
         y[i] = s / l[i][i];
     }
     for i in (0..N).rev() {
         let mut s = y[i];
-        for (row, yk) in l[i + 1..].iter().zip(&y[i + 1..]) {
-            s -= row[i] * yk;
+        for k in i + 1..N {
+            s -= l[k][i] * y[k];
         }
         y[i] = s / l[i][i];
     }
@@ -116,6 +119,86 @@ mod tests {
         let got = solve_spd(&a, &b, 0.0).unwrap();
         for i in 0..3 {
             assert!((got[i] - x[i]).abs() < 1e-12);
+        }
+    }
+
+    /// The solve before its loops were written over fixed sizes, as the reference.
+    fn textbook<const N: usize>(a: &[f64], b: &[f64; N], ridge: f64) -> Option<[f64; N]> {
+        debug_assert_eq!(a.len(), N * N);
+        let mean_diag = (0..N).map(|i| a[i * N + i]).sum::<f64>() / N as f64;
+        let eps = ridge * mean_diag.max(f64::MIN_POSITIVE);
+        let mut l = [[0.0; N]; N];
+        for i in 0..N {
+            for j in 0..=i {
+                let mut s = a[i * N + j];
+                if i == j {
+                    s += eps;
+                }
+                for (x, y) in l[i][..j].iter().zip(&l[j][..j]) {
+                    s -= x * y;
+                }
+                if i == j {
+                    if s <= 0.0 || !s.is_finite() {
+                        return None;
+                    }
+                    l[i][i] = s.sqrt();
+                } else {
+                    l[i][j] = s / l[j][j];
+                }
+            }
+        }
+        let mut y = *b;
+        for i in 0..N {
+            let mut s = y[i];
+            for (x, yk) in l[i][..i].iter().zip(&y[..i]) {
+                s -= x * yk;
+            }
+            y[i] = s / l[i][i];
+        }
+        for i in (0..N).rev() {
+            let mut s = y[i];
+            for (row, yk) in l[i + 1..].iter().zip(&y[i + 1..]) {
+                s -= row[i] * yk;
+            }
+            y[i] = s / l[i][i];
+        }
+        y.iter().all(|v| v.is_finite()).then_some(y)
+    }
+
+    /// The same bits as the textbook loops, ridge and failures included, for the bone fits'
+    /// 7×7 systems and the lifted start's 16×16.
+    #[test]
+    fn the_solve_is_the_textbook_solve_to_the_bit() {
+        fn check<const N: usize>(seed: u64) {
+            let mut x = seed;
+            let mut next = || {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            };
+            // AᵀA of a random matrix (some rank-deficient: fewer rows than columns), and b.
+            let rows = if seed.is_multiple_of(3) { N / 2 } else { N + 3 };
+            let m: Vec<f64> = (0..rows * N).map(|_| next()).collect();
+            let mut a = vec![0.0; N * N];
+            for i in 0..N {
+                for j in 0..N {
+                    a[i * N + j] = (0..rows).map(|r| m[r * N + i] * m[r * N + j]).sum();
+                }
+            }
+            let b: [f64; N] = std::array::from_fn(|_| next());
+            for ridge in [0.0, 1e-9, 1e-6] {
+                let (got, want) = (solve_spd(&a, &b, ridge), textbook(&a, &b, ridge));
+                assert_eq!(
+                    got.map(|v| v.map(f64::to_bits)),
+                    want.map(|v| v.map(f64::to_bits)),
+                    "N {N} seed {seed} ridge {ridge}"
+                );
+            }
+        }
+        for seed in 1..200 {
+            check::<7>(seed);
+            check::<16>(seed);
         }
     }
 
