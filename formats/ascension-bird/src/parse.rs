@@ -312,6 +312,39 @@ pub(crate) enum DetectError {
     ForcedMismatch(usize),
 }
 
+/// How often each gap up to 26 bytes occurs between consecutive bytes with bit 7 set after
+/// the one at `first`, and how many such gaps there are. Eight bytes at a time: the set high
+/// bits of a word, lowest (first byte) first; a test holds it to the byte-by-byte count.
+fn gap_histogram(sample: &[u8], first: usize) -> ([usize; 27], usize) {
+    let mut hist = [0usize; 27];
+    let mut gaps = 0;
+    let mut last = first;
+    let mut phasing_byte = |i: usize| {
+        let g = i - last;
+        if g < hist.len() {
+            hist[g] += 1;
+        }
+        gaps += 1;
+        last = i;
+    };
+    let start = first + 1;
+    let (words, rest) = sample[start..].as_chunks::<8>();
+    for (k, w) in words.iter().enumerate() {
+        let mut high = u64::from_le_bytes(*w) & 0x8080_8080_8080_8080;
+        while high != 0 {
+            phasing_byte(start + 8 * k + high.trailing_zeros() as usize / 8);
+            high &= high - 1;
+        }
+    }
+    let at = start + 8 * words.len();
+    for (j, b) in rest.iter().enumerate() {
+        if b & 0x80 != 0 {
+            phasing_byte(at + j);
+        }
+    }
+    (hist, gaps)
+}
+
 /// Detects the layout from `sample` (allocation-free, so the sniffer can use it): the most
 /// frequent gap between phasing bytes is the record length; modes of that length (plus 0, 1
 /// or 2 trailing bytes) are scored on their records' plausibility.
@@ -321,19 +354,7 @@ pub(crate) fn detect(sample: &[u8], forced: Forced) -> Result<Detection, DetectE
         .position(|b| b & 0x80 != 0)
         .ok_or(DetectError::NoPhasing)?;
     // Histogram of gaps up to the longest layout (24 words-bytes + 2).
-    let mut hist = [0usize; 27];
-    let mut gaps = 0;
-    let mut last = first;
-    for (i, b) in sample.iter().enumerate().skip(first + 1) {
-        if b & 0x80 != 0 {
-            let g = i - last;
-            if g < hist.len() {
-                hist[g] += 1;
-            }
-            gaps += 1;
-            last = i;
-        }
-    }
+    let (hist, gaps) = gap_histogram(sample, first);
     let period = if gaps == 0 {
         // One record only: a forced mode says how long it should be; otherwise it runs to the
         // end of the sample.
@@ -642,6 +663,42 @@ pub(crate) fn stream(input: &[u8], layout: Layout, strict: bool) -> Result<Strea
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_gap_histogram_is_the_byte_by_byte_one() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        for len in [1, 2, 9, 16, 17, 63, 64, 65, 200, 1001] {
+            for density in [2u64, 7, 13, 40] {
+                let bytes: Vec<u8> = (0..len)
+                    .map(|_| {
+                        x ^= x << 13;
+                        x ^= x >> 7;
+                        x ^= x << 17;
+                        let b = (x >> 32) as u8 & 0x7f;
+                        if (x >> 8).is_multiple_of(density) {
+                            b | 0x80
+                        } else {
+                            b
+                        }
+                    })
+                    .collect();
+                for first in [0, 1, 5, len / 2, len - 1].into_iter().filter(|f| *f < len) {
+                    let mut hist = [0usize; 27];
+                    let (mut gaps, mut last) = (0, first);
+                    for (i, b) in bytes.iter().enumerate().skip(first + 1) {
+                        if b & 0x80 != 0 {
+                            if i - last < 27 {
+                                hist[i - last] += 1;
+                            }
+                            gaps += 1;
+                            last = i;
+                        }
+                    }
+                    assert_eq!(gap_histogram(&bytes, first), (hist, gaps), "{len} {first}");
+                }
+            }
+        }
+    }
 
     /// The constructed POSITION/ANGLES example of formats.md §2.1.
     const SPEC: [u8; 12] = [
