@@ -641,7 +641,8 @@ pub(crate) fn conditioning_of(samples: &[RelSample], fit: &BoneFit) -> BoneCondi
 /// keep the linear parts.
 fn lifted_start(samples: &[RelSample]) -> (DVec3, DVec3) {
     const N: usize = 16;
-    let mut ata = vec![0.0; N * N];
+    // On the stack: each pair's starts build one.
+    let mut ata = [0.0; N * N];
     let mut atb = [0.0; N];
     let mut row = [0.0; N];
     for s in samples {

@@ -394,18 +394,19 @@ impl Search<'_> {
     /// least this much.
     #[inline]
     fn node_bound(&self, used: u32, skips: usize) -> f64 {
-        let plain = self.bound(used);
         if !self.tight || self.short == 0 {
-            return plain;
+            return self.bound(used);
         }
-        // The `skips` largest savings among the unused sensors, largest first (at most 4).
+        // One pass over the unused sensors, lowest first: the plain bound's sum in its order,
+        // the savings' total, and the `skips` largest savings, largest first (at most 4).
         let mut top = [0.0f64; 4];
         let k = skips.min(top.len());
         let mut rest = !used & self.all();
-        let mut total = 0.0;
+        let (mut plain, mut total) = (-0.0, 0.0);
         while rest != 0 {
             let v = rest.trailing_zeros() as usize;
             rest &= rest - 1;
+            plain += self.min_in[v];
             let mut x = self.saving[v];
             total += x;
             for slot in &mut top[..k] {
