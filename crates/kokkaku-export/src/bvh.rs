@@ -78,7 +78,7 @@ pub const DEFAULT_FRAME_TIME: f64 = 1.0 / 30.0;
 
 /// Decimals of OFFSETs and positions (file units) and of angles (degrees): 1e-6 cm and
 /// 1e-6° keep the written skeleton within a micrometre of the estimate. The motion section's
-/// numbers are written by [`MotionText::num6`], which has this fixed.
+/// numbers are written by [`MotionText::line6`], which has this fixed.
 const DECIMALS: usize = 6;
 
 /// The joints of a skeleton in BVH order (depth first, children in [`Part::ALL`] order),

@@ -350,10 +350,11 @@ pub fn push_num(out: &mut String, x: f64, decimals: usize) {
     }
 }
 
-/// Bytes [`MotionText::num6`] may touch past the end of the text: its fast path writes a
-/// number straight into a window this long, whatever the number's length (at most 18 bytes:
-/// sign, 10 integer digits, point, 6 decimals, and one byte more), so that no number checks
-/// its length twice.
+/// Bytes [`MotionText::line6`] may touch past the end of the text: its fast path writes a
+/// number and the space after it straight into a window this long, whatever the number's
+/// length (at most 19 bytes: sign, 10 integer digits, then the point and 6 decimals as one
+/// eight-byte store, whose last byte the space overwrites), so that no number checks its
+/// length twice.
 const WINDOW: usize = 24;
 
 /// Text built of many short numbers, written in place: the buffer is kept longer than the
@@ -392,32 +393,44 @@ impl MotionText {
     /// Appends one line: `values` with 6 decimals (the text of [`push_num`]), separated by
     /// spaces, and a newline. One call a line, so the room is made once and the number
     /// formatting is inlined into one loop.
+    ///
+    /// In two passes over up to 48 numbers at a time: first the floating-point part of
+    /// [`millionths_by_float`] for all of them (each number's millionths and whether the float rounding
+    /// is sure), a loop without branches that vectorises; then the digits, number by number,
+    /// each followed by a space (the last one's turned into the newline).
     pub(crate) fn line6(&mut self, values: &[f64]) {
         self.line_room = values.len() * 19 + WINDOW;
         self.room(self.line_room);
-        for (k, &x) in values.iter().enumerate() {
-            if k > 0 {
+        if values.is_empty() {
+            self.buf[self.len] = b'\n';
+            self.len += 1;
+            return;
+        }
+        for chunk in values.chunks(LINE_CHUNK) {
+            let mut millionths = [0u64; LINE_CHUNK];
+            let mut sure = [false; LINE_CHUNK];
+            for ((x, n), ok) in chunk.iter().zip(&mut millionths).zip(&mut sure) {
+                (*n, *ok) = millionths_by_float(*x);
+            }
+            for ((&x, &n), &ok) in chunk.iter().zip(&millionths).zip(&sure) {
+                let end = self.len + WINDOW;
+                if let Some(window) = self.buf.get_mut(self.len..end)
+                    && let Ok(window) = <&mut [u8; WINDOW]>::try_from(window)
+                {
+                    let n = if ok { Some(n) } else { exact_millionths(x) };
+                    if let Some(n) = n {
+                        let len = digits6(n, x.is_sign_negative(), window);
+                        window[len] = b' ';
+                        self.len += len + 1;
+                        continue;
+                    }
+                }
+                self.num6_slow(x);
                 self.buf[self.len] = b' ';
                 self.len += 1;
             }
-            self.num6(x);
         }
-        self.buf[self.len] = b'\n';
-        self.len += 1;
-    }
-
-    /// Appends `x` with 6 decimals within the line's room.
-    #[inline]
-    fn num6(&mut self, x: f64) {
-        let end = self.len + WINDOW;
-        if let Some(window) = self.buf.get_mut(self.len..end)
-            && let Ok(window) = <&mut [u8; WINDOW]>::try_from(window)
-            && let Some(n) = fixed6(x, window)
-        {
-            self.len += n;
-            return;
-        }
-        self.num6_slow(x);
+        self.buf[self.len - 1] = b'\n';
     }
 
     #[cold]
@@ -436,50 +449,61 @@ impl MotionText {
     }
 }
 
-/// [`fixed`] for 6 decimals and |x| < 2³¹, written from the start of `out`; returns the
-/// length, or `None` outside that range.
+/// Numbers [`MotionText::line6`] takes through its float pass at a time (a BVH line's 48
+/// channels).
+const LINE_CHUNK: usize = 48;
+
+/// `|x|·10⁶` rounded to an integer in floating point, and whether that is surely the exact
+/// product's rounding (half to even, as in [`fixed`]) with `|x| < 2³¹`; without a branch, so
+/// that a loop of it vectorises.
 ///
-/// The decimal is `n = x·10⁶` rounded half to even, as in [`fixed`], but found in floating
-/// point first: `y = x·10⁶` rounded is within `|y|·2⁻⁵³` of the exact product, so when `y`
-/// is further than that from the midpoint between two integers, the integer nearest `y`
-/// (`+ 2⁵² − 2⁵²` rounds to it) is the nearest to the exact product too. Only a number
-/// within about 10⁻⁷ of a tie at the sixth decimal (and every exact tie) takes the exact
-/// integer arithmetic of [`exact6`]. Then what the general formatter leaves to run time is
-/// fixed: the decimals are three digit pairs, an integer part under 1000 (every angle and
-/// most positions) is three digits' bytes shifted past its leading zeros, and the sign is
-/// always written and overwritten by the first digit when there is none.
+/// `y = |x|·10⁶` rounded is within `|y|·2⁻⁵³` of the exact product, so when `y` is further
+/// than that from the midpoint between two integers, the integer nearest `y` (`+ 2⁵² − 2⁵²`
+/// rounds to it) is the nearest to the exact product too. Only a number within about 10⁻⁷
+/// of a tie at the sixth decimal (and every exact tie) is not sure, and takes the exact
+/// integer arithmetic of [`exact6`]; [`digits6`] then writes the millionths.
 #[inline]
-fn fixed6(x: f64, out: &mut [u8; WINDOW]) -> Option<usize> {
-    const POW: u64 = 1_000_000;
+fn millionths_by_float(x: f64) -> (u64, bool) {
     /// 2⁵²: below it, `a + 2⁵² − 2⁵²` is `a` rounded to an integer, ties to even.
     const ROUND: f64 = 4_503_599_627_370_496.0;
     let a = x.abs();
-    if a.is_nan() || a >= 2_147_483_648.0 {
-        return None;
-    }
-    // |y| < 2³¹·10⁶ < 2⁵¹: the rounding trick and the conversion are exact.
+    // |y| < 2³¹·10⁶ < 2⁵¹ when it counts: the rounding trick and the conversion are exact.
     let y = a * 1e6;
     let shifted = y + ROUND;
     let r = shifted - ROUND;
     // y − r is exact (r is y's nearest integer); y·2⁻⁵⁰ is four times the product's error.
-    let n = if (y - r).abs() < 0.5 - y * (1.0 / 1_125_899_906_842_624.0) {
-        // 2⁵² + r: its fraction bits are r.
-        shifted.to_bits() - ROUND.to_bits()
-    } else {
-        exact6(a)
-    };
-    let negative = x.is_sign_negative();
+    // NaN fails the range test.
+    let sure = (a < 2_147_483_648.0) & ((y - r).abs() < 0.5 - y * (1.0 / 1_125_899_906_842_624.0));
+    // 2⁵² + r: its fraction bits are r (meaningless when not sure).
+    (shifted.to_bits().wrapping_sub(ROUND.to_bits()), sure)
+}
+
+/// [`exact6`] of `|x|` within its range (|x| < 2³¹, not NaN), else `None`.
+#[cold]
+fn exact_millionths(x: f64) -> Option<u64> {
+    let a = x.abs();
+    (a < 2_147_483_648.0).then(|| exact6(a))
+}
+
+/// Millionths `n` (below 2³¹·10⁶) as the six-decimal text of a number of sign `negative`,
+/// from the start of `out`; returns the length. What the general formatter leaves to run time
+/// is fixed: the decimals are two digit triples stored with the point in one eight-byte
+/// word, an integer part under 1000 (every angle and most positions) is one table word
+/// holding its digits without leading zeros and their count, and the sign is always written
+/// and overwritten by the first digit when there is none (no `-0`: `n = 0` has no sign).
+#[inline]
+fn digits6(n: u64, negative: bool, out: &mut [u8; WINDOW]) -> usize {
+    const POW: u64 = 1_000_000;
     let int = (n / POW) as u32;
     let frac = (n % POW) as u32;
     let sign = usize::from(negative && n != 0);
     out[0] = b'-';
     let digits = if int < 1000 {
-        let d = 1 + usize::from(int >= 10) + usize::from(int >= 100);
-        // Three digits, little-endian, with the leading zeros shifted out; the fourth byte
-        // is overwritten by the point.
-        let word = TRIPLES[int as usize] >> ((3 - d) * 8);
+        // The digits in the low three bytes (the fourth, their count, is overwritten by the
+        // point).
+        let word = TRIMMED[int as usize];
         out[sign..sign + 4].copy_from_slice(&word.to_le_bytes());
-        d
+        (word >> 24) as usize
     } else {
         let d = int.ilog10() as usize + 1;
         let mut i = sign + d;
@@ -499,12 +523,13 @@ fn fixed6(x: f64, out: &mut [u8; WINDOW]) -> Option<usize> {
         d
     };
     let p = sign + digits;
-    // The point and the first three decimals in one store, the last three in another (its
-    // fourth byte lies past the number, for the next one to overwrite).
-    let high = u32::from(b'.') | TRIPLES[(frac / 1000) as usize] << 8;
-    out[p..p + 4].copy_from_slice(&high.to_le_bytes());
-    out[p + 4..p + 8].copy_from_slice(&TRIPLES[(frac % 1000) as usize].to_le_bytes());
-    Some(p + 7)
+    // The point and the six decimals in one store (its eighth byte lies past the number, for
+    // the next one to overwrite).
+    let low = u64::from(b'.')
+        | u64::from(TRIPLES[(frac / 1000) as usize]) << 8
+        | u64::from(TRIPLES[(frac % 1000) as usize]) << 32;
+    out[p..p + 8].copy_from_slice(&low.to_le_bytes());
+    p + 7
 }
 
 /// `a·10⁶` rounded half to even, exactly, for `0 ≤ a < 2³¹`: `a = m·2^−shift`, so the
@@ -547,6 +572,25 @@ const TRIPLES: [u32; 1000] = {
     while i < 1000 {
         let (h, d, u) = ((i / 100) as u32, (i / 10 % 10) as u32, (i % 10) as u32);
         t[i] = (b'0' as u32 + h) | (b'0' as u32 + d) << 8 | (b'0' as u32 + u) << 16;
+        i += 1;
+    }
+    t
+};
+
+/// Each of 0..1000 in ASCII without leading zeros, in the low bytes of a little-endian word,
+/// and its number of digits in the high byte.
+const TRIMMED: [u32; 1000] = {
+    let mut t = [0u32; 1000];
+    let mut i = 0;
+    while i < 1000 {
+        let d = if i >= 100 {
+            3
+        } else if i >= 10 {
+            2
+        } else {
+            1
+        };
+        t[i] = TRIPLES[i] >> ((3 - d) * 8) | (d as u32) << 24;
         i += 1;
     }
     t
