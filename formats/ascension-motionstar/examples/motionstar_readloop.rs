@@ -63,7 +63,9 @@ fn main() {
         frames += rec.frame_count();
         drop(black_box(rec));
     }
-    // The best read is the one least disturbed by other processes; the median for scale.
+    // The best read is the one least disturbed by other processes; the median and the mean
+    // (what criterion's estimate follows, waits for a core included) for scale.
+    let mean = times.iter().sum::<f64>() / reads.max(1) as f64;
     times.sort_by(f64::total_cmp);
     let mib = bytes.len() as f64 / f64::from(1 << 20);
     let (best, median) = (times.first(), times.get(reads / 2));
@@ -73,11 +75,13 @@ fn main() {
     );
     if let (Some(best), Some(median)) = (best, median) {
         println!(
-            "best {:.3} ms ({:.0} MiB/s), median {:.3} ms ({:.0} MiB/s)",
+            "best {:.3} ms ({:.0} MiB/s), median {:.3} ms ({:.0} MiB/s), mean {:.3} ms ({:.0} MiB/s)",
             best * 1e3,
             mib / best,
             median * 1e3,
-            mib / median
+            mib / median,
+            mean * 1e3,
+            mib / mean
         );
     }
 }
