@@ -394,9 +394,15 @@ impl Search<'_> {
     /// least this much.
     #[inline]
     fn node_bound(&self, used: u32, skips: usize) -> f64 {
-        if !self.tight || self.short == 0 {
-            return self.bound(used);
+        if self.tight && self.short > 0 {
+            self.skip_bound(used, skips)
+        } else {
+            self.bound(used)
         }
+    }
+
+    /// [`Self::node_bound`] where skip edges are bounded.
+    fn skip_bound(&self, used: u32, skips: usize) -> f64 {
         // One pass over the unused sensors, lowest first: the plain bound's sum in its order,
         // the savings' total, and the `skips` largest savings, largest first (at most 4).
         let mut top = [0.0f64; 4];
