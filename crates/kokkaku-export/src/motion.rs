@@ -188,10 +188,6 @@ impl<'a> PoseStream<'a> {
     /// stage by stage so that the compiler vectorises them (each lane's result is the scalar
     /// one to the bit: IEEE operations do not depend on their neighbours). The identity turn
     /// is skipped per sample exactly where `raw` skips it.
-    #[expect(
-        clippy::needless_bitwise_bool,
-        reason = "`&` of booleans is branch-free, so the loop vectorises"
-    )]
     pub(crate) fn orientations(&self, sensor: usize, picks: &[usize], q: &mut Lanes) {
         let n = picks.len();
         let (qx, qy, qz, qw) = (&mut q.x[..n], &mut q.y[..n], &mut q.z[..n], &mut q.w[..n]);
@@ -212,20 +208,24 @@ impl<'a> PoseStream<'a> {
         // a loop of a constant count over whole arrays has no bounds checks to stop the
         // vectorisation.
         let (qx, qy, qz, qw) = (&mut q.x, &mut q.y, &mut q.z, &mut q.w);
+        // The samples normalised, and whether the identity turn can be skipped for every
+        // lane, the usual case: then the turn is not computed at all.
+        let mut skip_all = identity;
         for i in 0..BLOCK {
             let (x, y, z, w) = normalize4(qx[i], qy[i], qz[i], qw[i]);
+            (qx[i], qy[i], qz[i], qw[i]) = (x, y, z, w);
+            skip_all &= nonzero_finite4(x, y, z, w);
+        }
+        if skip_all {
+            for i in 0..BLOCK {
+                (qx[i], qy[i], qz[i], qw[i]) = normalize4(qx[i], qy[i], qz[i], qw[i]);
+            }
+            return;
+        }
+        for i in 0..BLOCK {
+            let (x, y, z, w) = (qx[i], qy[i], qz[i], qw[i]);
             let turned = mul4((ux, uy, uz, uw), (x, y, z, w));
-            // `nonzero_finite` by comparisons, which vectorise (the same answer: a NaN fails
-            // `<`, a zero of either sign fails `!=`).
-            let keep = identity
-                & (x != 0.0)
-                & (y != 0.0)
-                & (z != 0.0)
-                & (w != 0.0)
-                & (x.abs() < f64::INFINITY)
-                & (y.abs() < f64::INFINITY)
-                & (z.abs() < f64::INFINITY)
-                & (w.abs() < f64::INFINITY);
+            let keep = identity & nonzero_finite4(x, y, z, w);
             let (x, y, z, w) = normalize4(
                 if keep { x } else { turned.0 },
                 if keep { y } else { turned.1 },
@@ -296,6 +296,24 @@ pub(crate) fn mul4(
     )
 }
 
+/// [`nonzero_finite`] of four components by comparisons, which vectorise (the same answer: a
+/// NaN fails `<`, a zero of either sign fails `!=`).
+#[inline]
+#[expect(
+    clippy::needless_bitwise_bool,
+    reason = "`&` of booleans is branch-free, so the loops vectorise"
+)]
+fn nonzero_finite4(x: f64, y: f64, z: f64, w: f64) -> bool {
+    (x != 0.0)
+        & (y != 0.0)
+        & (z != 0.0)
+        & (w != 0.0)
+        & (x.abs() < f64::INFINITY)
+        & (y.abs() < f64::INFINITY)
+        & (z.abs() < f64::INFINITY)
+        & (w.abs() < f64::INFINITY)
+}
+
 /// Every component finite and not zero.
 #[inline]
 fn nonzero_finite(v: &[f64]) -> bool {
@@ -350,103 +368,100 @@ pub fn push_num(out: &mut String, x: f64, decimals: usize) {
     }
 }
 
-/// Bytes [`MotionText::line6`] may touch past the end of the text: its fast path writes a
-/// number and the space after it straight into a window this long, whatever the number's
-/// length (at most 19 bytes: sign, 10 integer digits, then the point and 6 decimals as one
-/// eight-byte store, whose last byte the space overwrites), so that no number checks its
-/// length twice.
+/// Bytes [`MotionText::line6`] may touch past the end of a number's text in its scratch
+/// buffer: its fast path writes a number and the space after it straight into a window this
+/// long, whatever the number's length (at most 19 bytes: sign, 10 integer digits, then the
+/// point and 6 decimals as one eight-byte store, whose last byte the space overwrites), so
+/// that no number checks its length twice.
 const WINDOW: usize = 24;
 
-/// Text built of many short numbers, written in place: the buffer is kept longer than the
-/// text (zeros past [`len`](Self::len)), so a number is written with plain stores into room
-/// made once per line, not appended byte run by byte run with a capacity check and a
-/// `memcpy` call each (the BVH motion section is 200,000 numbers a take).
+/// Text built of many short numbers: each chunk of a line's numbers is written with plain
+/// stores into a scratch buffer on the stack, kept longer than any chunk's text, then
+/// appended to the text in one copy. So no number checks room or capacity, or calls a
+/// `memcpy` of its own (the BVH motion section is 200,000 numbers a take), and the text is
+/// never zeroed in advance (a take's is megabytes).
 pub(crate) struct MotionText {
     buf: Vec<u8>,
-    len: usize,
-    /// Bytes of room a line was promised ([`line6`](Self::line6)); a long fallback number makes
-    /// that much room again after itself.
-    line_room: usize,
+    /// Zeroed once, not per line.
+    scratch: [u8; SCRATCH],
 }
+
+/// Bytes of [`MotionText`]'s scratch buffer: [`LINE_CHUNK`] numbers of at most 19 bytes each
+/// (see [`WINDOW`]) and the window past the last.
+const SCRATCH: usize = LINE_CHUNK * 19 + WINDOW;
 
 impl MotionText {
     /// Text starting with `head`, with room for about `expected` more bytes.
     pub(crate) fn new(head: Vec<u8>, expected: usize) -> Self {
-        let len = head.len();
         let mut buf = head;
-        buf.resize(len + expected + WINDOW, 0);
+        buf.reserve(expected);
         MotionText {
             buf,
-            len,
-            line_room: 0,
-        }
-    }
-
-    fn room(&mut self, n: usize) {
-        if self.buf.len() < self.len + n {
-            // Doubling: each byte is zeroed about once however the text grows.
-            let want = (self.buf.len() * 2).max(self.len + n);
-            self.buf.resize(want, 0);
+            scratch: [0; SCRATCH],
         }
     }
 
     /// Appends one line: `values` with 6 decimals (the text of [`push_num`]), separated by
-    /// spaces, and a newline. One call a line, so the room is made once and the number
-    /// formatting is inlined into one loop.
+    /// spaces, and a newline.
     ///
-    /// In two passes over up to 48 numbers at a time: first the floating-point part of
-    /// [`millionths_by_float`] for all of them (each number's millionths and whether the float rounding
-    /// is sure), a loop without branches that vectorises; then the digits, number by number,
-    /// each followed by a space (the last one's turned into the newline).
+    /// In two passes over up to [`LINE_CHUNK`] numbers at a time: first the floating-point
+    /// part, [`millionths_by_float`], for all of them (each number's millionths and whether
+    /// the float rounding is sure), a loop without branches that vectorises; then the digits,
+    /// number by number, each followed by a space (the line's last one is turned into the
+    /// newline).
     pub(crate) fn line6(&mut self, values: &[f64]) {
-        self.line_room = values.len() * 19 + WINDOW;
-        self.room(self.line_room);
         if values.is_empty() {
-            self.buf[self.len] = b'\n';
-            self.len += 1;
+            self.buf.push(b'\n');
             return;
         }
+        let scratch = &mut self.scratch;
         for chunk in values.chunks(LINE_CHUNK) {
             let mut millionths = [0u64; LINE_CHUNK];
             let mut sure = [false; LINE_CHUNK];
             for ((x, n), ok) in chunk.iter().zip(&mut millionths).zip(&mut sure) {
                 (*n, *ok) = millionths_by_float(*x);
             }
+            let mut len = 0;
             for ((&x, &n), &ok) in chunk.iter().zip(&millionths).zip(&sure) {
-                let end = self.len + WINDOW;
-                if let Some(window) = self.buf.get_mut(self.len..end)
+                // Always there: a chunk's numbers take at most `SCRATCH − WINDOW` bytes.
+                if let Some(window) = scratch.get_mut(len..len + WINDOW)
                     && let Ok(window) = <&mut [u8; WINDOW]>::try_from(window)
                 {
                     let n = if ok { Some(n) } else { exact_millionths(x) };
                     if let Some(n) = n {
-                        let len = digits6(n, x.is_sign_negative(), window);
-                        window[len] = b' ';
-                        self.len += len + 1;
+                        let k = digits6(n, x.is_sign_negative(), window);
+                        window[k] = b' ';
+                        len += k + 1;
                         continue;
                     }
                 }
-                self.num6_slow(x);
-                self.buf[self.len] = b' ';
-                self.len += 1;
+                // Out of the fast range: what is in the scratch buffer first, then the
+                // standard formatter's text.
+                self.buf.extend_from_slice(&scratch[..len]);
+                len = 0;
+                num6_slow(&mut self.buf, x);
             }
+            self.buf.extend_from_slice(&scratch[..len]);
         }
-        self.buf[self.len - 1] = b'\n';
-    }
-
-    #[cold]
-    fn num6_slow(&mut self, x: f64) {
-        let mut s = String::new();
-        push_num(&mut s, x, 6);
-        self.room(s.len() + self.line_room);
-        self.buf[self.len..self.len + s.len()].copy_from_slice(s.as_bytes());
-        self.len += s.len();
+        if let Some(last) = self.buf.last_mut() {
+            *last = b'\n';
+        }
     }
 
     /// The text.
-    pub(crate) fn into_bytes(mut self) -> Vec<u8> {
-        self.buf.truncate(self.len);
+    pub(crate) fn into_bytes(self) -> Vec<u8> {
         self.buf
     }
+}
+
+/// Appends `x` with 6 decimals by [`push_num`], and a space: the numbers outside the fast
+/// range of [`MotionText::line6`].
+#[cold]
+fn num6_slow(buf: &mut Vec<u8>, x: f64) {
+    let mut s = String::new();
+    push_num(&mut s, x, 6);
+    buf.extend_from_slice(s.as_bytes());
+    buf.push(b' ');
 }
 
 /// Numbers [`MotionText::line6`] takes through its float pass at a time (a BVH line's 48
