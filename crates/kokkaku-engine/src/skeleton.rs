@@ -377,18 +377,19 @@ fn rel_samples(parent: &Sensor, child: &Sensor, out: &mut Vec<RelSample>) {
         return;
     };
     let frames = parent.frames().min(child.frames());
-    out.extend(
-        (0..frames)
-            .filter(|&t| parent.valid[t] && child.valid[t])
-            .map(|t| {
-                RelSample::new(
-                    DMat3::from_quat(op[t]),
-                    parent.positions[t],
-                    DMat3::from_quat(oc[t]),
-                    child.positions[t],
-                )
-            }),
-    );
+    // Room for every frame at once: a filtered iterator tells `extend` nothing of its length,
+    // so it grew the vector element by element, checking the capacity at each.
+    out.reserve(frames);
+    for t in 0..frames {
+        if parent.valid[t] && child.valid[t] {
+            out.push(RelSample::new(
+                DMat3::from_quat(op[t]),
+                parent.positions[t],
+                DMat3::from_quat(oc[t]),
+                child.positions[t],
+            ));
+        }
+    }
 }
 
 /// The directions along which a joint fit is undetermined (hinge axes), each in the child's
