@@ -174,39 +174,25 @@ pub fn write_bvh_bytes(recording: &Recording, skeleton: &Skeleton, opts: &BvhOpt
         .zip(&parents)
         .map(|(p, parent)| (p.index(), *parent))
         .collect();
-    // One frame's channels, written as one line (its first `channels` numbers); the angles
-    // stay there for the next frame's unwrapping.
+    // One frame's channels, written as one line (its first `channels` numbers).
     let mut line = [0.0; 3 + 3 * 15];
     let mut block = Box::new(Block::new(recording.sensors.len()));
     let mut angles = Channels::new();
+    let mut unwrapped = Box::new([[0.0; BLOCK]; 45]);
     let mut t0 = 0;
     while t0 < frames {
         // A block of frames a stage at a time (the segments' rotations, the joints' local
-        // rotations and fast angles, over every frame of the block), then frame by frame the
-        // unwrapping, which needs the frame before, and the text.
+        // rotations and fast angles, their unwrapping), then frame by frame the text.
         let n = BLOCK.min(frames - t0);
         rig.motion
             .fill(&mut poses, t0, n, skeleton, scale, &mut block);
         block.local_angles(&joints);
+        angles.block(joints.len(), &block, n, &mut unwrapped);
         for i in 0..n {
-            let (root, slots) = line.split_at_mut(3);
-            root.copy_from_slice(&[block.root.x[i], block.root.y[i], block.root.z[i]]);
-            let Ok(slots) = <&mut [f64; 45]>::try_from(slots) else {
-                break;
-            };
-            angles.frame(
-                joints.len(),
-                |c| block.angles[c][i],
-                |k| {
-                    let prev = if i > 0 {
-                        block.local[k].get(i - 1)
-                    } else {
-                        block.carry[k]
-                    };
-                    (block.local[k].get(i), prev)
-                },
-                slots,
-            );
+            line[..3].copy_from_slice(&[block.root.x[i], block.root.y[i], block.root.z[i]]);
+            for (slot, channel) in line[3..channels].iter_mut().zip(unwrapped.iter()) {
+                *slot = channel[i];
+            }
             out.line6(&line[..channels]);
         }
         for k in 0..joints.len() {
@@ -456,87 +442,119 @@ fn atan2_fast(y: f64, x: f64) -> f64 {
 /// recomputed with libm, from its previous frame's rotation and turns, so the text is libm's
 /// byte for byte.
 struct Channels {
+    /// Each channel's value at the previous frame.
+    slots: [f64; 45],
     /// Whole turns added to each channel at the previous frame (none at the first).
     turns: [f64; 45],
-    /// The frame being written.
+    /// Frames done.
     t: usize,
+    /// Joint blocks done by [`run`] and frame by frame, for the tests to see both.
+    #[cfg(test)]
+    paths: [usize; 2],
 }
 
 impl Channels {
     fn new() -> Self {
         Channels {
+            slots: [0.0; 45],
             turns: [0.0; 45],
             t: 0,
+            #[cfg(test)]
+            paths: [0; 2],
         }
     }
 
-    /// The channels of the first `joints` joints at this frame into `slots` (three a joint),
-    /// which hold them at the previous frame: `fast(c)` is channel `c`'s fast angle, `rot(k)`
-    /// joint `k`'s local rotation now and at the previous frame (for the exact path).
+    /// The channels of the first `joints` joints at the block's first `n` frames into `out`
+    /// (`out[c][i]`: channel `c`, three a joint, at frame `i` of the block), from its fast
+    /// angles and local rotations.
     ///
-    /// The checks run over all 45 slots, a constant count, without a branch (they vectorise;
-    /// the slots past the joints' hold numbers nobody writes); only a frame where some channel
-    /// is unsure looks at the joints one by one.
-    #[inline]
+    /// A joint whose channels all keep their turns through the block and print surely is
+    /// done a channel at a time over the whole block ([`run`], vectorised): the usual case.
+    /// Any other joint (and every joint in the take's first block) goes frame by frame
+    /// through [`Channels::joint`], the exact path where needed.
     #[expect(
-        clippy::needless_bitwise_bool,
-        reason = "`&` of booleans is branch-free, so the loops vectorise"
+        clippy::needless_range_loop,
+        reason = "frame `i` indexes the angles, the rotations and the output alike"
     )]
-    fn frame(
-        &mut self,
-        joints: usize,
-        fast: impl Fn(usize) -> f64,
-        rot: impl Fn(usize) -> (DQuat, DQuat),
-        slots: &mut [f64; 45],
-    ) {
-        let count = 3 * joints;
-        let mut turns = [0.0; 45];
-        let mut unsure = [false; 45];
-        let mut any = false;
-        if self.t > 0 {
-            for c in 0..45 {
-                let v = fast(c);
-                let h = (slots[c] - v) / 360.0;
-                let turn = round_half_away(h);
-                // NaN (a failed fast angle) fails every comparison, so it is never sure.
-                let turn_sure = 0.5 - (h - turn).abs() > 1e-9 + h.abs() * TOL_REL;
-                let v = v + 360.0 * turn;
-                let bad = !(turn_sure & prints_surely(v)) & (c < count);
-                slots[c] = v;
-                turns[c] = turn;
-                unsure[c] = bad;
-                any |= bad;
+    fn block(&mut self, joints: usize, block: &Block, n: usize, out: &mut [[f64; BLOCK]; 45]) {
+        for k in 0..joints {
+            let mut sure = self.t > 0;
+            let mut last_turns = [0.0; 3];
+            for (c, last) in last_turns.iter_mut().enumerate() {
+                if sure {
+                    let ch = 3 * k + c;
+                    let (ok, turn) = run(
+                        self.slots[ch],
+                        self.turns[ch],
+                        &block.angles[ch],
+                        n,
+                        &mut out[ch],
+                    );
+                    sure &= ok;
+                    *last = turn;
+                }
             }
-        } else {
-            for c in 0..45 {
-                let v = fast(c);
-                let bad = !prints_surely(v) & (c < count);
-                slots[c] = v;
-                unsure[c] = bad;
-                any |= bad;
+            #[cfg(test)]
+            {
+                self.paths[usize::from(!sure)] += 1;
             }
-        }
-        if any {
-            for k in 0..joints {
-                if unsure[3 * k] | unsure[3 * k + 1] | unsure[3 * k + 2] {
-                    let (now, prev) = rot(k);
-                    let (values, exact_turns) = self.exact(k, now, prev);
-                    slots[3 * k..3 * k + 3].copy_from_slice(&values);
-                    turns[3 * k..3 * k + 3].copy_from_slice(&exact_turns);
+            if sure {
+                for (c, turn) in last_turns.into_iter().enumerate() {
+                    self.slots[3 * k + c] = out[3 * k + c][n - 1];
+                    self.turns[3 * k + c] = turn;
+                }
+                continue;
+            }
+            for i in 0..n {
+                let fast = [0, 1, 2].map(|c| block.angles[3 * k + c][i]);
+                let prev = if i > 0 {
+                    block.local[k].get(i - 1)
+                } else {
+                    block.carry[k]
+                };
+                let values = self.joint(k, self.t + i, fast, block.local[k].get(i), prev);
+                for (c, v) in values.into_iter().enumerate() {
+                    out[3 * k + c][i] = v;
                 }
             }
         }
-        self.turns = turns;
-        self.t += 1;
+        self.t += n;
     }
 
-    /// What [`zxy_deg`] and [`unwrap_deg`] give for joint `k` at rotation `q`, with the
-    /// previous frame's channels recomputed the same way from its rotation `prev` and turns.
+    /// Joint `k`'s channels at frame `t` from its fast angles `fast` and local rotation `q`
+    /// (`prev` at the frame before), the previous frame's in [`slots`](Self::slots).
+    fn joint(&mut self, k: usize, t: usize, fast: [f64; 3], q: DQuat, prev: DQuat) -> [f64; 3] {
+        let mut values = fast;
+        let mut turns = [0.0; 3];
+        let mut sure = true;
+        if t > 0 {
+            for c in 0..3 {
+                let h = (self.slots[3 * k + c] - values[c]) / 360.0;
+                turns[c] = round_half_away(h);
+                // NaN (a failed fast angle) fails every comparison, so it is never sure.
+                sure &= 0.5 - (h - turns[c]).abs() > 1e-9 + h.abs() * TOL_REL;
+                values[c] += 360.0 * turns[c];
+            }
+        }
+        for v in values {
+            sure &= prints_surely(v);
+        }
+        if !sure {
+            (values, turns) = self.exact(k, t, q, prev);
+        }
+        self.slots[3 * k..3 * k + 3].copy_from_slice(&values);
+        self.turns[3 * k..3 * k + 3].copy_from_slice(&turns);
+        values
+    }
+
+    /// What [`zxy_deg`] and [`unwrap_deg`] give for joint `k` at rotation `q` at frame `t`,
+    /// with the previous frame's channels recomputed the same way from its rotation `prev` and
+    /// turns.
     #[cold]
-    fn exact(&self, k: usize, q: DQuat, prev: DQuat) -> ([f64; 3], [f64; 3]) {
+    fn exact(&self, k: usize, t: usize, q: DQuat, prev: DQuat) -> ([f64; 3], [f64; 3]) {
         let (z, x, y) = zxy_deg(q);
         let now = [z, x, y];
-        if self.t == 0 {
+        if t == 0 {
             return (now, [0.0; 3]);
         }
         let (pz, px, py) = zxy_deg(prev);
@@ -544,7 +562,7 @@ impl Channels {
         let mut turns = [0.0; 3];
         for (c, p) in [pz, px, py].into_iter().enumerate() {
             // The first frame is written as it is; later ones had their turns added.
-            let prev = if self.t == 1 {
+            let prev = if t == 1 {
                 p
             } else {
                 p + 360.0 * self.turns[3 * k + c]
@@ -554,6 +572,43 @@ impl Channels {
         }
         (values, turns)
     }
+}
+
+/// One channel through a block's first `n` frames, as [`Channels::joint`] would take it on
+/// its fast path frame after frame, into `out`, if that path is sure at every frame with the
+/// turn `turn` it had at the frame before the block (whose value was `slot`): then returns
+/// true and the turn to carry to the next block.
+///
+/// Why this is the frame-by-frame result to the bit. With `w = v + 360·turn` for every fast
+/// angle `v` of the block, and `h` computed from the previous frame's `w` (or `slot`) as the
+/// frame-by-frame path does, the check `0.5 − |h − turn| > 1e-9 + |h|·TOL_REL` is that
+/// path's own turn check, and it puts `h` within a half of the integer `turn`, so that path
+/// rounds `h` to `turn` — up to the sign of a zero turn: it rounds to a zero of `h`'s sign,
+/// which changes no sum with a nonzero `v`, and with a zero `v` is checked to be `turn`'s
+/// sign (a nonzero `turn` has `h`'s sign anyway). So it writes `w`, and by induction every
+/// frame's `h` is the one computed here; `prints_surely(w)` is its other check. The turn
+/// carried on is that path's rounding of the last `h`. Lanes past `n` are computed but not
+/// checked (a constant count vectorises).
+#[expect(
+    clippy::needless_bitwise_bool,
+    reason = "`&` of booleans is branch-free, so the loops vectorise"
+)]
+fn run(slot: f64, turn: f64, v: &[f64; BLOCK], n: usize, out: &mut [f64; BLOCK]) -> (bool, f64) {
+    for i in 0..BLOCK {
+        out[i] = v[i] + 360.0 * turn;
+    }
+    let mut prev = [slot; BLOCK];
+    prev[1..].copy_from_slice(&out[..BLOCK - 1]);
+    let mut sure = true;
+    for i in 0..BLOCK {
+        let h = (prev[i] - v[i]) / 360.0;
+        let ok = (0.5 - (h - turn).abs() > 1e-9 + h.abs() * TOL_REL)
+            & prints_surely(out[i])
+            & ((v[i] != 0.0) | (h.is_sign_negative() == turn.is_sign_negative()));
+        sure &= ok | (i >= n);
+    }
+    let last = n.saturating_sub(1).min(BLOCK - 1);
+    (sure, round_half_away((prev[last] - v[last]) / 360.0))
 }
 
 /// Relative part of the margins of [`Channels`]: far above the rounding of the values and
@@ -981,35 +1036,42 @@ mod tests {
         assert!(worst > 0.0, "the test should see rounding differences");
     }
 
-    /// The channels of a sequence of rotations as the writer prints them, through
-    /// `Channels` and through libm with `unwrap_deg`.
-    fn both_ways(rotations: &[DQuat]) -> (String, String) {
+    /// The channels of a sequence of rotations as the writer prints them, through a
+    /// `Block` (its fast angles) and `Channels`, and through libm with `unwrap_deg`.
+    fn both_ways(rotations: &[DQuat]) -> (String, String, [usize; 2]) {
         let mut channels = Channels::new();
-        let mut slots = [0.0; 45];
+        let mut block = Block::new(0);
+        let mut out = [[0.0; BLOCK]; 45];
         let mut reference = [0.0; 3];
         let (mut fast, mut libm) = (String::new(), String::new());
-        let mut prev = DQuat::IDENTITY;
-        for (t, &q) in rotations.iter().enumerate() {
-            let (z, x, y) = zxy_deg_by(q, atan2_fast);
-            channels.frame(1, |c| [z, x, y, 0.0][c.min(3)], |_| (q, prev), &mut slots);
-            prev = q;
-            let (z, x, y) = zxy_deg(q);
-            for (r, a) in reference.iter_mut().zip([z, x, y]) {
-                *r = unwrap_deg(a, *r, t > 0);
+        for (b, chunk) in rotations.chunks(BLOCK).enumerate() {
+            for (i, &q) in chunk.iter().enumerate() {
+                block.local[0].set(i, q);
             }
-            for c in 0..3 {
-                fast.push_str(&fmt_num(slots[c], DECIMALS));
-                fast.push(' ');
-                libm.push_str(&fmt_num(reference[c], DECIMALS));
-                libm.push(' ');
+            zxy_deg_lanes(&block.local[0], &mut block.angles[0..3]);
+            channels.block(1, &block, chunk.len(), &mut out);
+            block.carry[0] = block.local[0].get(chunk.len() - 1);
+            for (i, &q) in chunk.iter().enumerate() {
+                let t = b * BLOCK + i;
+                let (z, x, y) = zxy_deg(q);
+                for (r, a) in reference.iter_mut().zip([z, x, y]) {
+                    *r = unwrap_deg(a, *r, t > 0);
+                }
+                for c in 0..3 {
+                    fast.push_str(&fmt_num(out[c][i], DECIMALS));
+                    fast.push(' ');
+                    libm.push_str(&fmt_num(reference[c], DECIMALS));
+                    libm.push(' ');
+                }
             }
         }
-        (fast, libm)
+        (fast, libm, channels.paths)
     }
 
     #[test]
     fn fast_channels_print_what_libm_prints() {
         let mut state = 23u64;
+        let mut seen = [0; 2];
         for _ in 0..200 {
             // A tumbling rotation (turns pile up), with now and then a jump of about half a
             // turn about one axis (unwrapping near a tie) and gimbal-locked stretches.
@@ -1046,9 +1108,26 @@ mod tests {
                 };
                 seq.push(shown);
             }
-            let (fast, libm) = both_ways(&seq);
+            let (fast, libm, paths) = both_ways(&seq);
             assert!(fast == libm, "channels differ from libm's");
+            for (all, p) in seen.iter_mut().zip(paths) {
+                *all += p;
+            }
         }
+        // Tumbling joints go through blocks a channel at a time, jumps frame by frame.
+        assert!(seen[0] > 0 && seen[1] > 0, "{seen:?}");
+        // A steady spin about z: the turns grow block after block (carried by `run`), and
+        // now and then a block holds a value near a rounding boundary.
+        let spin: Vec<DQuat> = (0..3000)
+            .map(|k| DQuat::from_rotation_z(f64::from(k) * 0.087_266_462_599_716_48))
+            .collect();
+        let (fast, libm, paths) = both_ways(&spin);
+        assert_eq!(fast, libm);
+        assert!(paths[0] > 50, "{paths:?}");
+        assert!(
+            libm.contains(" 2880.") || libm.contains(" -2880."),
+            "turns should pile up"
+        );
         // Rotations that make a channel print near a rounding boundary: the exact path.
         let near: Vec<DQuat> = (0..4000)
             .map(|k| {
@@ -1056,7 +1135,7 @@ mod tests {
                 DQuat::from_rotation_z(-deg.to_radians())
             })
             .collect();
-        let (fast, libm) = both_ways(&near);
+        let (fast, libm, _) = both_ways(&near);
         assert_eq!(fast, libm);
         // Jumps of half a turn about z, a hair either side and exactly: the turn to unwrap by
         // is a tie or nearly, so a fast angle could pick the other one; and a tumble that
@@ -1068,7 +1147,7 @@ mod tests {
             deg += if k % 3 == 0 { 180.0 + hair } else { 7.3 };
             seq.push(DQuat::from_rotation_z(f64::to_radians(deg)));
         }
-        let (fast, libm) = both_ways(&seq);
+        let (fast, libm, _) = both_ways(&seq);
         assert_eq!(fast, libm);
     }
 
