@@ -1187,12 +1187,25 @@ mod tests {
     /// frames are `far` across, so that the fast path's first guess of the full scale is not
     /// the whole take's choice.
     fn two_sized_take(near: f64, far: f64) -> Recording {
-        let mut rec = take(5, 300, 11);
+        sized_take(5, 300, 11, (near, far), BATCH)
+    }
+
+    /// A take of `sensors` sensors and `frames` frames whose body is `size.0` metres across
+    /// before frame `switch` and `size.1` from there on.
+    fn sized_take(
+        sensors: usize,
+        frames: usize,
+        seed: u64,
+        size: (f64, f64),
+        switch: usize,
+    ) -> Recording {
+        let mut rec = take(sensors, frames, seed);
+        let last = (sensors - 1).max(1) as f64;
         for (k, s) in rec.sensors.iter_mut().enumerate() {
             for (f, p) in s.positions.iter_mut().enumerate() {
-                let size = if f < BATCH { near } else { far };
+                let across = if f < switch { size.0 } else { size.1 };
                 let t = f as f64 * 0.05;
-                *p = DVec3::new(0.1 * t.sin(), size * (k as f64 / 4.0 - 0.5), 0.2);
+                *p = DVec3::new(0.1 * t.sin(), across * (k as f64 / last - 0.5), 0.2);
             }
         }
         rec
@@ -1332,6 +1345,40 @@ mod tests {
             let keep = cut.index(bytes.len() + 1).max(bytes.len() * 3 / 4);
             bytes.truncate(keep);
             let opts = ReadOptions { strict, ..ReadOptions::default() };
+            let fast = outcome(read_with(&bytes, "t", &opts, true));
+            let general = outcome(read_with(&bytes, "t", &opts, false));
+            proptest::prop_assert_eq!(fast, general);
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(40))]
+
+        /// Long takes whose body changes size after a random frame, in every positioned mode,
+        /// with a dropout: the fast path, its first guess of the full scale and its second
+        /// decoding where the whole take overturns it, gives what the general path gives.
+        #[test]
+        fn the_fast_path_is_the_general_path_on_takes_that_change_size(
+            sensors in 3usize..7,
+            frames in 65usize..260,
+            seed in proptest::prelude::any::<u64>(),
+            near in 0.2f64..2.0,
+            far in 0.2f64..2.0,
+            switch in 1usize..130,
+            mode in proptest::sample::select(vec![
+                "position", "position-angles", "position-matrix", "position-quaternion",
+            ]),
+        ) {
+            let mut rec = sized_take(sensors, frames, seed, (near, far), switch);
+            rec.sensors[0].valid[frames / 3] = false;
+            let wopts = kokkaku_model::WriteOptions {
+                params: [("mode".to_owned(), mode.to_owned())].into(),
+                ..kokkaku_model::WriteOptions::default()
+            };
+            let Ok(bytes) = crate::writer::write(&rec, &wopts) else {
+                return Ok(());
+            };
+            let opts = ReadOptions::default();
             let fast = outcome(read_with(&bytes, "t", &opts, true));
             let general = outcome(read_with(&bytes, "t", &opts, false));
             proptest::prop_assert_eq!(fast, general);
