@@ -500,7 +500,8 @@ fn read_clean(
 /// [`choose_scale`]'s statistics over the whole records of `W` words of a clean stream
 /// (`cycle` the birds of every frame), straight from the bytes, a batch of frames at a time:
 /// each frame's span of the non-zero records' position counts, the largest square norm, and
-/// how many birds have a non-zero record.
+/// how many birds have a non-zero record. The fast path's first guess of the scale, from the
+/// first batch of frames (the decoding pass gathers the whole take's).
 fn clean_scale_stats<const W: usize>(records: &[u8], len: usize, cycle: &[u8]) -> ScaleStats {
     let mut stats = ScaleStats::default();
     let mut seen = vec![false; cycle.len()];

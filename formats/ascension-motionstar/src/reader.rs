@@ -957,7 +957,8 @@ impl Columns<'_> {
 }
 
 /// [`choose_scale`]'s statistics over the `packets` of a clean log (`len` bytes each, `birds`
-/// their blocks), a batch of packets at a time.
+/// their blocks), a batch of packets at a time: the fast path's first guess of the scale, from
+/// the first batch of packets (the decoding pass gathers the whole log's).
 fn clean_scale_stats(packets: &[u8], len: usize, birds: &[BirdBlock]) -> ScaleStats {
     let mut stats = ScaleStats::default();
     let mut seen = vec![false; birds.len()];
