@@ -142,6 +142,19 @@ impl<'a> CleanTake<'a> {
         Some(if self.mirror { mirror_rotation(m) } else { m })
     }
 
+    /// Sensor `i`'s view (its validity and cleaned positions frame by frame), for loops over
+    /// one sensor's frames: the sensor's rows looked up once, not once per sample.
+    pub(crate) fn track(&self, i: usize) -> Track<'_> {
+        let row = i * self.len..(i + 1) * self.len;
+        Track {
+            raw: &self.rec.sensors[i].positions[self.start..self.start + self.len],
+            valid: &self.valid[row.clone()],
+            negate: &self.negate[row],
+            reflected: self.reflected,
+            mirror: self.mirror,
+        }
+    }
+
     /// Whether the whole take was point-reflected back into the body's hemisphere.
     pub fn reflected(&self) -> bool {
         self.reflected
@@ -186,10 +199,44 @@ impl<'a> CleanTake<'a> {
                 *c += u32::from(*v);
             }
         }
+        // Where every frame qualifies (most takes), the spread of `0..len` without the list.
+        if valid_at.iter().all(|&c| c as usize >= need) {
+            return spread_range(self.len, max);
+        }
         let good: Vec<usize> = (0..self.len)
             .filter(|&t| valid_at[t] as usize >= need)
             .collect();
         spread(&good, max)
+    }
+}
+
+/// One sensor of a [`CleanTake`] (see [`CleanTake::track`]).
+pub(crate) struct Track<'t> {
+    raw: &'t [DVec3],
+    valid: &'t [bool],
+    negate: &'t [bool],
+    reflected: bool,
+    mirror: bool,
+}
+
+impl Track<'_> {
+    /// [`CleanTake::valid`] of this sensor.
+    #[inline]
+    pub(crate) fn valid(&self, t: usize) -> bool {
+        self.valid[t]
+    }
+
+    /// [`CleanTake::position`] of this sensor, the same operations.
+    #[inline]
+    pub(crate) fn position(&self, t: usize) -> DVec3 {
+        let mut p = self.raw[t];
+        if self.negate[t] != self.reflected {
+            p = -p;
+        }
+        if self.mirror {
+            p.x = -p.x;
+        }
+        p
     }
 }
 
@@ -379,7 +426,8 @@ struct SpikeCandidate {
 /// Buffers one sensor's sweep needs, reused from sensor to sensor.
 #[derive(Default)]
 struct Scratch {
-    steps: Vec<f64>,
+    /// Sampled squared steps as [`total_key`]s (their median is all that is asked of them).
+    steps: Vec<i64>,
     candidates: Vec<SpikeCandidate>,
 }
 
@@ -451,7 +499,7 @@ struct Sweeper<'r, const ORIENTED: bool> {
     valid: &'r mut [bool],
     negate: &'r mut [bool],
     repeats: &'r mut Vec<usize>,
-    steps: &'r mut Vec<f64>,
+    steps: &'r mut Vec<i64>,
     candidates: &'r mut Vec<SpikeCandidate>,
     counts: CleaningCounts,
     /// Squared length of a jump that may be a hemisphere flip.
@@ -542,7 +590,7 @@ impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
                 (p + s).length_squared()
             };
             if self.count.is_multiple_of(8) {
-                self.steps.push(d2);
+                self.steps.push(total_key(d2));
             }
             let c2 = if ORIENTED { self.qs.dot(q).abs() } else { 1.0 };
             let (d1, c1) = (self.d1, self.c1);
@@ -656,8 +704,12 @@ impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
             }
         }
         let first = (8 - self.count % 8) % 8;
-        self.steps
-            .extend(step2[first.min(BLOCK)..].iter().step_by(8).copied());
+        self.steps.extend(
+            step2[first.min(BLOCK)..]
+                .iter()
+                .step_by(8)
+                .map(|&d| total_key(d)),
+        );
         self.valid[t0..t1].fill(true);
         self.negate[t0..t1].fill(self.flipped);
         self.negated += if self.flipped { BLOCK } else { 0 };
@@ -756,7 +808,7 @@ fn sweep_rows<const ORIENTED: bool>(
     let quat = |t: usize| if ORIENTED { ori[t] } else { DQuat::IDENTITY };
     let mut kept = count;
     if count >= 5 {
-        let med = median(steps).sqrt();
+        let med = median_of_keys(steps).sqrt();
         // Never below `lo`, so τ² ≥ lo² (rounding is monotonic): the candidates are every
         // window that can pass.
         let tau = lo.max(8.0 * med);
@@ -799,8 +851,9 @@ fn sweep_rows<const ORIENTED: bool>(
 fn body_scale(rec: &Recording, start: usize, len: usize) -> f64 {
     let n = rec.sensors.len();
     let frames = spread_range(len, 64);
-    let mut dists = Vec::with_capacity(frames.len() * n);
-    let mut buf: Vec<f64> = Vec::with_capacity(n);
+    // Distances and coordinates as `total_key`s: only their medians are asked for.
+    let mut dists: Vec<i64> = Vec::with_capacity(frames.len() * n);
+    let mut buf: Vec<i64> = Vec::with_capacity(n);
     let mut pts: Vec<DVec3> = Vec::with_capacity(n);
     let mut state: Vec<(bool, bool)> = Vec::with_capacity(n);
     for t in frames {
@@ -825,12 +878,12 @@ fn body_scale(rec: &Recording, start: usize, len: usize) -> f64 {
         let mut med = DVec3::ZERO;
         for k in 0..3 {
             buf.clear();
-            buf.extend(pts.iter().map(|p| p[k]));
-            med[k] = median(&mut buf);
+            buf.extend(pts.iter().map(|p| total_key(p[k])));
+            med[k] = median_of_keys(&mut buf);
         }
-        dists.extend(pts.iter().map(|p| p.distance(med)));
+        dists.extend(pts.iter().map(|p| total_key(p.distance(med))));
     }
-    let s = median(&mut dists);
+    let s = median_of_keys(&mut dists);
     if s.is_finite() && s > 0.0 { s } else { 1.0 }
 }
 
@@ -842,6 +895,32 @@ pub(crate) fn median(v: &mut [f64]) -> f64 {
     let mid = v.len() / 2;
     let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
     *m
+}
+
+/// An integer whose order is [`f64::total_cmp`]'s order of `x`; [`key_value`] undoes it.
+/// Selecting among keys picks the very element (to the bit) that selecting among the floats
+/// by `total_cmp` picks, with one integer comparison per step instead of two bit twiddles
+/// and a comparison.
+#[inline]
+pub(crate) fn total_key(x: f64) -> i64 {
+    let b = x.to_bits().cast_signed();
+    b ^ ((b >> 63).cast_unsigned() >> 1).cast_signed()
+}
+
+/// The float whose [`total_key`] is `k`.
+#[inline]
+pub(crate) fn key_value(k: i64) -> f64 {
+    f64::from_bits((k ^ ((k >> 63).cast_unsigned() >> 1).cast_signed()).cast_unsigned())
+}
+
+/// [`median`] of the floats whose [`total_key`]s are `v` (reorders it): the same element.
+pub(crate) fn median_of_keys(v: &mut [i64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mid = v.len() / 2;
+    let (_, m, _) = v.select_nth_unstable(mid);
+    key_value(*m)
 }
 
 /// Puts every sensor in the hemisphere of the body as a whole: a sensor that started in the
@@ -1004,6 +1083,53 @@ mod tests {
         let c = clean(&r, None, Handedness::Right);
         assert!(c.position(1, 0).x > 0.0);
         assert!(c.position(1, 59).x > 0.0);
+    }
+
+    #[test]
+    fn the_median_of_keys_is_the_median_to_the_bit() {
+        let special = [
+            0.0,
+            -0.0,
+            f64::NAN,
+            -f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+            1.0,
+            -1.0,
+        ];
+        let mut seed = 0x2545_F491_4F6C_DD1Du64;
+        for len in 0..40 {
+            let v: Vec<f64> = (0..len)
+                .map(|_| {
+                    seed ^= seed << 13;
+                    seed ^= seed >> 7;
+                    seed ^= seed << 17;
+                    // Few distinct values, so that ties are common.
+                    match seed % 4 {
+                        0 => special[(seed >> 8) as usize % special.len()],
+                        1 => ((seed >> 20) % 7) as f64 - 3.0,
+                        _ => f64::from_bits(seed),
+                    }
+                })
+                .collect();
+            for &x in &v {
+                assert_eq!(key_value(total_key(x)).to_bits(), x.to_bits());
+                for &y in &v {
+                    assert_eq!(total_key(x).cmp(&total_key(y)), x.total_cmp(&y));
+                }
+            }
+            let mut keys: Vec<i64> = v.iter().map(|&x| total_key(x)).collect();
+            let mut plain = v.clone();
+            assert_eq!(
+                median_of_keys(&mut keys).to_bits(),
+                median(&mut plain).to_bits(),
+                "{v:?}"
+            );
+        }
     }
 
     #[test]

@@ -7,7 +7,7 @@
 
 use glam::DVec3;
 
-use crate::clean::{CleanTake, median, spread};
+use crate::clean::{CleanTake, median, spread_range};
 
 /// Statistics of the distance between two sensors.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -93,7 +93,7 @@ pub fn pair_stats(take: &CleanTake<'_>) -> PairTable {
             k += m;
         }
     }
-    let frames = spread(&(0..f).collect::<Vec<_>>(), ROBUST_FRAMES);
+    let frames = spread_range(f, ROBUST_FRAMES);
     let mut buf = Vec::with_capacity(frames.len());
     let mut cells = vec![PairStats::default(); n * n];
     let mut k = 0;

@@ -13,7 +13,7 @@
 use glam::DVec3;
 use kokkaku_model::{Axis, SignedAxis};
 
-use crate::clean::CleanTake;
+use crate::clean::{CleanTake, key_value, total_key};
 
 /// The decision on the up axis.
 #[derive(Clone, Debug, PartialEq)]
@@ -191,27 +191,32 @@ impl<'t, 'a> UpMemo<'t, 'a> {
 /// floor). One pass: the lowest along −x is minus the highest along +x.
 fn floor_spreads(take: &CleanTake<'_>, frames: &[usize]) -> [f64; 6] {
     let n = take.sensors();
-    let mut lows: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::with_capacity(frames.len()));
-    for &t in frames {
-        let (mut lo, mut hi, mut count) = (
-            DVec3::splat(f64::INFINITY),
-            DVec3::splat(f64::NEG_INFINITY),
-            0,
-        );
-        for i in 0..n {
-            if take.valid(i, t) {
-                let p = take.position(i, t);
-                lo = lo.min(p);
-                hi = hi.max(p);
-                count += 1;
+    let m = frames.len();
+    // Each frame's lowest and highest valid position, sensor after sensor as before but
+    // sensors outside: one sensor's rows are looked up once, its frames read in order.
+    let mut lo = vec![DVec3::splat(f64::INFINITY); m];
+    let mut hi = vec![DVec3::splat(f64::NEG_INFINITY); m];
+    let mut count = vec![0usize; m];
+    for i in 0..n {
+        let track = take.track(i);
+        for (f, &t) in frames.iter().enumerate() {
+            if track.valid(t) {
+                let p = track.position(t);
+                lo[f] = lo[f].min(p);
+                hi[f] = hi[f].max(p);
+                count[f] += 1;
             }
         }
-        if count * 10 < n * 8 {
+    }
+    // As `total_key`s: only two order statistics of each are asked for.
+    let mut lows: [Vec<i64>; 6] = std::array::from_fn(|_| Vec::with_capacity(m));
+    for f in 0..m {
+        if count[f] * 10 < n * 8 {
             continue;
         }
         for k in 0..3 {
-            lows[2 * k].push(lo[k]);
-            lows[2 * k + 1].push(-hi[k]);
+            lows[2 * k].push(total_key(lo[f][k]));
+            lows[2 * k + 1].push(total_key(-hi[f][k]));
         }
     }
     let mut out = [f64::INFINITY; 6];
@@ -220,12 +225,12 @@ fn floor_spreads(take: &CleanTake<'_>, frames: &[usize]) -> [f64; 6] {
             // Two order statistics, not a sort: the same elements a sort would put there.
             let rank = |f: f64| ((l.len() - 1) as f64 * f) as usize;
             let (lo, hi) = (rank(0.1), rank(0.9));
-            let (below, q90, _) = l.select_nth_unstable_by(hi, f64::total_cmp);
-            let q90 = *q90;
+            let (below, q90, _) = l.select_nth_unstable(hi);
+            let q90 = key_value(*q90);
             let q10 = if lo == hi {
                 q90
             } else {
-                *below.select_nth_unstable_by(lo, f64::total_cmp).1
+                key_value(*below.select_nth_unstable(lo).1)
             };
             *o = (q90 - q10) / take.scale();
         }

@@ -169,7 +169,7 @@ mod tests {
             spec.shuffle = true;
             let take = generate(&spec);
             let clean = clean(&take.recording, None, Handedness::Right);
-            let frames = crate::clean::spread(&(0..clean.frames()).collect::<Vec<_>>(), 300);
+            let frames = crate::clean::spread_range(clean.frames(), 300);
             let truth = true_plan(&take.truth.parts);
             let ups = UpMemo::new(&clean, &frames, None);
             assert_eq!(breaks(&ups, &clean, &truth), Some(0), "{motion:?}");

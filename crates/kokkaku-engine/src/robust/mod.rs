@@ -140,7 +140,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         UpChoice::Auto => None,
         UpChoice::Axis(a) => Some(a),
     };
-    let all_frames: Vec<usize> = crate::clean::spread(&(0..take.frames()).collect::<Vec<_>>(), 300);
+    let all_frames: Vec<usize> = crate::clean::spread_range(take.frames(), 300);
     let feet_of = |p: &Plan| {
         [
             *p.chains[2].sensors.last().unwrap_or(&0),

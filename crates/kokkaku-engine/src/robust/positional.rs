@@ -21,7 +21,7 @@ use kokkaku_model::{Axis, Part, SignedAxis};
 
 use super::plan::{self, Plan};
 use super::{apply_sides, confidence, undecided};
-use crate::clean::{CleanTake, spread};
+use crate::clean::{CleanTake, spread_range};
 use crate::stats::{mean_heights, pair_distances};
 use crate::trace::step;
 use crate::up::decide_up;
@@ -106,10 +106,7 @@ fn skip_costs(dist: &[Dist]) -> Vec<f64> {
 pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     let n = take.sensors();
     let mut warnings = Vec::new();
-    let dist = distances(
-        take,
-        &spread(&(0..take.frames()).collect::<Vec<_>>(), DIST_FRAMES),
-    );
+    let dist = distances(take, &spread_range(take.frames(), DIST_FRAMES));
     let cost = edge_costs(&dist);
     let skip = skip_costs(&dist);
     let result = plan::search(n, &cost, &skip, POS_PLANS);
@@ -121,7 +118,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         UpChoice::Auto => None,
         UpChoice::Axis(a) => Some(a),
     };
-    let frames = spread(&(0..take.frames()).collect::<Vec<_>>(), 600);
+    let frames = spread_range(take.frames(), 600);
     let (mut best, rivals, key) = upright_choice(take, &result.plans, first.cost, &frames, forced);
     // How clearly each chain's order and middle showed (log ratios; infinite where the plan
     // itself decided: a chain of three).
@@ -590,10 +587,7 @@ fn vote_sides(
 pub(crate) fn debug(take: &CleanTake<'_>, truth: &[Part]) -> String {
     use std::fmt::Write;
     let n = take.sensors();
-    let dist = distances(
-        take,
-        &spread(&(0..take.frames()).collect::<Vec<_>>(), DIST_FRAMES),
-    );
+    let dist = distances(take, &spread_range(take.frames(), DIST_FRAMES));
     let cost = edge_costs(&dist);
     let present = |p: Part| truth.contains(&p);
     let mut out = String::new();
@@ -656,7 +650,7 @@ fn debug_chains(take: &CleanTake<'_>, truth: &[Part], dist: &[Dist], out: &mut S
         find(Part::LeftFoot).unwrap_or(0),
         find(Part::RightFoot).unwrap_or(0),
     ];
-    let frames = spread(&(0..take.frames()).collect::<Vec<_>>(), 600);
+    let frames = spread_range(take.frames(), 600);
     let up = decide_up(take, e, feet, &frames, None);
     let sign = if up.reflect { -1.0 } else { 1.0 };
     let heights = mean_heights(take, up.axis.unit() * sign, Some(&up.upright));
