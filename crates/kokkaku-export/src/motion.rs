@@ -468,6 +468,87 @@ fn num6_slow(buf: &mut Vec<u8>, x: f64) {
 /// channels).
 const LINE_CHUNK: usize = 48;
 
+/// `x` with 6 decimals (the text of [`push_num`]) from the start of `out` when `|x| < 2³¹`:
+/// returns the length, or `None` (NaN, infinities, huge numbers: the standard formatter's).
+#[inline]
+fn fast6(x: f64, out: &mut [u8; WINDOW]) -> Option<usize> {
+    let (n, sure) = millionths_by_float(x);
+    let n = if sure { n } else { exact_millionths(x)? };
+    Some(digits6(n, x.is_sign_negative(), out))
+}
+
+/// Bytes of a [`Row`]'s buffer.
+const ROW: usize = 8 * 19 + WINDOW;
+
+/// A run of short cells (numbers with 6 decimals, separators) written with plain stores into
+/// a buffer on the stack and appended to the text in one copy: the labelled CSV's rows are
+/// seven numbers each, and appending each number's bytes, checked as UTF-8, was most of the
+/// writer's time.
+pub(crate) struct Row {
+    buf: [u8; ROW],
+    len: usize,
+}
+
+impl Row {
+    pub(crate) fn new() -> Self {
+        Row {
+            buf: [0; ROW],
+            len: 0,
+        }
+    }
+
+    /// Appends `x` with 6 decimals, the text of [`push_num`]; `out` takes what the buffer
+    /// holds when it is full or `x` is outside the fast range.
+    pub(crate) fn num6(&mut self, x: f64, out: &mut Vec<u8>) {
+        if self.len + WINDOW > ROW {
+            self.flush(out);
+        }
+        if let Some(window) = self.buf.get_mut(self.len..self.len + WINDOW)
+            && let Ok(window) = <&mut [u8; WINDOW]>::try_from(window)
+            && let Some(k) = fast6(x, window)
+        {
+            self.len += k;
+            return;
+        }
+        self.flush(out);
+        let mut s = String::new();
+        push_num(&mut s, x, 6);
+        out.extend_from_slice(s.as_bytes());
+    }
+
+    /// Appends one byte.
+    pub(crate) fn byte(&mut self, b: u8, out: &mut Vec<u8>) {
+        if self.len == ROW {
+            self.flush(out);
+        }
+        if let Some(slot) = self.buf.get_mut(self.len) {
+            *slot = b;
+            self.len += 1;
+        }
+    }
+
+    /// Appends what the buffer holds to `out`, and empties it.
+    pub(crate) fn flush(&mut self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.buf[..self.len]);
+        self.len = 0;
+    }
+}
+
+/// Appends the decimal digits of `v` to `out`.
+pub(crate) fn push_uint(out: &mut Vec<u8>, mut v: usize) {
+    let mut digits = [0u8; 20];
+    let mut i = digits.len();
+    loop {
+        i -= 1;
+        digits[i] = b'0' + (v % 10) as u8;
+        v /= 10;
+        if v == 0 {
+            break;
+        }
+    }
+    out.extend_from_slice(&digits[i..]);
+}
+
 /// `|x|·10⁶` rounded to an integer in floating point, and whether that is surely the exact
 /// product's rounding (half to even, as in [`fixed`]) with `|x| < 2³¹`; without a branch, so
 /// that a loop of it vectorises.
@@ -744,6 +825,19 @@ mod tests {
             want.push_str(&reference(x, 6));
         }
         want.push_str("\n\n");
+        // A `Row` of the same numbers, comma-separated (small buffers flushed often).
+        let mut row = Row::new();
+        let mut csv = b"x".to_vec();
+        for (k, &x) in xs.iter().enumerate() {
+            if k > 0 {
+                row.byte(b',', &mut csv);
+            }
+            row.num6(x, &mut csv);
+        }
+        row.byte(b'\n', &mut csv);
+        row.byte(b'\n', &mut csv);
+        row.flush(&mut csv);
+        assert_eq!(String::from_utf8_lossy(&csv), want.replace(' ', ","));
         let got = text.into_bytes();
         assert_eq!(
             String::from_utf8_lossy(&got),
@@ -959,6 +1053,15 @@ mod tests {
                     t0 += n;
                 }
             }
+        }
+    }
+
+    #[test]
+    fn push_uint_is_display() {
+        for v in [0, 1, 9, 10, 99, 100, 4575, 65_536, usize::MAX] {
+            let mut out = b"=".to_vec();
+            push_uint(&mut out, v);
+            assert_eq!(String::from_utf8_lossy(&out), format!("={v}"));
         }
     }
 
