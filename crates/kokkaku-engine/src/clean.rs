@@ -638,15 +638,18 @@ impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
         let (jump2, lo2, cos_min) = (self.jump2, self.lo2, self.cos_min);
         let mut step2 = [0.0f64; BLOCK];
         let mut cosine = [1.0f64; BLOCK];
-        if !self.read_ok[t0..t1].iter().all(|&v| v) {
+        // Folded, not `all`: no exit per sample, so the test is a few vector instructions.
+        if !self.read_ok[t0..t1].iter().fold(true, |a, &v| a & v) {
             return false;
         }
         let mut ok = true;
         let mut far = false;
-        let mut s = self.s;
-        for (&p, d) in self.raw[t0..t1].iter().zip(&mut step2) {
-            *d = p.distance_squared(s);
-            s = p;
+        // The previous valid sample is the one just before the block (`b + 1 == t0`), so each
+        // step is between neighbours in the array: pairs of a window, no value carried from
+        // one sample to the next.
+        for (w, d) in self.raw[t0 - 1..t1].windows(2).zip(&mut step2) {
+            let p = w[1];
+            *d = p.distance_squared(w[0]);
             // A step over zero is no exact repeat; NaN fails every comparison.
             ok &= (p != DVec3::ZERO) & (*d > 0.0) & (*d <= jump2);
             far |= *d > lo2;
@@ -654,10 +657,9 @@ impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
         // Every position passing is finite; the orientations' invariant is tested here too.
         let mut unit = true;
         if ORIENTED {
-            let mut qs = self.qs;
-            for (&q, c) in self.ori[t0..t1].iter().zip(&mut cosine) {
-                *c = qs.dot(q).abs();
-                qs = q;
+            for (w, c) in self.ori[t0 - 1..t1].windows(2).zip(&mut cosine) {
+                let q = w[1];
+                *c = w[0].dot(q).abs();
                 ok &= *c <= f64::MAX;
                 far |= *c < cos_min;
                 unit &= Sensor::sound_orientation(q);
