@@ -587,13 +587,16 @@ impl Channels {
 /// which changes no sum with a nonzero `v`, and with a zero `v` is checked to be `turn`'s
 /// sign (a nonzero `turn` has `h`'s sign anyway). So it writes `w`, and by induction every
 /// frame's `h` is the one computed here; `prints_surely(w)` is its other check. The turn
-/// carried on is that path's rounding of the last `h`. Lanes past `n` are computed but not
-/// checked (a constant count vectorises).
-#[expect(
-    clippy::needless_bitwise_bool,
-    reason = "`&` of booleans is branch-free, so the loops vectorise"
-)]
+/// carried on is that path's rounding of the last `h`. Every lane is computed (a constant
+/// count vectorises).
 fn run(slot: f64, turn: f64, v: &[f64; BLOCK], n: usize, out: &mut [f64; BLOCK]) -> (bool, f64) {
+    // Lanes past `n` (the take's last block) repeat the last frame, which then checks what
+    // that frame checks, or fails: the joint goes frame by frame, as it may any time. A
+    // mask of the lanes instead cost more than the checks (no 64-bit compare in SSE2).
+    let mut v = *v;
+    let last = n.clamp(1, BLOCK) - 1;
+    let pad = v[last];
+    v[last + 1..].fill(pad);
     for i in 0..BLOCK {
         out[i] = v[i] + 360.0 * turn;
     }
@@ -605,9 +608,8 @@ fn run(slot: f64, turn: f64, v: &[f64; BLOCK], n: usize, out: &mut [f64; BLOCK])
         let ok = (0.5 - (h - turn).abs() > 1e-9 + h.abs() * TOL_REL)
             & prints_surely(out[i])
             & ((v[i] != 0.0) | (h.is_sign_negative() == turn.is_sign_negative()));
-        sure &= ok | (i >= n);
+        sure &= ok;
     }
-    let last = n.saturating_sub(1).min(BLOCK - 1);
     (sure, round_half_away((prev[last] - v[last]) / 360.0))
 }
 
