@@ -155,6 +155,19 @@ impl<'a> CleanTake<'a> {
         }
     }
 
+    /// Sensor `i`'s orientations over the view (view frame `t` at `t`), if it has them.
+    pub(crate) fn orientations(&self, i: usize) -> Option<&'a [DQuat]> {
+        let o = self.rec.sensors[i].orientations.as_ref()?;
+        Some(&o[self.start..self.start + self.len])
+    }
+
+    /// [`Self::rotation`] of an orientation `q` of the take.
+    #[inline]
+    pub(crate) fn rotation_of(&self, q: DQuat) -> DMat3 {
+        let m = DMat3::from_quat(q);
+        if self.mirror { mirror_rotation(m) } else { m }
+    }
+
     /// Whether the whole take was point-reflected back into the body's hemisphere.
     pub fn reflected(&self) -> bool {
         self.reflected
@@ -192,11 +205,24 @@ impl<'a> CleanTake<'a> {
     pub fn spread_frames(&self, max: usize, min_frac: f64) -> Vec<usize> {
         let n = self.sensors();
         let need = ((n as f64) * min_frac).ceil() as usize;
-        // Valid sensors per frame, summed row by row (each row a contiguous mask).
+        // Valid sensors per frame, summed row by row (each row a contiguous mask); in bytes
+        // where no count can pass 255, so that one vector instruction adds sixteen frames.
         let mut valid_at = vec![0u32; self.len];
-        for i in 0..n {
-            for (c, v) in valid_at.iter_mut().zip(self.valid_mask(i)) {
-                *c += u32::from(*v);
+        if u8::try_from(n).is_ok() {
+            let mut bytes = vec![0u8; self.len];
+            for i in 0..n {
+                for (c, v) in bytes.iter_mut().zip(self.valid_mask(i)) {
+                    *c += u8::from(*v);
+                }
+            }
+            for (c, b) in valid_at.iter_mut().zip(&bytes) {
+                *c = u32::from(*b);
+            }
+        } else {
+            for i in 0..n {
+                for (c, v) in valid_at.iter_mut().zip(self.valid_mask(i)) {
+                    *c += u32::from(*v);
+                }
             }
         }
         // Where every frame qualifies (most takes), the spread of `0..len` without the list.

@@ -171,10 +171,12 @@ pub fn mean_heights(take: &CleanTake<'_>, up: DVec3, frames: Option<&[usize]>) -
     };
     (0..take.sensors())
         .map(|i| {
+            // The sensor's rows looked up once, not per frame.
+            let track = take.track(i);
             let (mut s, mut c) = (0.0, 0usize);
             for &t in frames {
-                if take.valid(i, t) {
-                    s += take.position(i, t).dot(up);
+                if track.valid(t) {
+                    s += track.position(t).dot(up);
                     c += 1;
                 }
             }

@@ -39,12 +39,13 @@ pub fn decide_up(
     frames: &[usize],
     forced: Option<SignedAxis>,
 ) -> UpDecision {
+    // The three sensors' rows looked up once, not per frame.
+    let (th, tf0, tf1) = (take.track(head), take.track(feet[0]), take.track(feet[1]));
     let dirs: Vec<(usize, DVec3)> = frames
         .iter()
-        .filter(|&&t| take.valid(head, t) && take.valid(feet[0], t) && take.valid(feet[1], t))
+        .filter(|&&t| th.valid(t) && tf0.valid(t) && tf1.valid(t))
         .filter_map(|&t| {
-            let v = take.position(head, t)
-                - 0.5 * (take.position(feet[0], t) + take.position(feet[1], t));
+            let v = th.position(t) - 0.5 * (tf0.position(t) + tf1.position(t));
             (v.length() > 1e-9).then(|| (t, v.normalize()))
         })
         .collect();

@@ -25,14 +25,22 @@ pub(crate) struct Samples {
 impl Samples {
     pub(crate) fn new(take: &CleanTake<'_>, frames: Vec<usize>) -> Self {
         let n = take.sensors();
-        let mut rot = Vec::with_capacity(frames.len() * n);
-        let mut pos = Vec::with_capacity(frames.len() * n);
-        let mut valid = Vec::with_capacity(frames.len() * n);
-        for &t in &frames {
-            for i in 0..n {
-                valid.push(take.valid(i, t));
-                pos.push(take.position(i, t));
-                rot.push(take.rotation(i, t).unwrap_or(DMat3::IDENTITY));
+        let m = frames.len();
+        // Frame-major rows filled sensor by sensor: each sensor's rows are looked up once,
+        // and its samples read in frame order; the same values `valid`, `position` and
+        // `rotation` give.
+        let mut rot = vec![DMat3::IDENTITY; m * n];
+        let mut pos = vec![DVec3::ZERO; m * n];
+        let mut valid = vec![false; m * n];
+        for i in 0..n {
+            let track = take.track(i);
+            let ori = take.orientations(i);
+            for (k, &t) in frames.iter().enumerate() {
+                valid[k * n + i] = track.valid(t);
+                pos[k * n + i] = track.position(t);
+                if let Some(o) = ori {
+                    rot[k * n + i] = take.rotation_of(o[t]);
+                }
             }
         }
         Samples {
