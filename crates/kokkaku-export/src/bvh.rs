@@ -278,7 +278,8 @@ impl Block {
 /// compiler, too big to vectorise; these are not. Branch-free: the gimbal-lock case (`cy`
 /// not above `16ε`, NaN included, as `zxy_deg_by` branches) picks its first `atan2`'s
 /// arguments and a zero third angle by selects. Lane for lane the same operations, so the
-/// same bits (a test holds them equal).
+/// same bits (a test holds them equal; a NaN stays a NaN, whichever one, and is never
+/// printed from here: it fails every check of [`Channels`]).
 fn zxy_deg_lanes(q: &Lanes, out: &mut [[f64; BLOCK]]) {
     let [az, ax, ay] = out else {
         return;
@@ -1185,8 +1186,11 @@ mod tests {
             zxy_deg_lanes(&lanes, &mut out);
             for (i, q) in qs.iter().enumerate() {
                 let (z, x, y) = zxy_deg_by(*q, atan2_fast);
-                let got = [out[0][i], out[1][i], out[2][i]].map(f64::to_bits);
-                assert_eq!(got, [z, x, y].map(f64::to_bits), "{q:?}");
+                // A NaN as a NaN: which NaN an operation returns may depend on the order of
+                // its operands, which vectorising may change (every NaN takes the exact path).
+                let bits = |v: f64| if v.is_nan() { u64::MAX } else { v.to_bits() };
+                let got = [out[0][i], out[1][i], out[2][i]].map(bits);
+                assert_eq!(got, [z, x, y].map(bits), "{q:?}");
                 locked += usize::from(y == 0.0 && q.x.is_finite());
             }
         }
@@ -1226,6 +1230,55 @@ mod tests {
                 let (z, x, y) = zxy_deg_by(q, atan2_fast);
                 let got = [0, 1, 2].map(|c| block.angles[3 * k + c][i].to_bits());
                 assert_eq!(got, [z, x, y].map(f64::to_bits), "frame {i} joint {k}");
+            }
+        }
+    }
+
+    proptest::proptest! {
+        /// The vectorised stages against glam and the one-lane fast angles, and the writer's
+        /// channels against libm's, on any rotations (the random tests above cover the
+        /// near-boundary cases these rarely hit).
+        #[test]
+        fn stages_and_channels_match_the_straightforward_ones(
+            raw in proptest::collection::vec(
+                (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, 0.0f64..1.0),
+                1..3 * BLOCK,
+            ),
+        ) {
+            // Small steps with now and then a jump, so that turns pile up and unwrap.
+            let mut q = DQuat::IDENTITY;
+            let rotations: Vec<DQuat> = raw
+                .iter()
+                .map(|&(x, y, z, w, jump)| {
+                    let step = {
+                        let s = DQuat::from_xyzw(x, y, z, w);
+                        if s.length() > 1e-3 { s.normalize() } else { DQuat::IDENTITY }
+                    };
+                    q = if jump > 0.9 { step } else { (q * step.lerp(DQuat::IDENTITY, 0.9)).normalize() };
+                    q
+                })
+                .collect();
+            let (fast, libm, _) = both_ways(&rotations);
+            proptest::prop_assert_eq!(fast, libm);
+            let mut block = Block::new(0);
+            for (i, chunk) in rotations.chunks(2).take(BLOCK).enumerate() {
+                block.world[Part::Hips.index()].set(i, chunk[0]);
+                block.world[Part::Chest.index()].set(i, *chunk.last().unwrap_or(&chunk[0]));
+            }
+            let joints = [
+                (Part::Hips.index(), None),
+                (Part::Chest.index(), Some(Part::Hips.index())),
+            ];
+            block.local_angles(&joints);
+            for i in 0..BLOCK {
+                let (wh, wc) = (block.world[joints[0].0].get(i), block.world[joints[1].0].get(i));
+                for (k, glam) in [wh.normalize(), (wh.inverse() * wc).normalize()].into_iter().enumerate() {
+                    let bits = |q: DQuat| q.to_array().map(f64::to_bits);
+                    proptest::prop_assert_eq!(bits(block.local[k].get(i)), bits(glam));
+                    let (z, x, y) = zxy_deg_by(glam, atan2_fast);
+                    let got = [0, 1, 2].map(|c| block.angles[3 * k + c][i].to_bits());
+                    proptest::prop_assert_eq!(got, [z, x, y].map(f64::to_bits));
+                }
             }
         }
     }

@@ -1056,6 +1056,20 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// The six-decimal fast paths (a BVH line, a CSV row) print what the standard
+        /// formatter prints, on any numbers: every bit pattern, and motion-sized ones.
+        #[test]
+        fn fast_six_decimals_are_the_standard_formatters(
+            bits in proptest::collection::vec(proptest::num::u64::ANY, 0..60),
+            small in proptest::collection::vec(-4000.0f64..4000.0, 0..60),
+        ) {
+            let mut xs: Vec<f64> = bits.into_iter().map(f64::from_bits).collect();
+            xs.extend(small);
+            check6(&xs);
+        }
+    }
+
     #[test]
     fn push_uint_is_display() {
         for v in [0, 1, 9, 10, 99, 100, 4575, 65_536, usize::MAX] {
