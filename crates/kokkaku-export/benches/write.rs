@@ -2,8 +2,9 @@
 //! bulk benchmark's shapes: the BVH export was a third of a take's conversion in
 //! `cargo xtask bench bulk`. `cargo bench -p kokkaku-export --bench write`.
 //!
-//! Before criterion runs, the best of N in-process timings is printed, wall and thread CPU
-//! (the numbers least disturbed by the other processes of a shared machine); under
+//! Before criterion runs, in-process timings of N calls are printed, the best wall time and
+//! the mean thread CPU time (the numbers least disturbed by the other processes of a shared
+//! machine); under
 //! `--profile-time` it is skipped, so a profile is of the benchmark asked for alone. For a
 //! count that other load does not move, run the `KOKKAKU_BENCH_ONCE=1` mode under callgrind:
 //! one BVH and one CSV written, no criterion (`valgrind --tool=callgrind
@@ -43,20 +44,22 @@ fn thread_cpu() -> Option<Duration> {
     Some(Duration::from_nanos(ns))
 }
 
-/// Best wall time and best thread CPU time of `runs` calls of `f`.
+/// Best wall time and mean thread CPU time of `runs` calls of `f`. The mean, not the best:
+/// the kernel brings a thread's CPU time up to date only at a tick or a context switch, so a
+/// call of a few milliseconds often reads as none at all; over all the calls the ticks even
+/// out.
 fn best_of(runs: usize, mut f: impl FnMut()) -> (Duration, Option<Duration>) {
     let mut wall = Duration::MAX;
-    let mut cpu: Option<Duration> = None;
+    let c0 = thread_cpu();
     for _ in 0..runs {
-        let c0 = thread_cpu();
         let t = Instant::now();
         f();
         wall = wall.min(t.elapsed());
-        if let (Some(a), Some(b)) = (c0, thread_cpu()) {
-            let d = b.saturating_sub(a);
-            cpu = Some(cpu.map_or(d, |c| c.min(d)));
-        }
     }
+    let cpu = match (c0, thread_cpu()) {
+        (Some(a), Some(b)) => Some(b.saturating_sub(a) / runs.max(1) as u32),
+        _ => None,
+    };
     (wall, cpu)
 }
 
@@ -91,12 +94,13 @@ fn bench(c: &mut Criterion) {
         });
         let ms = |d: Option<Duration>| d.map_or(f64::NAN, |d| d.as_secs_f64() * 1e3);
         println!(
-            "write 15x4576, best of {RUNS}: bvh {:.3} ms wall, {:.3} ms thread CPU ({} bytes); csv {:.3} ms wall, {:.3} ms CPU",
+            "write 15x4576: bvh {:.3} ms best wall, {:.3} ms mean thread CPU over {RUNS} runs ({} bytes); csv {:.3} ms best wall, {:.3} ms mean CPU over {} runs",
             ms(Some(bvh.0)),
             ms(bvh.1),
             write_bvh(&rec, &skeleton, &opts).len(),
             ms(Some(csv.0)),
             ms(csv.1),
+            RUNS / 4,
         );
     }
     c.bench_function("write_bvh 15x4576", |b| {
