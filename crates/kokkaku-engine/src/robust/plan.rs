@@ -443,7 +443,10 @@ impl Search<'_> {
             return c.clone();
         }
         let n = self.n;
-        let mut out = Vec::new();
+        // Room for the usual list at once rather than growing through a dozen copies: a
+        // hub's three-sensor chains are about its allowed children's allowed children's
+        // allowed children.
+        let mut out = Vec::with_capacity(PARENTS * PARENTS * PARENTS + 2 * n * n);
         let ex = |cost: f64, v: usize| cost - self.min_in[v];
         let short = self.short > 0;
         let (aj, ak) = (&self.allow_j, &self.allow_k);

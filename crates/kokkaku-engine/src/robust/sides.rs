@@ -76,7 +76,8 @@ fn hinge(s: &Samples, fits: &FitTable, plan: &Plan, chain: &Chain) -> Hinge {
     let hips = plan.hips;
     let ok = |k: usize| [p, d, end, hub, hips].iter().all(|&i| s.ok(k, i));
     let len = |k: usize| (s.r(k, hub) * hub_pt + s.p(k, hub)).distance(s.p(k, end));
-    let mut omegas: Vec<(DVec3, f64)> = Vec::new();
+    // One entry per sampled frame at most: room for all at once.
+    let mut omegas: Vec<(DVec3, f64)> = Vec::with_capacity(s.len());
     let mut scatter = DMat3::ZERO;
     let (mut lmin, mut lmax) = (f64::INFINITY, 0.0f64);
     for k in 0..s.len().saturating_sub(1) {
