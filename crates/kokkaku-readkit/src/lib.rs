@@ -14,6 +14,7 @@
 //!   expected);
 //! - [`numbers`]: the text dialects' exact fast float scanner (bit-identical to `str::parse`,
 //!   the standard parser as fallback), a byte search, and cells shortened for messages;
+//! - [`text`]: classic Mac line ends (a lone CR) read as LF, offsets kept;
 //! - [`contract`]: the contract every reader keeps on any input, checked by the fuzz targets
 //!   and the property tests;
 //! - `testing` (feature `testing`, dev-dependencies only): the fixture-snapshot and robustness
@@ -28,3 +29,4 @@ pub mod rotation;
 pub mod stations;
 #[cfg(feature = "testing")]
 pub mod testing;
+pub mod text;
