@@ -651,8 +651,9 @@ impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
     ///
     /// Finiteness needs no test of its own here: the predecessor is finite (valid, or tested
     /// in this block), so a step to a NaN or infinite position is NaN or infinite and fails
-    /// `≤ jump²`, and a dot with a NaN or infinite orientation is NaN or infinite (a finite
-    /// number times an infinity is infinite or NaN) and fails the finiteness test of the dot.
+    /// `≤ jump²`; an orientation passes only with a squared length near one, so it is finite.
+    /// A block with an unsound orientation (the invariant broken) goes sample by sample, which
+    /// marks the take unsound.
     // `&` on booleans on purpose: every test is evaluated, so the loop has no branch.
     #[allow(clippy::needless_bitwise_bool)]
     #[inline]
@@ -668,33 +669,40 @@ impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
         if !self.read_ok[t0..t1].iter().fold(true, |a, &v| a & v) {
             return false;
         }
-        let mut ok = true;
-        let mut far = false;
         // The previous valid sample is the one just before the block (`b + 1 == t0`), so each
         // step is between neighbours in the array: pairs of a window, no value carried from
-        // one sample to the next.
-        for (w, d) in self.raw[t0 - 1..t1].windows(2).zip(&mut step2) {
-            let p = w[1];
-            *d = p.distance_squared(w[0]);
+        // one sample to the next. The block's rows as arrays of a fixed length, so the loop
+        // indexes without bounds checks; positions and orientations in one loop, each sample
+        // read once.
+        let Ok(raw) = <&[DVec3; BLOCK + 1]>::try_from(&self.raw[t0 - 1..t1]) else {
+            return false;
+        };
+        let ori: &[DQuat] = if ORIENTED { &self.ori[t0 - 1..t1] } else { &[] };
+        let ori = <&[DQuat; BLOCK + 1]>::try_from(ori).ok();
+        let (mut ok, mut far) = (true, false);
+        for k in 0..BLOCK {
+            let p = raw[k + 1];
+            let d = p.distance_squared(raw[k]);
+            step2[k] = d;
             // A step over zero is no exact repeat; NaN fails every comparison.
-            ok &= (p != DVec3::ZERO) & (*d > 0.0) & (*d <= jump2);
-            far |= *d > lo2;
-        }
-        // Every position passing is finite; the orientations' invariant is tested here too.
-        let mut unit = true;
-        if ORIENTED {
-            for (w, c) in self.ori[t0 - 1..t1].windows(2).zip(&mut cosine) {
-                let q = w[1];
-                *c = w[0].dot(q).abs();
-                ok &= *c <= f64::MAX;
-                far |= *c < cos_min;
-                unit &= Sensor::sound_orientation(q);
+            ok &= (p != DVec3::ZERO) & (d > 0.0) & (d <= jump2);
+            far |= d > lo2;
+            // Every position passing is finite. An orientation passes where it keeps the
+            // recording's invariant and is no NaN: then it is finite (its squared length is
+            // near one), and so is its turn from the finite one before. Any other (not
+            // finite, or not unit: the take is unsound) sends the block sample by sample,
+            // which decides it as ever.
+            if let Some(ori) = ori {
+                let q = ori[k + 1];
+                let c = ori[k].dot(q).abs();
+                cosine[k] = c;
+                far |= c < cos_min;
+                ok &= Sensor::sound_orientation(q) & !q.length_squared().is_nan();
             }
         }
         if !ok {
             return false;
         }
-        self.unsound |= !unit;
         // No step is over jump², so no flip: the repaired steps are the raw ones.
         if far {
             // Windows ending in the block whose middle could be a spike, as `sample` finds
