@@ -253,12 +253,78 @@ pub(crate) fn value(cell: &str) -> Value {
     }
 }
 
+/// A data cell's value in a table written with decimal commas (European spreadsheets:
+/// `;`-separated, `-1,25`): the one comma is the decimal point. A cell with a point as well, or
+/// with two commas, is not a number in that locale (`1.234,5` would need a thousands rule no
+/// tracker log has); everything else reads as [`value`] reads it.
+pub(crate) fn value_decimal_comma(cell: &str) -> Value {
+    let t = cell.trim_matches(' ');
+    let t = t
+        .strip_prefix('"')
+        .and_then(|q| q.strip_suffix('"'))
+        .map_or(t, str::trim);
+    let b = t.as_bytes();
+    let Some(at) = b.iter().position(|&c| c == b',') else {
+        return value(cell);
+    };
+    if b.contains(&b'.') || b[at + 1..].contains(&b',') || b.len() > 64 {
+        return Value::Damaged;
+    }
+    // A number is short: swap the comma on the stack, then read as usual.
+    let mut buf = [0u8; 64];
+    buf[..b.len()].copy_from_slice(b);
+    buf[at] = b'.';
+    match std::str::from_utf8(&buf[..b.len()]) {
+        Ok(s)
+            if s.bytes()
+                .all(|c| c.is_ascii_digit() || b"+-.eE".contains(&c)) =>
+        {
+            value(s)
+        }
+        _ => Value::Damaged,
+    }
+}
+
+/// Whether a data row looks written with decimal commas: at least one cell is a number with
+/// one comma for its point (`12,5`, `-0,0250`) and no cell is a number with a decimal point.
+/// Only asked of tables whose delimiter is not the comma.
+pub(crate) fn looks_decimal_comma(line: &str, delimiter: Delimiter) -> bool {
+    let (mut comma, mut point) = (0usize, 0usize);
+    for (_, cell) in cells(line, delimiter) {
+        let t = cell.trim_matches(' ').trim_matches('"');
+        if t.contains(',') {
+            if matches!(value_decimal_comma(t), Value::Number(_)) {
+                comma += 1;
+            }
+        } else if t.contains('.') && matches!(value(t), Value::Number(v) if v.is_finite()) {
+            point += 1;
+        }
+    }
+    comma > 0 && point == 0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn texts(line: &str, d: Delimiter) -> Vec<&str> {
         cells(line, d).map(|c| c.1).collect()
+    }
+
+    #[test]
+    fn decimal_commas() {
+        assert_eq!(value_decimal_comma("-1,25"), Value::Number(-1.25));
+        assert_eq!(value_decimal_comma(" \"0,5\" "), Value::Number(0.5));
+        assert_eq!(value_decimal_comma("12"), Value::Number(12.0));
+        assert_eq!(value_decimal_comma("1,5e2"), Value::Number(150.0));
+        assert_eq!(value_decimal_comma(""), Value::Missing);
+        assert_eq!(value_decimal_comma("1.234,5"), Value::Damaged);
+        assert_eq!(value_decimal_comma("1,2,3"), Value::Damaged);
+        assert_eq!(value_decimal_comma("a,b"), Value::Damaged);
+        let semi = Delimiter::Byte(b';');
+        assert!(looks_decimal_comma("0;0,0167;1,50;-2", semi));
+        assert!(!looks_decimal_comma("0;0.0167;1,50", semi));
+        assert!(!looks_decimal_comma("0;1;2", semi));
     }
 
     #[test]

@@ -17,6 +17,7 @@ use kokkaku_model::{
     WriteOptions, quat_from_euler_deg,
 };
 use kokkaku_readkit::numbers::shorten;
+use kokkaku_readkit::text::classic_mac_line_ends;
 
 use crate::columns::{self, Channel, Column, Role, TimeUnit};
 use crate::dialect::{self, Delimiter, Dialect};
@@ -40,11 +41,13 @@ impl FormatReader for TableReader {
     }
 
     fn sniff(&self, head: &[u8]) -> Option<Confidence> {
-        crate::sniff::sniff(head)
+        crate::sniff::sniff(&classic_mac_line_ends(head))
     }
 
     fn read(&self, input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
-        let text = as_text(input, origin)?;
+        // Excel's "CSV (Macintosh)" ends lines with a lone CR: read as LF, offsets kept.
+        let input = classic_mac_line_ends(input);
+        let text = as_text(&input, origin)?;
         let dialect = match opts.params.get("dialect") {
             Some(yaml) => {
                 let name = opts
@@ -106,6 +109,8 @@ struct Settings {
     order: EulerOrder,
     rate: Option<(f64, From)>,
     flag_duplicates: bool,
+    /// Decimal commas (`1,5`): the option, else detected from the first data row (`File`).
+    decimal_comma: Option<(bool, From)>,
 }
 
 fn option_error(origin: &str, key: &str, value: &str, expected: &str) -> ReadError {
@@ -177,6 +182,12 @@ impl Settings {
             Some(v) => return Err(option_error(origin, "duplicates", v, "`flag` or `keep`")),
             None => d.duplicates.unwrap_or(true),
         };
+        let decimal_comma = match p.get("decimal").map(String::as_str) {
+            Some("comma") => Some((true, From::Option)),
+            Some("point") => Some((false, From::Option)),
+            Some(v) => return Err(option_error(origin, "decimal", v, "`comma` or `point`")),
+            None => None,
+        };
         Ok(Settings {
             units,
             axes,
@@ -184,6 +195,7 @@ impl Settings {
             order,
             rate,
             flag_duplicates,
+            decimal_comma,
         })
     }
 
@@ -306,9 +318,14 @@ fn layout(
             )
         };
         match column {
+            // Loggers often write a second clock (`time` and `timestamp`, seconds beside
+            // host milliseconds): the first one is the time, later ones are not used (named
+            // in the note), rather than refusing a take over a redundant column.
             Column::Time(u) => {
-                if l.time.replace((i, u)).is_some() {
-                    return Err(clash("the time"));
+                if l.time.is_none() {
+                    l.time = Some((i, u));
+                } else {
+                    l.ignored.push(raw.trim().to_owned());
                 }
             }
             Column::Frame => {
@@ -626,6 +643,7 @@ struct RowReader<'t> {
     strict: bool,
     radians: bool,
     order: EulerOrder,
+    decimal_comma: bool,
 }
 
 impl RowReader<'_> {
@@ -643,7 +661,12 @@ impl RowReader<'_> {
         if fast.is_some() {
             return Ok(fast);
         }
-        match parse::value(cell) {
+        let value = if self.decimal_comma {
+            parse::value_decimal_comma(cell)
+        } else {
+            parse::value(cell)
+        };
+        match value {
             Value::Number(v) => Ok(Some(v)),
             Value::Missing => Ok(None),
             Value::Damaged => {
@@ -840,18 +863,35 @@ fn read_table(
         .map(|r| r.0)
         .or(layout.radians_hint)
         .unwrap_or(false);
+    let mut data_lines = lines.clone();
+    if !has_header {
+        // The first line was data: read it again.
+        data_lines.pos = first.offset;
+    }
+    // A table cut by `;`, TAB, `|` or blanks may use decimal commas (a European
+    // spreadsheet's export): decided once, from the first data row.
+    let decimal_comma = match settings.decimal_comma {
+        Some((d, _)) => d,
+        None => {
+            let d = delimiter != Delimiter::Byte(b',')
+                && data_lines
+                    .clone()
+                    .find(|l| !l.text.trim().is_empty() && !is_comment(l))
+                    .is_some_and(|l| parse::looks_decimal_comma(l.text, delimiter));
+            if d {
+                settings.decimal_comma = Some((true, From::File));
+            }
+            d
+        }
+    };
     let reader = RowReader {
         text,
         origin,
         strict: opts.strict,
         radians,
         order: settings.order,
+        decimal_comma,
     };
-    let mut data_lines = lines.clone();
-    if !has_header {
-        // The first line was data: read it again.
-        data_lines.pos = first.offset;
-    }
     let mut stats = RowStats::default();
     let built = rows(
         &mut data_lines,
@@ -1236,6 +1276,12 @@ fn finish(
             }
         ));
     }
+    if settings.decimal_comma == Some((true, From::File)) {
+        notes.push(
+            "decimal commas (`1,5`) detected in the first data row: read as decimal points; `--reader-opt decimal=point` refuses them"
+                .into(),
+        );
+    }
     if stats.padded_last {
         notes.push("the last row is short: its missing cells are marked invalid".into());
     }
@@ -1298,5 +1344,48 @@ mod tests {
                 "{axes}: {fast} vs {slow}"
             );
         }
+    }
+
+    /// Reads `text` with the table reader and default options.
+    fn read(text: &str) -> kokkaku_model::Recording {
+        use kokkaku_model::{FormatReader, ReadOptions};
+        super::TableReader
+            .read(text.as_bytes(), "t.csv", &ReadOptions::default())
+            .unwrap()
+    }
+
+    #[test]
+    fn decimal_commas_and_mac_line_ends_read_as_the_plain_table() {
+        let plain = "time,S1_x,S1_y,S1_z,S1_az,S1_el,S1_ro\n\
+                     0.00,12.5,-3.25,100.0,10.5,-20.25,0.0\n\
+                     0.02,12.75,-3.5,,11.0,-20.0,0.5\n\
+                     0.04,13.0,-3.75,99.5,12.25,-19.5,1.0\n";
+        let european = plain.replace(',', ";").replace('.', ",");
+        let mac = plain.replace('\n', "\r");
+        let want = read(plain);
+        for text in [european.as_str(), mac.as_str()] {
+            let got = read(text);
+            assert_eq!(got.frame_rate, want.frame_rate, "{text:?}");
+            assert_eq!(got.sensors.len(), 1);
+            let (g, w) = (&got.sensors[0], &want.sensors[0]);
+            assert_eq!(g.positions, w.positions, "{text:?}");
+            assert_eq!(g.orientations, w.orientations, "{text:?}");
+            assert_eq!(g.valid, w.valid, "{text:?}");
+        }
+        // The missing cell stays a dropout, and a comma table is never read with commas.
+        assert_eq!(want.sensors[0].valid, [true, false, true]);
+        assert!(parse_note(&read(&european), "decimal commas"));
+        assert!(!parse_note(&want, "decimal commas"));
+    }
+
+    #[test]
+    fn a_second_time_column_is_named_not_used() {
+        let r = read("frame,time,timestamp,x,y,z\n0,0.0,1000,1,2,3\n1,0.01,1010,1,2,3.5\n");
+        assert_eq!(r.frame_rate, Some(100.0));
+        assert!(parse_note(&r, "columns not used: timestamp"));
+    }
+
+    fn parse_note(r: &kokkaku_model::Recording, what: &str) -> bool {
+        r.reader_notes.iter().any(|n| n.contains(what))
     }
 }
