@@ -80,17 +80,29 @@ fn hinge(s: &Samples, fits: &FitTable, plan: &Plan, chain: &Chain) -> Hinge {
     let mut omegas: Vec<(DVec3, f64)> = Vec::with_capacity(s.len());
     let mut scatter = DMat3::ZERO;
     let (mut lmin, mut lmax) = (f64::INFINITY, 0.0f64);
+    let rel = |k: usize| s.r(k, p).transpose() * s.r(k, d);
+    // Each frame's relative rotation and limb length serve as the later frame of one pair
+    // and the earlier of the next: made once and carried (the same values), as is whether
+    // the frame is valid.
+    let mut carried: Option<(usize, DMat3, f64)> = None;
+    let mut ok_k = s.len() > 0 && ok(0);
     for k in 0..s.len().saturating_sub(1) {
-        if !(ok(k) && ok(k + 1)) {
+        let ok_next = ok(k + 1);
+        if !(ok_k && ok_next) {
+            ok_k = ok_next;
             continue;
         }
-        let rel0 = s.r(k, p).transpose() * s.r(k, d);
-        let rel1 = s.r(k + 1, p).transpose() * s.r(k + 1, d);
+        ok_k = ok_next;
+        let (rel0, l) = match carried {
+            Some((j, r, l)) if j == k => (r, l),
+            _ => (rel(k), len(k)),
+        };
+        let (rel1, l1) = (rel(k + 1), len(k + 1));
+        carried = Some((k + 1, rel1, l1));
         let w = rot_vec(rel1 * rel0.transpose());
-        let dl = len(k + 1) - len(k);
+        let dl = l1 - l;
         scatter += DMat3::from_cols(w * w.x, w * w.y, w * w.z);
         omegas.push((w, dl));
-        let l = len(k);
         lmin = lmin.min(l);
         lmax = lmax.max(l);
     }
