@@ -407,6 +407,20 @@ fn tokens(body: &[u8]) -> Option<Vec<Token>> {
     scan(body, |t| out.push(t)).then_some(out)
 }
 
+/// A UTF-8 byte order mark, which a Windows editor may put before the first record.
+pub(crate) const BOM: &[u8] = b"\xef\xbb\xbf";
+
+/// A line without its line end: the LF is already cut, and any CRs before it go too (a
+/// capture program writing CR LF records through a text-mode file on Windows makes CR CR LF;
+/// a CR is never part of a record's body).
+pub(crate) fn trim_line_end(line: &[u8]) -> &[u8] {
+    let mut end = line.len();
+    while end > 0 && line[end - 1] == b'\r' {
+        end -= 1;
+    }
+    &line[..end]
+}
+
 /// Trailing blanks removed.
 pub(crate) fn trim_end(body: &[u8]) -> &[u8] {
     &body[..body.len() - body.iter().rev().take_while(|b| **b == b' ').count()]

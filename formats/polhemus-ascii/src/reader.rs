@@ -9,10 +9,13 @@ use kokkaku_model::{
 };
 use kokkaku_readkit::polhemus::{list_text, parse_list, plausible_unit, units_option};
 use kokkaku_readkit::stations::{Sample, TrackLimit, Tracks, orientation_to_canonical};
+use kokkaku_readkit::text::classic_mac_line_ends;
 use nom::Finish;
 
 use crate::error::{ID, RecordError};
-use crate::parse::{Layout, detect_layout, record_header, station_number, status_record};
+use crate::parse::{
+    BOM, Layout, detect_layout, record_header, station_number, status_record, trim_line_end,
+};
 
 /// The Polhemus FASTRAK / ISOTRAK / 3SPACE ASCII reader and writer.
 pub struct PolhemusAsciiReader;
@@ -31,11 +34,12 @@ impl FormatReader for PolhemusAsciiReader {
     }
 
     fn sniff(&self, head: &[u8]) -> Option<Confidence> {
-        crate::sniff::sniff(head)
+        crate::sniff::sniff(&classic_mac_line_ends(head))
     }
 
     fn read(&self, input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
-        read(input, origin, opts)
+        // A capture saved on a classic Mac ends records with CR alone: read as LF.
+        read(&classic_mac_line_ends(input), origin, opts)
     }
 
     fn has_writer(&self) -> bool {
@@ -167,13 +171,13 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
     };
     let mut records = 0usize;
     let mut flagged = 0usize;
-    let mut offset = 0;
     let bytes = text.as_bytes();
+    // A UTF-8 byte order mark (a Windows editor's save) is not part of the first record.
+    let mut offset = if bytes.starts_with(BOM) { BOM.len() } else { 0 };
     let strict = opts.strict;
     while offset < bytes.len() {
         let end = memchr_newline(&bytes[offset..]).map_or(bytes.len(), |i| offset + i);
-        let line = &bytes[offset..end];
-        let line = line.strip_suffix(b"\r").unwrap_or(line);
+        let line = trim_line_end(&bytes[offset..end]);
         let start = offset;
         offset = end + 1;
         if line.iter().all(|b| *b == b' ' || *b == b'\t') {
@@ -483,5 +487,35 @@ mod tests {
         assert_eq!(line, 3);
         // The error itself, and no other.
         assert_eq!(DIAGNOSTIC_BYTES.with(std::cell::Cell::get), offset);
+    }
+
+    #[test]
+    fn line_end_variants_read_as_cr_lf() {
+        let records = [
+            "01   10.25  -5.00   2.50  45.00 -10.00  90.00",
+            "02   -3.10  12.00  18.75 170.25  -2.50   0.00",
+            "01   10.50  -5.25   2.75  46.00 -10.50  89.00",
+            "02   -3.00  12.25  18.50 171.00  -2.00   0.50",
+        ];
+        let join = |end: &str| records.iter().flat_map(|r| [*r, end]).collect::<String>();
+        let opts = ReadOptions::default();
+        let want = read(join("\r\n").as_bytes(), "t.txt", &opts).unwrap();
+        assert_eq!(want.frame_count(), 2);
+        for text in [
+            join("\r"),
+            join("\r\r\n"),
+            format!("\u{feff}{}", join("\r\n")),
+        ] {
+            let got = PolhemusAsciiReader
+                .read(text.as_bytes(), "t.txt", &opts)
+                .unwrap();
+            assert_eq!(got.sensors.len(), want.sensors.len(), "{text:?}");
+            for (g, w) in got.sensors.iter().zip(&want.sensors) {
+                assert_eq!(g.positions, w.positions, "{text:?}");
+                assert_eq!(g.orientations, w.orientations, "{text:?}");
+                assert_eq!(g.valid, w.valid, "{text:?}");
+            }
+            assert!(PolhemusAsciiReader.sniff(text.as_bytes()).is_some());
+        }
     }
 }

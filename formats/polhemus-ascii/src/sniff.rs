@@ -4,13 +4,14 @@
 use kokkaku_model::Confidence;
 use kokkaku_readkit::polhemus::lists_for_count;
 
-use crate::parse::{Token, scan, station_number, trim_end};
+use crate::parse::{BOM, Token, scan, station_number, trim_end, trim_line_end};
 
 /// How sure we are that `head` starts an ASCII Polhemus log.
 ///
 /// Two or more well-formed records (a status record `2…` may be among them) are very likely
 /// this dialect, more with CR LF; one record is likely. A few damaged lines are tolerated.
 pub(crate) fn sniff(head: &[u8]) -> Option<Confidence> {
+    let head = head.strip_prefix(BOM).unwrap_or(head);
     // A last line without its LF may be cut (by the 4 KiB window, or a truncated file):
     // judge only complete lines, unless there is just one.
     let complete = match head.iter().rposition(|b| *b == b'\n') {
@@ -22,7 +23,7 @@ pub(crate) fn sniff(head: &[u8]) -> Option<Confidence> {
     let mut crlf = 0u32;
     let mut lines = 0u32;
     for raw in complete.split(|b| *b == b'\n') {
-        let line = raw.strip_suffix(b"\r").unwrap_or(raw);
+        let line = trim_line_end(raw);
         if line.len() < raw.len() {
             crlf += 1;
         }
