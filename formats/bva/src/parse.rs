@@ -237,7 +237,9 @@ pub(crate) fn file(
     origin: &str,
     opts: &ReadOptions,
 ) -> Result<Vec<SegmentBlock>, ReadError> {
-    let mut lines = Lines { text, pos: 0 };
+    // A UTF-8 byte order mark (a Windows editor's save) is not part of the first line.
+    let pos = if text.starts_with('\u{feff}') { 3 } else { 0 };
+    let mut lines = Lines { text, pos };
     lines.skip_blank();
     if lines.peek_line().is_none() {
         return Err(ReadError::file(

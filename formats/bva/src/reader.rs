@@ -8,6 +8,7 @@ use kokkaku_model::{
 };
 
 use kokkaku_readkit::rotation::sin_cos_deg;
+use kokkaku_readkit::text::classic_mac_line_ends;
 
 use crate::error::ID;
 use crate::parse::{self, Channel, SegmentBlock, UnitWord};
@@ -29,11 +30,13 @@ impl FormatReader for BvaReader {
     }
 
     fn sniff(&self, head: &[u8]) -> Option<Confidence> {
-        crate::sniff::sniff(head)
+        crate::sniff::sniff(&classic_mac_line_ends(head))
     }
 
     fn read(&self, input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
-        let text = as_text(input, origin)?;
+        // A file saved on a classic Mac ends its lines with CR alone: read as LF.
+        let input = classic_mac_line_ends(input);
+        let text = as_text(&input, origin)?;
         let blocks = parse::file(text, origin, opts)?;
         to_recording(&blocks, text, origin, opts)
     }
@@ -275,5 +278,26 @@ mod tests {
             quat_from_euler_zxy_deg(1e300, 1.0, 2.0),
             quat_from_euler_deg(EulerOrder::Zxy, 1e300, 1.0, 2.0)
         );
+    }
+
+    #[test]
+    fn bom_and_line_end_variants_read_as_lf() {
+        let lf = "Segment: Hips\nFrames: 2\nFrame Time: 0.033333\n\
+                  XTRAN YTRAN ZTRAN XROT YROT ZROT\nINCHES INCHES INCHES DEGREES DEGREES DEGREES\n\
+                  0.5 38.0 -1.0 10.0 -5.0 2.0\n0.6 38.1 -1.1 11.0 -5.5 2.5\n";
+        let opts = ReadOptions::default();
+        let want = BvaReader.read(lf.as_bytes(), "t.bva", &opts).unwrap();
+        assert_eq!(want.frame_count(), 2);
+        for text in [
+            lf.replace('\n', "\r"),
+            format!("\u{feff}{}", lf.replace('\n', "\r\n")),
+        ] {
+            let got = BvaReader.read(text.as_bytes(), "t.bva", &opts).unwrap();
+            let (g, w) = (&got.sensors[0], &want.sensors[0]);
+            assert_eq!(g.positions, w.positions, "{text:?}");
+            assert_eq!(g.orientations, w.orientations, "{text:?}");
+            assert_eq!(got.frame_rate, want.frame_rate, "{text:?}");
+            assert_eq!(BvaReader.sniff(text.as_bytes()), Some(Confidence::CERTAIN));
+        }
     }
 }

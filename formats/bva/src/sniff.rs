@@ -1,4 +1,5 @@
-//! Recognising a BVA file from its first bytes: the first non-blank line is `Segment:`.
+//! Recognising a BVA file from its first bytes: the first non-blank line (after a UTF-8 byte
+//! order mark, if any) is `Segment:`.
 
 use kokkaku_model::Confidence;
 
@@ -6,6 +7,7 @@ use kokkaku_model::Confidence;
 ///
 /// `Segment:` alone is likely; followed by a `Frames:` line it is certain.
 pub(crate) fn sniff(head: &[u8]) -> Option<Confidence> {
+    let head = head.strip_prefix(b"\xef\xbb\xbf").unwrap_or(head);
     let start = head.iter().position(|b| !b.is_ascii_whitespace())?;
     let rest = &head[start..];
     if !starts_with_ignore_case(rest, b"segment:") {
