@@ -14,8 +14,11 @@
 //! unconfirmed.
 
 mod error;
+mod fast;
 mod parse;
 mod reader;
+#[cfg(test)]
+mod reference;
 mod sniff;
 mod writer;
 

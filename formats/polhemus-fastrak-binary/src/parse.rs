@@ -278,6 +278,43 @@ impl Plan {
     }
 }
 
+/// Where a record's orientation sits, for the clean-stream fast path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Orientation {
+    /// The list has none.
+    None,
+    /// A quaternion q0 (scalar), q1, q2, q3 at this offset.
+    Quaternion(usize),
+    /// Azimuth, elevation, roll in degrees at this offset.
+    Euler(usize),
+}
+
+/// Where the clean-stream fast path finds a record body's numbers and CR LF items.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct Places {
+    pub(crate) position: Option<usize>,
+    pub(crate) orientation: Orientation,
+    pub(crate) crlf: Vec<usize>,
+}
+
+impl Plan {
+    /// The places of [`decode`](Self::decode)'s numbers, `None` for a matrix list (left to
+    /// `decode`, record by record).
+    pub(crate) fn places(&self) -> Option<Places> {
+        let orientation = match self.source {
+            Some(Item::Quaternion) => Orientation::Quaternion(self.quaternion?),
+            Some(Item::Euler) => Orientation::Euler(self.euler?),
+            Some(_) => return None,
+            None => Orientation::None,
+        };
+        Some(Places {
+            position: self.position,
+            orientation,
+            crlf: self.crlf.clone(),
+        })
+    }
+}
+
 /// `true` when a record of `period` bytes starts at `at`.
 pub(crate) fn starts_record(input: &[u8], at: usize, period: usize) -> bool {
     at + period <= input.len() && header(&input[at..]).is_ok()

@@ -1,9 +1,10 @@
 //! [`PolhemusFastrakBinaryReader`]: FASTRAK IEEE binary records to a [`Recording`] in the
 //! canonical frame, resynchronising on the record header after damage.
 
+use kokkaku_model::Sensor;
 use kokkaku_model::{
-    Confidence, FormatInfo, FormatReader, ReadError, ReadErrorKind, ReadOptions, Recording,
-    WriteError, WriteOptions,
+    Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind, ReadOptions,
+    Recording, WriteError, WriteOptions,
 };
 use kokkaku_readkit::polhemus::{list_text, parse_list, plausible_unit, units_option};
 use kokkaku_readkit::stations::{Sample, Tracks, orientation_to_canonical};
@@ -48,7 +49,7 @@ impl FormatReader for PolhemusFastrakBinaryReader {
     }
 }
 
-fn bad_option(origin: &str, message: String) -> ReadError {
+pub(crate) fn bad_option(origin: &str, message: String) -> ReadError {
     ReadError::file(ReadErrorKind::Unsupported, ID, origin, message)
         .with_help("see the reader options in formats/polhemus-fastrak-binary/README.md")
 }
@@ -63,7 +64,11 @@ fn resync(input: &[u8], from: usize, period: usize) -> Option<usize> {
 }
 
 /// The layout to read with: the `list` option, or one detected from the first records.
-fn layout(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<(Layout, bool), ReadError> {
+pub(crate) fn layout(
+    input: &[u8],
+    origin: &str,
+    opts: &ReadOptions,
+) -> Result<(Layout, bool), ReadError> {
     if let Some(l) = opts.params.get("list") {
         let layout = parse_list(l)
             .and_then(|list| Layout::from_list(&list))
@@ -117,7 +122,7 @@ fn layout(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<(Layout, boo
 }
 
 /// A few bytes in hex.
-fn found(rest: &[u8]) -> String {
+pub(crate) fn found(rest: &[u8]) -> String {
     if rest.is_empty() {
         return "the end of the file".into();
     }
@@ -128,31 +133,38 @@ fn found(rest: &[u8]) -> String {
         .join(" ")
 }
 
+/// How the samples came out of the pass.
+enum Sensors {
+    /// Record by record: the unit still to apply.
+    Tracks(Box<Tracks>),
+    /// The clean-stream fast path: sorted and padded, the unit applied when `true`.
+    Done(Vec<Sensor>, bool),
+}
+
+/// What one pass over the records gives the notes and the recording.
+struct Pass {
+    sensors: Sensors,
+    reach: f64,
+    flagged: usize,
+    resyncs: usize,
+    skipped: usize,
+    first_damage: Option<ReadError>,
+    notes: Vec<String>,
+}
+
+/// The general path: record by record through readkit's `Tracks`, resynchronising on the
+/// record header after damage; every fault named.
 #[allow(
     clippy::too_many_lines,
     reason = "one pass over the records with the damage policy inline"
 )]
-fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
-    if input.is_empty() {
-        return Err(ReadError::file(
-            ReadErrorKind::Empty,
-            ID,
-            origin,
-            "expected records starting with `0`, station, error byte, found an empty file",
-        ));
-    }
-    let units = match opts.params.get("units") {
-        Some(u) => Some(units_option(u).ok_or_else(|| {
-            bad_option(
-                origin,
-                format!("reader option units={u}: expected `in` or `cm`"),
-            )
-        })?),
-        None => None,
-    };
-    let (layout, detected) = layout(input, origin, opts)?;
-    let period = 3 + layout.width();
-    let plan = Plan::new(&layout);
+fn general(
+    input: &[u8],
+    origin: &str,
+    opts: &ReadOptions,
+    plan: &Plan,
+    period: usize,
+) -> Result<Pass, ReadError> {
     let mut tracks = Tracks::new(opts.max_sensors, opts.max_frames).with_hint(input.len() / period);
     let mut notes = Vec::new();
     let mut first_damage: Option<ReadError> = None;
@@ -257,12 +269,69 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             )
         }));
     }
+    Ok(Pass {
+        reach: tracks.reach(),
+        sensors: Sensors::Tracks(Box::new(tracks)),
+        flagged,
+        resyncs,
+        skipped,
+        first_damage,
+        notes,
+    })
+}
+
+fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
+    if input.is_empty() {
+        return Err(ReadError::file(
+            ReadErrorKind::Empty,
+            ID,
+            origin,
+            "expected records starting with `0`, station, error byte, found an empty file",
+        ));
+    }
+    let units = match opts.params.get("units") {
+        Some(u) => Some(units_option(u).ok_or_else(|| {
+            bad_option(
+                origin,
+                format!("reader option units={u}: expected `in` or `cm`"),
+            )
+        })?),
+        None => None,
+    };
+    let (layout, detected) = layout(input, origin, opts)?;
+    let period = 3 + layout.width();
+    let plan = Plan::new(&layout);
+    // The unit applied as the samples are stored when it is known, as `Tracks::finish` would.
+    let scale = units
+        .filter(|u| *u != LengthUnit::Metres)
+        .map(LengthUnit::metres);
+    let pass = match crate::fast::clean(input, &plan, period, scale, opts) {
+        Some(c) => Pass {
+            reach: c.reach,
+            flagged: c.flagged,
+            sensors: Sensors::Done(c.sensors, scale.is_some()),
+            resyncs: 0,
+            skipped: 0,
+            first_damage: None,
+            notes: Vec::new(),
+        },
+        None => general(input, origin, opts, &plan, period)?,
+    };
+    let Pass {
+        sensors,
+        reach,
+        flagged,
+        resyncs,
+        skipped,
+        first_damage,
+        notes,
+    } = pass;
     let (unit, why) = match units {
         Some(u) => (
             u,
             format!("units {} from the reader option", u.short_name()),
         ),
-        None => plausible_unit(tracks.reach(), "the FASTRAK default"),
+        None => plausible_unit(reach, "the FASTRAK default"),
     };
     let mut front = vec![why];
     if detected {
@@ -288,7 +357,256 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
     let mut recording = Recording::new(kokkaku_readkit::polhemus::source_frame(unit, false));
     recording.frame_rate =
         kokkaku_readkit::polhemus::rate_option(&opts.params).map_err(|m| bad_option(origin, m))?;
-    recording.sensors = tracks.finish(unit);
+    recording.sensors = match sensors {
+        Sensors::Tracks(tracks) => tracks.finish(unit),
+        Sensors::Done(mut sensors, scaled) => {
+            // `Tracks::finish`'s unit pass, where the unit was not known while reading.
+            if !scaled && unit != LengthUnit::Metres {
+                let m = unit.metres();
+                for s in &mut sensors {
+                    for p in &mut s.positions {
+                        *p *= m;
+                    }
+                }
+            }
+            sensors
+        }
+    };
     recording.reader_notes = front;
     Ok(recording)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::parse::station_char;
+    use kokkaku_readkit::polhemus::Item;
+    use proptest::prelude::*;
+
+    /// Everything a read gives, floats by their bits (`{:?}` prints the shortest text that
+    /// reads back to the same bits, signed zeros included), with each array's capacity.
+    fn outcome(r: &Result<Recording, ReadError>) -> String {
+        match r {
+            Ok(rec) => {
+                let caps: Vec<_> = rec
+                    .sensors
+                    .iter()
+                    .map(|s| {
+                        (
+                            s.positions.capacity(),
+                            s.orientations.as_ref().map(Vec::capacity),
+                            s.valid.capacity(),
+                            s.status.as_ref().map(Vec::capacity),
+                        )
+                    })
+                    .collect();
+                format!("{rec:?} {caps:?}")
+            }
+            Err(e) => format!("{e:?}"),
+        }
+    }
+
+    /// The output lists the streams are written with.
+    const LISTS: [&str; 7] = [
+        "2,4,1",
+        "2,11,1",
+        "2,11",
+        "2,0,4,1",
+        "2,5,6,7,1",
+        "2",
+        "52,61,16",
+    ];
+
+    /// A stream of records from `seed` in output list `list`: `stations` stations, with
+    /// `irregular` (or by chance) in an order that now and then changes and now and then
+    /// missing one; error bytes,
+    /// lowercase station letters, non-finite numbers, zero and long quaternions, angles
+    /// beyond a turn; then damage: bits flipped, bytes inserted and deleted, the front or
+    /// the end cut.
+    fn stream(
+        seed: u64,
+        list: &str,
+        stations: u8,
+        frames: usize,
+        damage: usize,
+        irregular: bool,
+    ) -> Vec<u8> {
+        let mut x = seed | 1;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let items = parse_list(list).unwrap();
+        let mut order: Vec<u8> = (1..=stations).collect();
+        let (reorder, drop) = (next() % 3 == 0 && irregular, next() % 3 == 0 && irregular);
+        let reach = [40.0, 200.0, 900.0][(next() % 3) as usize];
+        let mut out = Vec::new();
+        for _ in 0..frames {
+            if reorder && next() % 16 == 0 {
+                let (i, j) = (next() as usize % order.len(), next() as usize % order.len());
+                order.swap(i, j);
+            }
+            for &station in &order {
+                if drop && next() % 32 == 0 {
+                    continue;
+                }
+                let mut s = station_char(station).unwrap_or(b'1');
+                if next() % 8 == 0 {
+                    s = s.to_ascii_lowercase();
+                }
+                let e = match next() % 24 {
+                    0 => b'E',
+                    1 => b'3',
+                    _ => b' ',
+                };
+                out.extend_from_slice(&[b'0', s, e]);
+                let unit = |n: &mut dyn FnMut() -> u64| (n() % 20_001) as f32 / 10_000.0 - 1.0;
+                for li in &items {
+                    let mut vals: Vec<f32> = match li.item {
+                        Item::Space => {
+                            out.push(b' ');
+                            continue;
+                        }
+                        Item::Crlf => {
+                            out.extend_from_slice(b"\r\n");
+                            continue;
+                        }
+                        Item::Stylus => {
+                            out.push(b'0' + (next() % 2) as u8);
+                            continue;
+                        }
+                        Item::Position | Item::Relative => {
+                            (0..3).map(|_| unit(&mut next) * reach as f32).collect()
+                        }
+                        Item::Euler => (0..3)
+                            .map(|_| unit(&mut next) * if next() % 8 == 0 { 900.0 } else { 180.0 })
+                            .collect(),
+                        Item::Cosines(_) => (0..3).map(|_| unit(&mut next)).collect(),
+                        Item::Quaternion => {
+                            let q: Vec<f32> = (0..4).map(|_| unit(&mut next)).collect();
+                            let len = q.iter().map(|v| v * v).sum::<f32>().sqrt().max(1e-3);
+                            let k = match next() % 16 {
+                                0 => 0.0,
+                                1 => 3.0,
+                                _ => 1.0 / len,
+                            };
+                            q.iter().map(|v| v * k).collect()
+                        }
+                    };
+                    if next() % 64 == 0 {
+                        vals[0] = [f32::NAN, f32::INFINITY, -0.0][(next() % 3) as usize];
+                    }
+                    for v in vals {
+                        out.extend_from_slice(&v.to_le_bytes());
+                    }
+                }
+            }
+        }
+        for _ in 0..damage {
+            if out.is_empty() {
+                break;
+            }
+            let at = next() as usize % out.len();
+            match next() % 5 {
+                0 => out[at] ^= 1 << (next() % 8),
+                1 => out.insert(at, next() as u8),
+                2 => {
+                    out.remove(at);
+                }
+                3 => out.truncate(out.len() - (next() as usize % 40).min(out.len())),
+                _ => {
+                    out.drain(..(next() as usize % 40).min(out.len()));
+                }
+            }
+        }
+        out
+    }
+
+    /// Every fixture and scene of the dialect (options from the fixture's name), strict and
+    /// lenient, reads as the reference reads it.
+    #[test]
+    fn every_fixture_and_scene_reads_as_before() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let files = kokkaku_readkit::testing::dialect_files(&root, ID);
+        for (path, bytes, opts) in &files {
+            for strict in [false, true] {
+                let opts = ReadOptions {
+                    strict,
+                    ..opts.clone()
+                };
+                let now = read(bytes, "f", &opts);
+                let before = crate::reference::read(bytes, "f", &opts);
+                assert_eq!(outcome(&now), outcome(&before), "{}", path.display());
+            }
+        }
+        assert!(files.len() >= 10, "{} files", files.len());
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+
+        /// The reader and the reader as it was before the fast path give the same recording
+        /// or the same error, on streams damaged or not, under every option that changes the
+        /// path taken.
+        #[test]
+        fn the_fast_path_reads_as_before(
+            seed in any::<u64>(),
+            list in 0usize..LISTS.len(),
+            stations in 1u8..=15,
+            frames in 0usize..60,
+            damage in prop_oneof![Just(0usize), 0usize..6],
+            strict in any::<bool>(),
+            max_frames in prop_oneof![Just(10_000_000usize), 0usize..50],
+            max_sensors in prop_oneof![Just(1024usize), 1usize..16],
+            units in 0usize..4,
+            give_list in any::<bool>(),
+            irregular in any::<bool>(),
+        ) {
+            let bytes = stream(seed, LISTS[list], stations, frames, damage, irregular);
+            let mut opts = ReadOptions { strict, max_frames, max_sensors, ..ReadOptions::default() };
+            if let Some(u) = [None, Some("in"), Some("cm"), Some("m")][units] {
+                opts.params.insert("units".into(), u.into());
+            }
+            if give_list {
+                opts.params.insert("list".into(), LISTS[list].into());
+            }
+            let fast = read(&bytes, "p", &opts);
+            let reference = crate::reference::read(&bytes, "p", &opts);
+            prop_assert_eq!(outcome(&fast), outcome(&reference));
+        }
+    }
+
+    #[test]
+    fn clean_streams_take_the_fast_path_and_read_the_same() {
+        for (seed, list, stations, frames) in [
+            (7, "2,11,1", 15, 300),
+            (8, "2,4,1", 2, 200),
+            (9, "2", 1, 50),
+            (10, "2,0,4,1", 4, 61),
+        ] {
+            let mut bytes = stream(seed, list, stations, frames, 0, false);
+            // A last frame cut after its first station, as a capture stopped mid-frame.
+            if stations > 1 {
+                let period = bytes.len() / (usize::from(stations) * frames);
+                bytes.truncate(bytes.len() - period * (usize::from(stations) - 1));
+            }
+            // The list given: the random numbers may defeat the detection, which is not tested here.
+            let mut opts = ReadOptions::default();
+            opts.params.insert("list".into(), list.into());
+            let (layout, _) = layout(&bytes, "p", &opts).unwrap();
+            let plan = Plan::new(&layout);
+            assert!(
+                crate::fast::clean(&bytes, &plan, 3 + layout.width(), None, &opts).is_some(),
+                "{list}"
+            );
+            let fast = read(&bytes, "p", &opts);
+            assert!(fast.is_ok(), "{list}");
+            assert_eq!(
+                outcome(&fast),
+                outcome(&crate::reference::read(&bytes, "p", &opts))
+            );
+        }
+    }
 }

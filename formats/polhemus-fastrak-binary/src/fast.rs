@@ -1,0 +1,406 @@
+//! The clean-stream fast path: a take whose records all follow each other at the layout's
+//! period from the first byte to the last, every frame in the first frame's station order
+//! (the last frame may stop early), is read one station at a time straight into its sample
+//! arrays.
+//!
+//! Record by record through readkit's `Tracks`, the bookkeeping of one sample (station
+//! lookup, frame test, limit test, padding test, the unit applied in a second pass over the
+//! positions) cost about as much as decoding it, and the decoder's walk over the layout's
+//! optional places cost more than the numbers. A clean stream needs none of it: where each
+//! station's records sit is known from the first frame, so a station's records are read in
+//! chunks of [`CHUNK`] in two stages — the bytes checked and the numbers loaded into arrays,
+//! then the conversion (orientation, sanity, unit, axes) in a loop without branches over
+//! the chunk — and each chunk's samples leave in one copy per array, into arrays reserved
+//! exactly as `Tracks` reserves them. Anything else (damage, a cut record, a station out of
+//! order, a limit, a matrix list) makes [`clean`] give up, and the reader takes the general
+//! path, which names every fault; a property test (`reader::tests`) holds the reader equal to
+//! the one before this path (`reference.rs`), capacities included.
+
+#![allow(
+    clippy::inline_always,
+    reason = "the record loops' helpers run once per record; with `#[inline]` alone, 0.23M more instructions a read (callgrind, the bench's take)"
+)]
+#![allow(
+    clippy::needless_bitwise_bool,
+    reason = "the conditions are cheap and computed anyway: `&` keeps the loops free of branches"
+)]
+
+use glam::{DQuat, DVec3};
+use kokkaku_model::{ReadOptions, Sensor};
+use kokkaku_readkit::rotation::quat_from_euler_zyx_deg;
+use kokkaku_readkit::stations::orientation_to_canonical;
+
+use crate::parse::{Orientation, Places, Plan, error_byte, station_number};
+
+/// Records of one station converted together: the stage buffers stay within L1.
+const CHUNK: usize = 64;
+
+/// What a clean stream reads as: the sensors sorted by station, positions in the canonical
+/// axes (in metres when the unit was known, else in file units), and what the notes count.
+pub(crate) struct Clean {
+    pub(crate) sensors: Vec<Sensor>,
+    /// The largest coordinate magnitude of any valid sample, in file units (`Tracks::reach`).
+    pub(crate) reach: f64,
+    /// Records whose error byte is not a space.
+    pub(crate) flagged: usize,
+}
+
+/// Station number per station character, 0 for a byte that is none (`station_number`).
+static STATIONS: [u8; 256] = {
+    let mut t = [0u8; 256];
+    let mut c = 0;
+    while c < 256 {
+        t[c] = match c as u8 {
+            b @ b'1'..=b'9' => b - b'0',
+            b @ b'A'..=b'F' => b - b'A' + 10,
+            b @ b'a'..=b'f' => b - b'a' + 10,
+            _ => 0,
+        };
+        c += 1;
+    }
+    t
+};
+
+/// `N` little-endian floats at `at` of a body, as `Plan::decode` reads each (NaN past the
+/// end, which a body of the layout's width never reaches): one bounds check for the item.
+#[inline(always)]
+fn floats<const N: usize>(body: &[u8], at: usize) -> [f64; N] {
+    let mut out = [f64::NAN; N];
+    if let Some(b) = body.get(at..at + 4 * N) {
+        for (o, w) in out.iter_mut().zip(b.chunks_exact(4)) {
+            *o = f64::from(f32::from_le_bytes([w[0], w[1], w[2], w[3]]));
+        }
+    }
+    out
+}
+
+/// `true` when every value is finite: `v · 0` is a zero for a finite value and NaN for an
+/// infinite or NaN one, so the sum is zero exactly then (`is_finite` on each, without a
+/// compare and branch per value).
+#[inline(always)]
+fn all_finite(values: &[f64]) -> bool {
+    values.iter().fold(0.0, |s, v| s + v * 0.0) == 0.0
+}
+
+/// `sane_orientation` without a branch: the same operations, the result chosen by a mask.
+#[inline(always)]
+fn sane(q: DQuat) -> (DQuat, bool) {
+    let len = q.length();
+    let ok = all_finite(&q.to_array()) & (0.5..2.0).contains(&len);
+    let unit = q * len.recip();
+    (if ok { unit } else { DQuat::IDENTITY }, ok)
+}
+
+/// One station's sample arrays as `Tracks` builds them.
+struct Track {
+    station: u8,
+    positions: Vec<DVec3>,
+    orientations: Option<Vec<DQuat>>,
+    valid: Vec<bool>,
+    status: Vec<u8>,
+}
+
+/// The stage buffers of one chunk.
+struct Stage {
+    /// Loaded: positions and the orientation's numbers as the file gives them.
+    position: [[f64; 3]; CHUNK],
+    numbers: [[f64; 4]; CHUNK],
+    error: [u8; CHUNK],
+    /// Converted.
+    out_position: [DVec3; CHUNK],
+    out_orientation: [DQuat; CHUNK],
+    out_valid: [bool; CHUNK],
+}
+
+/// The sums over a take's samples the notes need.
+struct Totals {
+    reach: f64,
+    flagged: usize,
+}
+
+/// Where one station's records are.
+struct Records<'a> {
+    input: &'a [u8],
+    period: usize,
+    first: usize,
+    stride: usize,
+    count: usize,
+    station: u8,
+}
+
+/// The orientation kinds as constants, so that each gets its own copy of the loops.
+const NONE: u8 = 0;
+const QUATERNION: u8 = 1;
+const EULER: u8 = 2;
+
+/// Loads records `from..from + m` of a station into the stage, the orientation numbers of
+/// kind `K` at `o`; `None` for one that is not a good record of the station (`quick_header`
+/// and `Plan::decode` would not take it).
+#[inline(always)]
+fn load<const K: u8>(
+    r: &Records<'_>,
+    places: &Places,
+    o: usize,
+    from: usize,
+    m: usize,
+    st: &mut Stage,
+) -> Option<()> {
+    for i in 0..m {
+        let at = r.first + (from + i) * r.stride;
+        let [b'0', s, e, body @ ..] = r.input.get(at..at + r.period)? else {
+            return None;
+        };
+        if STATIONS[usize::from(*s)] != r.station || !error_byte(*e) {
+            return None;
+        }
+        for &c in &places.crlf {
+            if body.get(c..c + 2) != Some(b"\r\n") {
+                return None;
+            }
+        }
+        st.position[i] = places.position.map_or([0.0; 3], |p| floats::<3>(body, p));
+        st.numbers[i] = match K {
+            QUATERNION => floats::<4>(body, o),
+            EULER => {
+                let [a, b, c] = floats::<3>(body, o);
+                [a, b, c, 0.0]
+            }
+            _ => [0.0; 4],
+        };
+        st.error[i] = *e;
+    }
+    Some(())
+}
+
+/// Converts a loaded chunk of `m` records as the general path converts each record:
+/// `Plan::decode`, the sample's orientation turned to the canonical frame, `Tracks::push`'s
+/// reach and axis turn, the unit as `Tracks::finish` applies it.
+/// No scale multiplies by 1, which changes no value.
+#[inline(always)]
+fn convert<const K: u8>(scale: f64, m: usize, st: &mut Stage, totals: &mut Totals) {
+    let mut reach = totals.reach;
+    let mut flagged = 0;
+    for i in 0..m {
+        let p = DVec3::from_array(st.position[i]);
+        let [a, b, c, d] = st.numbers[i];
+        let (q, q_ok) = match K {
+            QUATERNION => sane(DQuat::from_xyzw(b, c, d, a)),
+            EULER => sane(quat_from_euler_zyx_deg(a, b, c)),
+            _ => (DQuat::IDENTITY, true),
+        };
+        let e = st.error[i];
+        flagged += usize::from(e != b' ');
+        let valid = (e == b' ') & all_finite(&st.position[i]) & q_ok;
+        // A valid sample's numbers are finite; an invalid one counts as 0, which never raises
+        // the reach (`Tracks::push` skips it).
+        let r = if valid { p.abs().max_element() } else { 0.0 };
+        reach = if r > reach { r } else { reach };
+        let turned = DVec3::new(-p.y, -p.z, p.x);
+        st.out_position[i] = turned * scale;
+        st.out_orientation[i] = orientation_to_canonical(q);
+        st.out_valid[i] = valid;
+    }
+    totals.reach = reach;
+    totals.flagged += flagged;
+}
+
+/// Reads one station's records into its track.
+fn station(
+    r: &Records<'_>,
+    places: &Places,
+    scale: Option<f64>,
+    per: usize,
+    st: &mut Stage,
+    totals: &mut Totals,
+) -> Option<Track> {
+    let oriented = places.orientation != Orientation::None;
+    // `Tracks::add_station`, its first push and its reservation: a capacity of
+    // `max(the first push's, per)`.
+    let mut t = Track {
+        station: r.station,
+        positions: Vec::new(),
+        orientations: oriented.then(Vec::new),
+        valid: Vec::new(),
+        status: Vec::new(),
+    };
+    t.positions.reserve(1);
+    t.positions.reserve_exact(per);
+    if let Some(o) = t.orientations.as_mut() {
+        o.reserve(1);
+        o.reserve_exact(per);
+    }
+    t.valid.reserve(1);
+    t.valid.reserve_exact(per);
+    t.status.reserve(1);
+    t.status.reserve_exact(per);
+    let scale = scale.unwrap_or(1.0);
+    let mut from = 0;
+    while from < r.count {
+        let m = (r.count - from).min(CHUNK);
+        match places.orientation {
+            Orientation::Quaternion(o) => {
+                load::<QUATERNION>(r, places, o, from, m, st)?;
+                convert::<QUATERNION>(scale, m, st, totals);
+            }
+            Orientation::Euler(o) => {
+                load::<EULER>(r, places, o, from, m, st)?;
+                convert::<EULER>(scale, m, st, totals);
+            }
+            Orientation::None => {
+                load::<NONE>(r, places, 0, from, m, st)?;
+                convert::<NONE>(scale, m, st, totals);
+            }
+        }
+        t.positions.extend_from_slice(&st.out_position[..m]);
+        if let Some(o) = t.orientations.as_mut() {
+            o.extend_from_slice(&st.out_orientation[..m]);
+        }
+        t.valid.extend_from_slice(&st.out_valid[..m]);
+        t.status.extend_from_slice(&st.error[..m]);
+        from += m;
+    }
+    Some(t)
+}
+
+/// Reads `input` as a clean stream of `period`-byte records decoded by `plan`, the positions
+/// multiplied by `scale` when given; `None` when the stream is not clean, a reader limit
+/// would be reached or the list is a matrix one (the general path then reads it, and says
+/// what it met).
+pub(crate) fn clean(
+    input: &[u8],
+    plan: &Plan,
+    period: usize,
+    scale: Option<f64>,
+    opts: &ReadOptions,
+) -> Option<Clean> {
+    if period <= 3 || !input.len().is_multiple_of(period) {
+        return None;
+    }
+    let places = plan.places()?;
+    let records = input.len() / period;
+    // The first frame: the records up to the first repeated station.
+    let mut seen = [false; 256];
+    let mut order = Vec::new();
+    for r in 0..records {
+        let rec = &input[r * period..];
+        let station = station_number(rec[1]).filter(|_| rec[0] == b'0')?;
+        if seen[usize::from(station)] {
+            break;
+        }
+        seen[usize::from(station)] = true;
+        order.push(station);
+    }
+    let n = order.len();
+    // A single frame is left to the general path (`Tracks` reserves nothing then).
+    if records <= n || n > opts.max_sensors.min(255) {
+        return None;
+    }
+    let (full, rem) = (records / n, records % n);
+    let frames = full + usize::from(rem > 0);
+    if frames > opts.max_frames {
+        return None;
+    }
+    // What `Tracks::with_hint(records)` reserves for each station when the first frame ends.
+    let per = full.min(opts.max_frames) + 1;
+    let mut st = Box::new(Stage {
+        position: [[0.0; 3]; CHUNK],
+        numbers: [[0.0; 4]; CHUNK],
+        error: [0; CHUNK],
+        out_position: [DVec3::ZERO; CHUNK],
+        out_orientation: [DQuat::IDENTITY; CHUNK],
+        out_valid: [false; CHUNK],
+    });
+    let mut totals = Totals {
+        reach: 0.0,
+        flagged: 0,
+    };
+    let mut tracks = Vec::with_capacity(n);
+    for (k, &s) in order.iter().enumerate() {
+        let r = Records {
+            input,
+            period,
+            first: k * period,
+            stride: n * period,
+            count: full + usize::from(k < rem),
+            station: s,
+        };
+        tracks.push(station(&r, &places, scale, per, &mut st, &mut totals)?);
+    }
+    tracks.sort_by_key(|t| t.station);
+    let sensors = tracks
+        .into_iter()
+        .map(|mut t| {
+            // `Tracks::finish`'s padding of stations missing from a cut last frame.
+            if t.positions.len() < frames {
+                t.positions.resize(frames, DVec3::ZERO);
+                if let Some(o) = t.orientations.as_mut() {
+                    o.resize(frames, DQuat::IDENTITY);
+                }
+                t.valid.resize(frames, false);
+                t.status.resize(frames, 0);
+            }
+            Sensor {
+                name: t.station.to_string(),
+                positions: t.positions,
+                orientations: t.orientations,
+                valid: t.valid,
+                status: Some(t.status),
+            }
+        })
+        .collect();
+    Some(Clean {
+        sensors,
+        reach: totals.reach,
+        flagged: totals.flagged,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kokkaku_readkit::polhemus::sane_orientation;
+
+    #[test]
+    fn the_branch_free_sanity_is_readkits() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let special = [
+            0.0,
+            -0.0,
+            0.5,
+            1.0,
+            2.0,
+            -2.0,
+            f64::NAN,
+            f64::INFINITY,
+            1e-300,
+        ];
+        for _ in 0..20_000 {
+            let c: [f64; 4] = std::array::from_fn(|_| match next() % 4 {
+                0 => special[(next() % special.len() as u64) as usize],
+                _ => (next() % 4001) as f64 / 2000.0 - 1.0,
+            });
+            let q = DQuat::from_xyzw(c[0], c[1], c[2], c[3]);
+            assert_eq!(
+                format!("{:?}", sane(q)),
+                format!("{:?}", sane_orientation(q))
+            );
+        }
+    }
+
+    #[test]
+    fn station_characters_number_as_the_rule_does() {
+        for c in 0..=255u8 {
+            assert_eq!(
+                STATIONS[usize::from(c)],
+                station_number(c).unwrap_or(0),
+                "{c}"
+            );
+        }
+    }
+}
