@@ -157,8 +157,11 @@ pub(crate) struct Header<'a> {
     pub(crate) file_type: Vec<&'a str>,
     /// Key and value cells of lines 2 and 3, in file order; a key without a value is left out.
     pub(crate) fields: Vec<Field<'a>>,
-    /// The marker names, in file order.
+    /// The marker names, in file order; an unnamed marker (lenient, see [`coordinate_line`])
+    /// has an empty key.
     pub(crate) markers: Vec<Field<'a>>,
+    /// How many markers have no name.
+    pub(crate) unnamed: usize,
 }
 
 /// A named cell and where it is in the file.
@@ -311,22 +314,25 @@ pub(crate) fn header<'a>(
         })
         .collect();
 
-    let markers = names_line(lines, text, origin, opts)?;
-    coordinate_line(lines, markers.len(), text, origin)?;
+    let named = names_line(lines, text, origin, opts)?;
+    let (markers, unnamed) = coordinate_line(lines, named, text, origin, opts)?;
     Ok(Header {
         file_type,
         fields,
         markers,
+        unnamed,
     })
 }
 
-/// `names := "Frame" "#"? sep "Time" (sep name sep sep)*` — the marker names, in file order.
+/// `names := "Frame" "#"? sep "Time" (sep name sep sep)*` — the marker names, in file order,
+/// each with the index of its cell on the line (`2 + 3·k` for marker `k` in a TAB-separated
+/// line; what the coordinate line needs to place unnamed markers).
 fn names_line<'a>(
     lines: &mut Lines<'a>,
     text: &str,
     origin: &str,
     opts: &ReadOptions,
-) -> Result<Vec<Field<'a>>, ReadError> {
+) -> Result<Vec<(usize, Field<'a>)>, ReadError> {
     let names_at = header_line(
         lines,
         text,
@@ -335,7 +341,8 @@ fn names_line<'a>(
     )?;
     line_rule(names_line_start, names_at, text, origin)?;
     let mut markers = Vec::new();
-    for cell in cells(names_at.text).into_iter().skip(2) {
+    let tabbed = names_at.text.contains('\t');
+    for (i, cell) in cells(names_at.text).into_iter().enumerate().skip(2) {
         if cell.text.is_empty() {
             continue;
         }
@@ -349,11 +356,14 @@ fn names_line<'a>(
                 format!("more than {} markers", opts.max_sensors),
             ));
         }
-        markers.push(Field {
-            key: cell.text,
-            value: cell.text,
-            offset: names_at.offset + cell.column,
-        });
+        markers.push((
+            if tabbed { i } else { usize::MAX },
+            Field {
+                key: cell.text,
+                value: cell.text,
+                offset: names_at.offset + cell.column,
+            },
+        ));
     }
     if markers.is_empty() {
         return Err(syntax(
@@ -368,19 +378,53 @@ fn names_line<'a>(
     Ok(markers)
 }
 
-/// `coords := sep* label (sep label)*` — three labels (`X1 Y1 Z1`) per marker.
-fn coordinate_line(
+/// `coords := sep* label (sep label)*` — three labels (`X1 Y1 Z1`) per marker. Gives the
+/// markers and how many of them are unnamed.
+///
+/// Cortex and `EVaRT` leave the name cell of a marker that was never labelled empty (often the
+/// last ones), while its `X Y Z` labels and data columns are there. Lenient, when the
+/// coordinate line has more label triples than there are names and every name stands in the
+/// cell of a marker (`2 + 3·k` on a TAB-separated line), the markers are the coordinate
+/// line's, the unnamed ones with an empty key (named `M<n>` by the reader, with a note). With
+/// `strict`, or when the names do not line up, the mismatch is an error: no way to tell which
+/// line is wrong.
+fn coordinate_line<'a>(
     lines: &mut Lines<'_>,
-    markers: usize,
+    named: Vec<(usize, Field<'a>)>,
     text: &str,
     origin: &str,
-) -> Result<(), ReadError> {
+    opts: &ReadOptions,
+) -> Result<(Vec<Field<'a>>, usize), ReadError> {
     let coords_at = header_line(lines, text, origin, "the coordinate line (`X1 Y1 Z1 …`)")?;
     let labels: Vec<Cell<'_>> = cells(coords_at.text)
         .into_iter()
         .filter(|c| !c.text.is_empty())
         .collect();
-    if labels.len() != 3 * markers {
+    let markers = named.len();
+    let slots = labels.len() / 3;
+    let lined_up = !opts.strict
+        && labels.len().is_multiple_of(3)
+        && slots > markers
+        && named
+            .iter()
+            .all(|(i, _)| *i != usize::MAX && (i - 2).is_multiple_of(3) && (i - 2) / 3 < slots);
+    let (fields, unnamed) = if lined_up {
+        let mut fields = vec![
+            Field {
+                key: "",
+                value: "",
+                offset: coords_at.offset,
+            };
+            slots
+        ];
+        for (i, f) in &named {
+            fields[(i - 2) / 3] = *f;
+        }
+        (fields, slots - markers)
+    } else {
+        (named.into_iter().map(|(_, f)| f).collect(), 0)
+    };
+    if labels.len() != 3 * fields.len() {
         return Err(at(
             ReadErrorKind::Inconsistent,
             origin,
@@ -409,7 +453,7 @@ fn coordinate_line(
             ),
         ));
     }
-    Ok(())
+    Ok((fields, unnamed))
 }
 
 /// What a data cell holds.

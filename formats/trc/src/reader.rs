@@ -6,6 +6,7 @@ use kokkaku_model::{
     WriteOptions,
 };
 use kokkaku_readkit::numbers::shorten;
+use kokkaku_readkit::text::classic_mac_line_ends;
 
 use crate::error::{ID, at, syntax};
 use crate::parse::{self, Body, Field, Header, Lines};
@@ -27,11 +28,13 @@ impl FormatReader for TrcReader {
     }
 
     fn sniff(&self, head: &[u8]) -> Option<Confidence> {
-        crate::sniff::sniff(head)
+        crate::sniff::sniff(&classic_mac_line_ends(head))
     }
 
     fn read(&self, input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
-        let text = as_text(input, origin)?;
+        // A file saved on a classic Mac ends its lines with CR alone: read as LF.
+        let input = classic_mac_line_ends(input);
+        let text = as_text(&input, origin)?;
         let mut lines = Lines::new(text);
         let header = parse::header(&mut lines, text, origin, opts)?;
         let mut notes = Vec::new();
@@ -150,24 +153,28 @@ fn unit(
     origin: &str,
     notes: &mut Vec<String>,
 ) -> Result<LengthUnit, ReadError> {
-    let file = header.get("Units").map(|f| {
-        (
-            f,
-            unit_from_word(f.value).ok_or_else(|| {
-                syntax(
-                    origin,
-                    text,
-                    f.offset,
-                    f.value.len(),
-                    format!(
-                        "expected a length unit (mm, cm, m, in), found `{}`",
-                        shorten(f.value)
-                    ),
-                )
-                .with_help("the reader option `units=mm` (or cm, m, in) overrides the header")
-            }),
-        )
-    });
+    // An empty `Units` cell says no more than a missing key (a writer that left it blank).
+    let file = header
+        .get("Units")
+        .filter(|f| !f.value.is_empty())
+        .map(|f| {
+            (
+                f,
+                unit_from_word(f.value).ok_or_else(|| {
+                    syntax(
+                        origin,
+                        text,
+                        f.offset,
+                        f.value.len(),
+                        format!(
+                            "expected a length unit (mm, cm, m, in), found `{}`",
+                            shorten(f.value)
+                        ),
+                    )
+                    .with_help("the reader option `units=mm` (or cm, m, in) overrides the header")
+                }),
+            )
+        });
     if let Some(given) = opts.params.get("units") {
         let u = unit_from_word(given).ok_or_else(|| {
             ReadError::file(
@@ -189,7 +196,11 @@ fn unit(
     if let Some((_, u)) = file {
         return u;
     }
-    notes.push("no `Units` in the header: assumed mm".into());
+    notes.push(if header.get("Units").is_some() {
+        "the header's `Units` is empty: assumed mm".into()
+    } else {
+        "no `Units` in the header: assumed mm".into()
+    });
     Ok(LengthUnit::Millimetres)
 }
 
@@ -316,9 +327,23 @@ fn to_recording(
         metadata.insert(f.key.to_owned(), f.value.to_owned());
     }
     recording.metadata = metadata;
-    for (marker, (positions, valid)) in header.markers.iter().zip(body.markers) {
+    if header.unnamed > 0 {
+        notes.push(if header.unnamed == 1 {
+            "1 marker has no name on the names line (its X Y Z labels are there): named M<n> by its place".to_owned()
+        } else {
+            format!(
+                "{} markers have no name on the names line (their X Y Z labels are there): named M<n> by their place",
+                header.unnamed
+            )
+        });
+    }
+    for (n, (marker, (positions, valid))) in header.markers.iter().zip(body.markers).enumerate() {
         recording.sensors.push(Sensor {
-            name: marker.key.to_owned(),
+            name: if marker.key.is_empty() {
+                format!("M{}", n + 1)
+            } else {
+                marker.key.to_owned()
+            },
             positions,
             orientations: None,
             valid,
@@ -392,5 +417,58 @@ mod tests {
         assert_eq!(unit_from_word("MM"), Some(LengthUnit::Millimetres));
         assert_eq!(unit_from_word("in"), Some(LengthUnit::Inches));
         assert_eq!(unit_from_word("furlong"), None);
+    }
+
+    const HEAD: &str = "PathFileType\t4\t(X/Y/Z)\tt.trc\n\
+        DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n60\t60\t2\t3\tmm\n";
+
+    fn read(text: &str, strict: bool) -> Result<Recording, ReadError> {
+        let opts = ReadOptions {
+            strict,
+            ..ReadOptions::default()
+        };
+        TrcReader.read(text.as_bytes(), "t.trc", &opts)
+    }
+
+    #[test]
+    fn unnamed_markers_take_their_place_when_the_names_line_up() {
+        let rows = "\t\tX1\tY1\tZ1\tX2\tY2\tZ2\tX3\tY3\tZ3\n\n\
+                    1\t0\t1\t2\t3\t4\t5\t6\t7\t8\t9\n2\t0.01667\t1\t2\t3\t4\t5\t6\t7\t8\t9.5\n";
+        let text = format!("{HEAD}Frame#\tTime\tA\t\t\t\t\t\tC\t\t\n{rows}");
+        let r = read(&text, false).unwrap();
+        let names: Vec<&str> = r.sensors.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(names, ["A", "M2", "C"]);
+        let near = |p: glam::DVec3, x: f64, y: f64, z: f64| {
+            (p - glam::DVec3::new(x, y, z) / 1000.0).length() < 1e-12
+        };
+        assert!(near(r.sensors[1].positions[0], 4.0, 5.0, 6.0));
+        assert!(near(r.sensors[2].positions[1], 7.0, 8.0, 9.5));
+        assert!(r.reader_notes.iter().any(|n| n.contains("no name")));
+        // Strict keeps the mismatch an error; so do names off their cells.
+        assert!(read(&text, true).is_err());
+        let off = format!("{HEAD}Frame#\tTime\tA\t\tC\t\t\n{rows}");
+        assert!(read(&off, false).is_err());
+    }
+
+    #[test]
+    fn classic_mac_line_ends_read_as_lf() {
+        let text = format!(
+            "{HEAD}Frame#\tTime\tA\t\t\tB\t\t\tC\t\t\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\tX3\tY3\tZ3\n\n\
+             1\t0\t1\t2\t3\t4\t5\t6\t7\t8\t9\n2\t0.01667\t1.5\t2\t3\t4\t5\t6\t7\t8\t9\n"
+        );
+        let want = read(&text, true).unwrap();
+        let got = read(&text.replace('\n', "\r"), true).unwrap();
+        assert_eq!(got.frame_count(), 2);
+        for (g, w) in got.sensors.iter().zip(&want.sensors) {
+            assert_eq!(
+                (&g.name, &g.positions, &g.valid),
+                (&w.name, &w.positions, &w.valid)
+            );
+        }
+        assert!(
+            TrcReader
+                .sniff(text.replace('\n', "\r").as_bytes())
+                .is_some()
+        );
     }
 }
