@@ -14,7 +14,8 @@
 //!   expected);
 //! - [`numbers`]: the text dialects' exact fast float scanner (bit-identical to `str::parse`,
 //!   the standard parser as fallback), a byte search, and cells shortened for messages;
-//! - [`text`]: classic Mac line ends (a lone CR) read as LF, offsets kept;
+//! - [`text`]: classic Mac line ends (a lone CR) read as LF, and code-page bytes in `#`
+//!   comments read as `?`, offsets kept;
 //! - [`contract`]: the contract every reader keeps on any input, checked by the fuzz targets
 //!   and the property tests;
 //! - `testing` (feature `testing`, dev-dependencies only): the fixture-snapshot and robustness

@@ -1,5 +1,7 @@
-//! Line ends of the text dialects: files saved with the classic Mac OS line end (a lone CR,
-//! as Excel's "CSV (Macintosh)" and Mac OS 9 capture programs write) read like LF files.
+//! Bytes of the text dialects that real archives hold and the grammars need not know: files
+//! saved with the classic Mac OS line end (a lone CR, as Excel's "CSV (Macintosh)" and Mac OS
+//! 9 capture programs write) read like LF files, and comments in a Windows code page
+//! ([`legacy_comment_bytes`]) read as ASCII.
 //!
 //! Every text reader splits lines at LF (with an optional CR before it) and locates its
 //! diagnostics by counting LFs ([`kokkaku_model::Location::in_text`]). Rather than teach each
@@ -35,6 +37,53 @@ pub fn classic_mac_line_ends(bytes: &[u8]) -> Cow<'_, [u8]> {
     )
 }
 
+/// `bytes` with every non-ASCII byte of a `#` comment line turned into `?` when the text is
+/// not UTF-8; otherwise `bytes` itself.
+///
+/// Lab logs written on Windows carry their comments in the machine's code page (Expyriment
+/// files say `coding: cp1252` on their first line, then a subject's name or a date with
+/// `é`, `ü`, `µ`): those bytes are not UTF-8, and the readers' comments only ever carry
+/// ASCII settings (`# units: mm`). The copy has the same length, so offsets and diagnostics
+/// stay the file's; a byte that is not UTF-8 anywhere else is left for the reader to report.
+///
+/// ```
+/// use kokkaku_readkit::text::legacy_comment_bytes;
+///
+/// assert_eq!(&*legacy_comment_bytes(b"#s id: Ren\xe9e\nx\n"), b"#s id: Ren?e\nx\n");
+/// assert_eq!(&*legacy_comment_bytes(b"x,\xe9\n"), b"x,\xe9\n");
+/// ```
+pub fn legacy_comment_bytes(bytes: &[u8]) -> Cow<'_, [u8]> {
+    if std::str::from_utf8(bytes).is_ok() {
+        return Cow::Borrowed(bytes);
+    }
+    let mut out = bytes.to_vec();
+    let mut start = 0;
+    while start < out.len() {
+        let end = out[start..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(out.len(), |i| start + i);
+        let line = &mut out[start..end];
+        let lead = line
+            .iter()
+            .take_while(|&&b| b == b' ' || b == b'\t')
+            .count();
+        // A byte order mark may stand before a first-line comment.
+        let body = line[lead..]
+            .strip_prefix(b"\xef\xbb\xbf")
+            .map_or(lead, |_| lead + 3);
+        if line.get(body) == Some(&b'#') {
+            for b in &mut line[body..] {
+                if *b >= 0x80 {
+                    *b = b'?';
+                }
+            }
+        }
+        start = end + 1;
+    }
+    Cow::Owned(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -48,6 +97,21 @@ mod tests {
             Cow::Borrowed(_)
         ));
         assert!(matches!(classic_mac_line_ends(b""), Cow::Borrowed(_)));
+    }
+
+    #[test]
+    fn only_comment_lines_are_mended() {
+        let src = b"#Expyriment, coding: cp1252\r\n#s id: M\xfcller\r\nx,y\r\n1,\xb5\r\n";
+        let out = legacy_comment_bytes(src);
+        assert_eq!(out.len(), src.len());
+        assert_eq!(
+            &out[..],
+            b"#Expyriment, coding: cp1252\r\n#s id: M?ller\r\nx,y\r\n1,\xb5\r\n"
+        );
+        assert!(matches!(
+            legacy_comment_bytes("# caf\u{e9}\n".as_bytes()),
+            Cow::Borrowed(_)
+        ));
     }
 
     #[test]
