@@ -17,8 +17,11 @@
 //! unconfirmed.
 
 mod error;
+mod fast;
 mod parse;
 mod reader;
+#[cfg(test)]
+mod reference;
 mod sniff;
 mod writer;
 

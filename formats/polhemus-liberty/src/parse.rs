@@ -246,10 +246,10 @@ pub(crate) fn payload<'a>(list: &[Item], input: &'a [u8]) -> PResult<'a, Payload
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Plan {
     width: usize,
-    position: Option<usize>,
-    quaternion: Option<usize>,
-    euler: Option<usize>,
-    timestamp: Option<usize>,
+    pub(crate) position: Option<usize>,
+    pub(crate) quaternion: Option<usize>,
+    pub(crate) euler: Option<usize>,
+    pub(crate) timestamp: Option<usize>,
 }
 
 impl Plan {
