@@ -1,6 +1,8 @@
 //! [`AscensionTrakstarTextReader`]: `PyTrak` log rows to a [`Recording`] in the canonical frame,
 //! one frame per round of sensors.
 
+use std::borrow::Cow;
+
 use glam::{DMat3, DVec3};
 use kokkaku_model::{
     AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
@@ -9,6 +11,7 @@ use kokkaku_model::{
 use kokkaku_readkit::numbers::find_byte;
 use kokkaku_readkit::rotation::euler_zyx_deg_to_quats;
 use kokkaku_readkit::stations::rotate_quat;
+use kokkaku_readkit::text::{classic_mac_line_ends, legacy_comment_bytes};
 
 use crate::error::{ID, at, file};
 use crate::parse::{self, Layout, Row};
@@ -31,11 +34,24 @@ impl FormatReader for AscensionTrakstarTextReader {
     }
 
     fn sniff(&self, head: &[u8]) -> Option<Confidence> {
-        crate::sniff::sniff(head)
+        crate::sniff::sniff(&legacy_comment_bytes(&classic_mac_line_ends(head)))
     }
 
     fn read(&self, input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
-        read(input, origin, opts)
+        // A log saved on a classic Mac (or by Excel's "CSV (Macintosh)") ends lines with CR
+        // alone: read as LF. Expyriment writes its comments in the Windows code page
+        // (`coding: cp1252`): a subject's name with `é` is not UTF-8, and no setting is lost
+        // by reading those bytes as `?`.
+        let lf = classic_mac_line_ends(input);
+        let mended = legacy_comment_bytes(&lf);
+        let mut recording = read(&mended, origin, opts)?;
+        if matches!(mended, Cow::Owned(_)) {
+            recording.reader_notes.push(
+                "comment lines hold bytes that are not UTF-8 (a Windows code page, as Expyriment's `coding: cp1252`): read as `?`"
+                    .into(),
+            );
+        }
+        Ok(recording)
     }
 
     fn has_writer(&self) -> bool {
@@ -500,5 +516,32 @@ mod tests {
         let (p, names) = place(&rows);
         assert_eq!(names, vec!["0", "1"]);
         assert_eq!(p, vec![(0, 0), (0, 1), (1, 0), (1, 1), (2, 1)]);
+    }
+
+    #[test]
+    fn code_page_comments_and_mac_line_ends_read_as_the_plain_log() {
+        let plain = "#Expyriment 0.7.0, .trakStar_data.xpd-file, coding: cp1252\n#s id: Renee\n\
+                     subject_id,time,sensor,x,y,z\nNone,0,0,1.5,2,3\nNone,0,1,4,5,6\n\
+                     None,4,0,1.75,2,3\nNone,4,1,4,5.5,6\n";
+        let reader = AscensionTrakstarTextReader;
+        let opts = ReadOptions::default();
+        let want = reader.read(plain.as_bytes(), "t.xpd", &opts).unwrap();
+        assert_eq!(want.frame_count(), 2);
+        // `Renée` in cp1252: one byte 0xe9, not UTF-8.
+        let mut cp1252 = plain.as_bytes().to_vec();
+        cp1252[plain.find("Renee").unwrap() + 3] = 0xe9;
+        let mac = plain.replace('\n', "\r").into_bytes();
+        for bytes in [cp1252, mac] {
+            let got = reader.read(&bytes, "t.xpd", &opts).unwrap();
+            assert!(reader.sniff(&bytes).is_some());
+            for (g, w) in got.sensors.iter().zip(&want.sensors) {
+                assert_eq!((&g.positions, &g.valid), (&w.positions, &w.valid));
+            }
+        }
+        // The same byte in a data row is still not text.
+        let mut data = plain.as_bytes().to_vec();
+        let row = plain.find("1.75").unwrap();
+        data[row] = 0xe9;
+        assert!(reader.read(&data, "t.xpd", &opts).is_err());
     }
 }
