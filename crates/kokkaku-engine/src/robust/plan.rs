@@ -695,7 +695,10 @@ impl Search<'_> {
         if self.fast && placed == 3 {
             // The last chain must hold every sensor left: only candidates of exactly that set.
             for pos in cands.with_mask(rest) {
-                if pos >= from && self.step(&at, chains, placed, &cands, pos, &rules) {
+                if pos >= from
+                    && !self.passes_over(&at, &cands, pos, &rules)
+                    && self.step(&at, chains, placed, &cands, pos, &rules)
+                {
                     return;
                 }
             }
@@ -705,13 +708,19 @@ impl Search<'_> {
             let (start, end) = self.first_legs(at.h, &cands, rest);
             for k in start..end {
                 let pos = self.legs[k];
-                if pos >= from && self.step(&at, chains, placed, &cands, pos, &rules) {
+                if pos >= from
+                    && !self.passes_over(&at, &cands, pos, &rules)
+                    && self.step(&at, chains, placed, &cands, pos, &rules)
+                {
                     break;
                 }
             }
         } else {
             for pos in usize::from(from)..cands.list.len() {
-                if self.step(&at, chains, placed, &cands, pos as u16, &rules) {
+                let pos = pos as u16;
+                if !self.passes_over(&at, &cands, pos, &rules)
+                    && self.step(&at, chains, placed, &cands, pos, &rules)
+                {
                     return;
                 }
             }
@@ -746,6 +755,16 @@ impl Search<'_> {
             .map_or(Cand::NONE, |c| c.list[usize::from(pos)])
     }
 
+    /// Whether [`Self::step`] would pass over candidate `pos` having changed nothing: the
+    /// cutoff does not prune at it, and the rules reject it. Tested in the scan itself, so
+    /// the many candidates a node rejects (a sensor taken, the wrong length, the pair's
+    /// order) cost no call; the values and tests are the step's own.
+    #[inline]
+    fn passes_over(&self, at: &Placed, cands: &HubCands, pos: u16, rules: &Rules) -> bool {
+        let cand = &cands.list[usize::from(pos)];
+        at.cost + rules.bound + cand.excess < self.cutoff() && rules.rejects(at, cand)
+    }
+
     /// Tries candidate `pos` as chain `placed`; `true` where the node is done (the cutoff
     /// pruned it, or the budget ran out).
     fn step(
@@ -776,12 +795,7 @@ impl Search<'_> {
             // Sorted by excess: nothing later can beat the cutoff either.
             return true;
         }
-        let long = cand.len == 3;
-        if cand.mask & at.used != 0
-            || (long && !rules.allow_long)
-            || (!long && !rules.allow_short)
-            || rules.min_end.is_some_and(|m| cand.end() <= m)
-        {
+        if rules.rejects(at, &cand) {
             return false;
         }
         // The hips' candidates only here, where a leg would be placed next: a node whose
@@ -851,6 +865,19 @@ struct Rules {
     bound: f64,
     /// For the second arm (fast search): the hips' candidates must hold the rest.
     legs_left: bool,
+}
+
+impl Rules {
+    /// Whether `cand` cannot be the next chain below `at`: a sensor of it is taken, it has
+    /// the wrong length, or it breaks the pair's order.
+    #[inline]
+    fn rejects(&self, at: &Placed, cand: &Cand) -> bool {
+        let long = cand.len == 3;
+        cand.mask & at.used != 0
+            || (long && !self.allow_long)
+            || (!long && !self.allow_short)
+            || self.min_end.is_some_and(|m| cand.end() <= m)
+    }
 }
 
 /// Parents considered per sensor.
