@@ -10,6 +10,8 @@
 // `if let … else` where both arms do work.
 #![allow(clippy::too_many_lines, clippy::single_match_else)]
 
+use std::borrow::Cow;
+
 use glam::{DQuat, DVec3};
 use kokkaku_model::{
     AxisConvention, Confidence, EulerOrder, FormatInfo, FormatReader, LengthUnit, Location,
@@ -17,7 +19,7 @@ use kokkaku_model::{
     WriteOptions, quat_from_euler_deg,
 };
 use kokkaku_readkit::numbers::shorten;
-use kokkaku_readkit::text::classic_mac_line_ends;
+use kokkaku_readkit::text::{classic_mac_line_ends, legacy_comment_bytes};
 
 use crate::columns::{self, Channel, Column, Role, TimeUnit};
 use crate::dialect::{self, Delimiter, Dialect};
@@ -41,12 +43,15 @@ impl FormatReader for TableReader {
     }
 
     fn sniff(&self, head: &[u8]) -> Option<Confidence> {
-        crate::sniff::sniff(&classic_mac_line_ends(head))
+        crate::sniff::sniff(&legacy_comment_bytes(&classic_mac_line_ends(head)))
     }
 
     fn read(&self, input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
         // Excel's "CSV (Macintosh)" ends lines with a lone CR: read as LF, offsets kept.
-        let input = classic_mac_line_ends(input);
+        let lf = classic_mac_line_ends(input);
+        // A lab's `#` comments in a Windows code page (a name with `ü`, `µs`) are not UTF-8;
+        // they carry only ASCII settings, so those bytes read as `?` (a note says so).
+        let input = legacy_comment_bytes(&lf);
         let text = as_text(&input, origin)?;
         let dialect = match opts.params.get("dialect") {
             Some(yaml) => {
@@ -59,7 +64,14 @@ impl FormatReader for TableReader {
             None => Dialect::default(),
         };
         let settings = Settings::new(&dialect, opts, origin)?;
-        read_table(text, origin, opts, &dialect, settings)
+        let mut recording = read_table(text, origin, opts, &dialect, settings)?;
+        if matches!(input, Cow::Owned(_)) {
+            recording.reader_notes.push(
+                "comment lines hold bytes that are not UTF-8 (a Windows code page): read as `?`"
+                    .into(),
+            );
+        }
+        Ok(recording)
     }
 
     fn has_writer(&self) -> bool {
@@ -1376,6 +1388,24 @@ mod tests {
         assert_eq!(want.sensors[0].valid, [true, false, true]);
         assert!(parse_note(&read(&european), "decimal commas"));
         assert!(!parse_note(&want, "decimal commas"));
+    }
+
+    #[test]
+    fn code_page_comments_keep_their_settings() {
+        use kokkaku_model::{FormatReader, LengthUnit, ReadOptions};
+        let text = b"# Subject: J\xfcrgen\n# units: cm\nx,y,z\n1,2,3\n";
+        let r = super::TableReader
+            .read(text, "t.csv", &ReadOptions::default())
+            .unwrap();
+        assert_eq!(r.source.unit, LengthUnit::Centimetres);
+        assert!(parse_note(&r, "not UTF-8"));
+        // Outside a comment the byte is still not text.
+        let data = b"x,y,z\n1,\xfc,3\n";
+        assert!(
+            super::TableReader
+                .read(data, "t.csv", &ReadOptions::default())
+                .is_err()
+        );
     }
 
     #[test]
