@@ -15,7 +15,7 @@
 //! - [`numbers`]: the text dialects' exact fast float scanner (bit-identical to `str::parse`,
 //!   the standard parser as fallback), a byte search, and cells shortened for messages;
 //! - [`text`]: classic Mac line ends (a lone CR) read as LF, and code-page bytes in `#`
-//!   comments read as `?`, offsets kept;
+//!   comments read as `?`, offsets kept; the words tools print for a missing value;
 //! - [`contract`]: the contract every reader keeps on any input, checked by the fuzz targets
 //!   and the property tests;
 //! - `testing` (feature `testing`, dev-dependencies only): the fixture-snapshot and robustness

@@ -1,7 +1,8 @@
 //! Bytes of the text dialects that real archives hold and the grammars need not know: files
 //! saved with the classic Mac OS line end (a lone CR, as Excel's "CSV (Macintosh)" and Mac OS
 //! 9 capture programs write) read like LF files, and comments in a Windows code page
-//! ([`legacy_comment_bytes`]) read as ASCII.
+//! ([`legacy_comment_bytes`]) read as ASCII; [`missing_value_word`] knows the words tools
+//! print for a value that is not there.
 //!
 //! Every text reader splits lines at LF (with an optional CR before it) and locates its
 //! diagnostics by counting LFs ([`kokkaku_model::Location::in_text`]). Rather than teach each
@@ -82,6 +83,36 @@ pub fn legacy_comment_bytes(bytes: &[u8]) -> Cow<'_, [u8]> {
         start = end + 1;
     }
     Cow::Owned(out)
+}
+
+/// Whether a trimmed cell is a word that tools write for a value that is not there, beyond
+/// the `NaN` and empty cell the readers already take: `NA` (R's `write.csv`), `N/A`, `#N/A`
+/// and `#NV` (Excel in English and German), `NULL`, and the old Microsoft C runtime's printing
+/// of non-finite doubles (`-1.#IND00`, `1.#QNAN0`, `1.#SNAN0`, `1.#INF00`, what 1990s Windows
+/// capture programs wrote through `printf` for a sensor that dropped out).
+///
+/// ```
+/// use kokkaku_readkit::text::missing_value_word;
+///
+/// assert!(missing_value_word("NA") && missing_value_word("-1.#IND00"));
+/// assert!(missing_value_word("1.#QNAN") && missing_value_word("#N/A"));
+/// assert!(!missing_value_word("1.5") && !missing_value_word("nan") && !missing_value_word("x"));
+/// ```
+pub fn missing_value_word(cell: &str) -> bool {
+    const WORDS: [&str; 5] = ["NA", "N/A", "#N/A", "#NV", "NULL"];
+    if WORDS.iter().any(|w| w.eq_ignore_ascii_case(cell)) {
+        return true;
+    }
+    // `[-]d.#WORD[digits]`: a digit, a point, `#`, then IND, QNAN, SNAN or INF.
+    let t = cell.strip_prefix(['-', '+']).unwrap_or(cell);
+    let b = t.as_bytes();
+    if b.len() < 5 || !b[0].is_ascii_digit() || &b[1..3] != b".#" {
+        return false;
+    }
+    let word = t[3..].trim_end_matches(|c: char| c.is_ascii_digit());
+    ["IND", "QNAN", "SNAN", "INF"]
+        .iter()
+        .any(|w| w.eq_ignore_ascii_case(word))
 }
 
 #[cfg(test)]
