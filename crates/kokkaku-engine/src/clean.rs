@@ -739,13 +739,13 @@ impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
                 });
             }
         }
-        let first = (8 - self.count % 8) % 8;
-        self.steps.extend(
-            step2[first.min(BLOCK)..]
-                .iter()
-                .step_by(8)
-                .map(|&d| total_key(d)),
-        );
+        // Every eighth valid sample's step, counted from the sweep's first (a plain loop: a
+        // stepped iterator's fold costs more than the four pushes).
+        let mut k = (8 - self.count % 8) % 8;
+        while k < BLOCK {
+            self.steps.push(total_key(step2[k]));
+            k += 8;
+        }
         self.valid[t0..t1].fill(true);
         self.negate[t0..t1].fill(self.flipped);
         self.negated += if self.flipped { BLOCK } else { 0 };
