@@ -4,6 +4,7 @@
 //! into one reused buffer per row.
 
 use kokkaku_readkit::numbers::fast_decimal;
+use kokkaku_readkit::text::missing_value_word;
 
 use crate::dialect::Delimiter;
 
@@ -248,6 +249,8 @@ pub(crate) fn value(cell: &str) -> Value {
         Err(_) => match t {
             "true" | "TRUE" | "True" => Value::Number(1.0),
             "false" | "FALSE" | "False" => Value::Number(0.0),
+            // `NA`, `#N/A`, `-1.#IND00`: written for a value that is not there.
+            _ if missing_value_word(t) => Value::Missing,
             _ => Value::Damaged,
         },
     }
@@ -321,6 +324,9 @@ mod tests {
         assert_eq!(value_decimal_comma("1.234,5"), Value::Damaged);
         assert_eq!(value_decimal_comma("1,2,3"), Value::Damaged);
         assert_eq!(value_decimal_comma("a,b"), Value::Damaged);
+        assert_eq!(value("NA"), Value::Missing);
+        assert_eq!(value(" -1.#IND00"), Value::Missing);
+        assert_eq!(value("#N/A"), Value::Missing);
         let semi = Delimiter::Byte(b';');
         assert!(looks_decimal_comma("0;0,0167;1,50;-2", semi));
         assert!(!looks_decimal_comma("0;0.0167;1,50", semi));

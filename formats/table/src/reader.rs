@@ -280,6 +280,8 @@ struct Layout {
     /// Unit hints of the position columns (`x (mm)`), and of the angle columns.
     unit_hint: Option<LengthUnit>,
     radians_hint: Option<bool>,
+    /// A row of units under the header was read as such.
+    units_row: bool,
 }
 
 impl Layout {
@@ -814,7 +816,7 @@ fn read_table(
             format!("{width} columns: more than the reader's limit"),
         ));
     }
-    let layout = if dialect.columns.is_empty() {
+    let mut layout = if dialect.columns.is_empty() {
         if !has_header {
             return Err(header_error(
                 origin,
@@ -870,6 +872,17 @@ fn read_table(
             ),
         ));
     }
+    // A second header row of units (`,s,mm,mm,mm`, as spreadsheet and Vicon-style exports
+    // write) is the columns' units, not a frame of damaged cells.
+    let mut after_units = None;
+    if has_header && dialect.columns.is_empty() {
+        let mut peek = lines.clone();
+        if let Some(line) = peek.find(|l| !l.text.trim().is_empty() && !is_comment(l))
+            && units_row(line.text, delimiter, &mut layout)
+        {
+            after_units = Some(peek.pos);
+        }
+    }
     let radians = settings
         .radians
         .map(|r| r.0)
@@ -879,6 +892,9 @@ fn read_table(
     if !has_header {
         // The first line was data: read it again.
         data_lines.pos = first.offset;
+    }
+    if let Some(pos) = after_units {
+        data_lines.pos = pos;
     }
     // A table cut by `;`, TAB, `|` or blanks may use decimal commas (a European
     // spreadsheet's export): decided once, from the first data row.
@@ -915,6 +931,66 @@ fn read_table(
         &mut stats,
     )?;
     Ok(finish(built, &layout, &settings, &stats, text))
+}
+
+/// Whether `line` is a row of units under the header: every cell empty or a unit word
+/// (`mm`, `[cm]`, `s`, `ms`, `deg`, `rad`), at least one a length unit on a position column.
+/// If so, its units fill in what the header's own hints left open (positions only when every
+/// position column agrees), and the row is not data.
+fn units_row(line: &str, delimiter: Delimiter, layout: &mut Layout) -> bool {
+    let words: Vec<&str> = parse::cells(line, delimiter)
+        .map(|(_, c)| {
+            let t = c.trim().trim_matches('"').trim();
+            t.strip_prefix(['(', '['])
+                .and_then(|t| t.strip_suffix([')', ']']))
+                .map_or(t, str::trim)
+        })
+        .collect();
+    let time_word = |w: &str| {
+        ["s", "sec", "secs", "seconds", "ms", "msec", "milliseconds"]
+            .iter()
+            .any(|t| t.eq_ignore_ascii_case(w))
+    };
+    let angle_word = |w: &str| {
+        ["deg", "degrees", "rad", "radians"]
+            .iter()
+            .any(|t| t.eq_ignore_ascii_case(w))
+    };
+    if words.len() != layout.width
+        || !words
+            .iter()
+            .all(|w| w.is_empty() || dialect::unit(w).is_some() || time_word(w) || angle_word(w))
+    {
+        return false;
+    }
+    let positions: Vec<LengthUnit> = layout
+        .sensors
+        .iter()
+        .flat_map(|s| s.pos.iter().flatten())
+        .filter_map(|&i| dialect::unit(words[i]))
+        .collect();
+    let Some(&first) = positions.first() else {
+        return false;
+    };
+    if layout.unit_hint.is_none() && positions.iter().all(|u| *u == first) {
+        layout.unit_hint = Some(first);
+    }
+    if let Some((t, _)) = layout.time {
+        let w = words[t].to_ascii_lowercase();
+        if w.starts_with("ms") || w == "milliseconds" {
+            layout.time = Some((t, TimeUnit::Millis));
+        } else if time_word(&w) {
+            layout.time = Some((t, TimeUnit::Seconds));
+        }
+    }
+    if layout.radians_hint.is_none()
+        && let Some(&a) = layout.sensors.iter().find_map(|s| s.euler[0].as_ref())
+        && angle_word(words[a])
+    {
+        layout.radians_hint = Some(words[a].to_ascii_lowercase().starts_with("rad"));
+    }
+    layout.units_row = true;
+    true
 }
 
 /// Reads every data row into sensors (raw file units and axes).
@@ -1294,6 +1370,9 @@ fn finish(
                 .into(),
         );
     }
+    if layout.units_row {
+        notes.push("a row of units under the header (`mm`, `s`, …): read as the columns' units, not as data".into());
+    }
     if stats.padded_last {
         notes.push("the last row is short: its missing cells are marked invalid".into());
     }
@@ -1406,6 +1485,20 @@ mod tests {
                 .read(data, "t.csv", &ReadOptions::default())
                 .is_err()
         );
+    }
+
+    #[test]
+    fn a_units_row_is_units_not_a_frame() {
+        let with = read("t,x,y,z\n[ms],cm,cm,cm\n0,1,2,3\n10,1,2,3.5\n20,1,2,4\n");
+        let without = read("t,x,y,z\n0,1,2,3\n10,1,2,3.5\n20,1,2,4\n");
+        assert_eq!(with.frame_count(), 3);
+        assert_eq!(with.frame_rate, Some(100.0));
+        assert_eq!(with.source.unit, kokkaku_model::LengthUnit::Centimetres);
+        assert_eq!(with.sensors[0].valid, [true; 3]);
+        assert_eq!(without.frame_count(), 3);
+        // A row with a number in it is data, even beside unit-like words.
+        let data = read("t,x,y,z\n0,mm,mm,mm\n1,1,2,3\n");
+        assert_eq!(data.frame_count(), 2);
     }
 
     #[test]
