@@ -28,6 +28,23 @@ use proptest::sample::Index;
 
 use crate::contract::{HeapBound, check_contract};
 
+/// Lets glibc keep the memory a program frees, as `kokkaku convert` does before bulk work
+/// (`keep_freed_memory` in kokkaku-cli's `bulk` module), for the readers' benches and
+/// measuring examples: their second measurement is the reader's own cost.
+///
+/// Otherwise glibc hands a read's freed arrays back to the kernel (those above its mmap
+/// threshold at once, the heap's free top above its trim threshold), and the next read
+/// faults its output in afresh, which is the kernel clearing pages, not the reader. Freeing
+/// one untouched block mapped above the threshold raises the threshold to the block's size,
+/// up to 32 MiB, and the trim threshold to twice that (mallopt(3), "dynamic mmap
+/// threshold"); no page is touched. It changes the allocator for the rest of the process,
+/// so a bench measures fresh memory first and calls this before its kept-memory
+/// measurement. Other allocators simply allocate and free one block.
+pub fn keep_freed_memory() {
+    let block: Vec<u8> = Vec::with_capacity(31 << 20);
+    drop(std::hint::black_box(block));
+}
+
 /// A fixture's file name.
 fn file_name(path: &Path) -> String {
     path.file_name()

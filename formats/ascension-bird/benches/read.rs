@@ -3,7 +3,7 @@
 //! POSITION/MATRIX).
 //!
 //! Before measuring, the bench lets the allocator keep freed memory, as the CLI does before
-//! bulk work (`keep_freed_memory` in `kokkaku-cli`'s `bulk` module): glibc otherwise hands
+//! bulk work (`kokkaku_readkit::testing::keep_freed_memory`, the CLI's own in its `bulk` module): glibc otherwise hands
 //! the freed top of the heap back to the kernel after every read (its trim threshold follows
 //! the largest block freed, here a 160 KB array), and each read then faults its 4 MB of output
 //! in afresh, which is the kernel's page clearing, not the reader. The crate README gives
@@ -17,6 +17,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{DQuat, DVec3};
 use kokkaku_format_ascension_bird::AscensionBirdReader;
 use kokkaku_model::{FormatReader, ReadOptions, Recording, Sensor, SourceFrame, WriteOptions};
+use kokkaku_readkit::testing::keep_freed_memory;
 
 fn take() -> Recording {
     let mut rec = Recording::new(SourceFrame::canonical());
@@ -36,14 +37,6 @@ fn take() -> Recording {
         rec.sensors.push(sensor);
     }
     rec
-}
-
-/// Lets glibc keep the memory each read frees (see the crate doc): freeing one untouched
-/// block above the mmap threshold raises the threshold to its size, and the trim threshold
-/// to twice that. Costs no page; other allocators just allocate and free it.
-fn keep_freed_memory() {
-    let block: Vec<u8> = Vec::with_capacity(31 << 20);
-    drop(black_box(block));
 }
 
 fn bench(c: &mut Criterion) {

@@ -41,9 +41,8 @@ fn main() {
     let mode = args.get(1).map_or("position-quaternion", String::as_str);
     let reads: usize = args.get(2).and_then(|n| n.parse().ok()).unwrap_or(1);
     if args.get(3).map(String::as_str) != Some("fresh") {
-        // What the bench's `keep_freed_memory` does.
-        let block: Vec<u8> = Vec::with_capacity(31 << 20);
-        drop(black_box(block));
+        // What the bench does before its kept-memory measurement.
+        kokkaku_readkit::testing::keep_freed_memory();
     }
     let opts = WriteOptions {
         params: [("mode".to_owned(), mode.to_owned())].into(),

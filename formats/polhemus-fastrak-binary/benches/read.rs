@@ -1,5 +1,15 @@
 //! Read speed of the FASTRAK IEEE binary reader on a full-length take (5,000 frames × 15 sensors)
 //! written by its own writer: `cargo bench -p kokkaku-format-polhemus-fastrak-binary`.
+//!
+//! Two measurements of the same read, in this order:
+//!
+//! - `polhemus-fastrak-binary_5000x15`: as a one-off program sees it. Each read's 4.4 MB recording
+//!   is freed, glibc returns it to the kernel, and the next read faults every page of its output in
+//!   again.
+//! - `polhemus-fastrak-binary_5000x15_kept`: after `kokkaku_readkit::testing::keep_freed_memory`,
+//!   the trick `kokkaku convert` plays before bulk work: freed memory stays in the process and the
+//!   reads reuse it. This is the reader's own cost. It changes the allocator for the rest of this
+//!   process, hence it runs second.
 
 #![allow(
     missing_docs,
@@ -10,6 +20,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{DQuat, DVec3};
 use kokkaku_format_polhemus_fastrak_binary::PolhemusFastrakBinaryReader;
 use kokkaku_model::{FormatReader, ReadOptions, Recording, Sensor, SourceFrame, WriteOptions};
+use kokkaku_readkit::testing::keep_freed_memory;
 
 /// A smooth synthetic take: 15 sensors on a body-sized figure, turning slowly.
 fn take() -> Recording {
@@ -52,6 +63,14 @@ fn read(c: &mut Criterion) {
     group.throughput(Throughput::Bytes(bytes.len() as u64));
     group.sample_size(20);
     group.bench_function("polhemus-fastrak-binary_5000x15", |b| {
+        b.iter(|| {
+            PolhemusFastrakBinaryReader
+                .read(std::hint::black_box(&bytes), "bench", &opts)
+                .expect("the take reads")
+        });
+    });
+    keep_freed_memory();
+    group.bench_function("polhemus-fastrak-binary_5000x15_kept", |b| {
         b.iter(|| {
             PolhemusFastrakBinaryReader
                 .read(std::hint::black_box(&bytes), "bench", &opts)

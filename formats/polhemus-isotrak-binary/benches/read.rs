@@ -8,10 +8,11 @@
 //!   hundred KiB), and the next read faults every page in again: about 900 page faults a read,
 //!   the larger part of its time on this machine's VM.
 //! - `polhemus-isotrak-binary_5000x15_kept`: after the trick `kokkaku convert` plays before
-//!   bulk work (`keep_freed_memory` in `crates/kokkaku-cli/src/bulk/mod.rs`): one untouched
-//!   31 MiB block allocated and freed raises glibc's mmap and trim thresholds, so freed memory
-//!   stays in the process and the reads reuse it. This is the reader's own cost. It changes
-//!   the allocator for the rest of this process, hence it runs second.
+//!   bulk work (`kokkaku_readkit::testing::keep_freed_memory`, the CLI's own in
+//!   `crates/kokkaku-cli/src/bulk/mod.rs`): one untouched 31 MiB block allocated and freed
+//!   raises glibc's mmap and trim thresholds, so freed memory stays in the process and the
+//!   reads reuse it. This is the reader's own cost. It changes the allocator for the rest of
+//!   this process, hence it runs second.
 
 #![allow(
     missing_docs,
@@ -22,6 +23,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{DQuat, DVec3};
 use kokkaku_format_polhemus_isotrak_binary::PolhemusIsotrakBinaryReader;
 use kokkaku_model::{FormatReader, ReadOptions, Recording, Sensor, SourceFrame, WriteOptions};
+use kokkaku_readkit::testing::keep_freed_memory;
 
 /// A smooth synthetic take: 15 sensors on a body-sized figure, turning slowly.
 fn take() -> Recording {
@@ -73,14 +75,6 @@ fn read(c: &mut Criterion) {
         });
     });
     group.finish();
-}
-
-/// What `kokkaku convert` does before bulk work (see the module doc): freeing a block mapped
-/// above glibc's mmap threshold raises that threshold to the block's size (up to 32 MiB) and
-/// the trim threshold to twice it, so later frees keep their memory. No page is touched.
-fn keep_freed_memory() {
-    let block: Vec<u8> = Vec::with_capacity(31 << 20);
-    drop(std::hint::black_box(block));
 }
 
 criterion_group!(benches, read);

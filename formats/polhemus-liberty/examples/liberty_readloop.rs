@@ -36,9 +36,8 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let reads: usize = args.get(1).and_then(|n| n.parse().ok()).unwrap_or(1);
     if args.get(2).map(String::as_str) != Some("fresh") {
-        // What the bench's `keep_freed_memory` does.
-        let block: Vec<u8> = Vec::with_capacity(31 << 20);
-        drop(black_box(block));
+        // What the bench does before its kept-memory measurement.
+        kokkaku_readkit::testing::keep_freed_memory();
     }
     let wopts = WriteOptions::default();
     let ropts = ReadOptions {
