@@ -11,6 +11,7 @@
 use glam::{DMat3, DVec3};
 use kokkaku_model::{ReadError, ReadErrorKind, ReadOptions};
 use kokkaku_readkit::numbers::{fast_decimal, find_byte, scan_f64, shorten};
+use kokkaku_readkit::text::missing_value_word;
 use nom::Parser;
 use nom::bytes::complete::{tag, tag_no_case};
 use nom::character::complete::space0;
@@ -481,6 +482,8 @@ fn value(cell: &str) -> Value {
     match t.parse::<f64>() {
         Ok(v) if v.is_nan() => Value::Missing,
         Ok(v) => Value::Number(v),
+        // `NA`, `#N/A`, `-1.#IND00`: written for a marker that was not seen.
+        Err(_) if missing_value_word(t) => Value::Missing,
         Err(_) => Value::Damaged,
     }
 }
@@ -730,6 +733,16 @@ mod tests {
         assert_eq!(c[2].column, 4);
         let texts: Vec<&str> = cells("  a  b c ").iter().map(|c| c.text).collect();
         assert_eq!(texts, ["a", "b", "c"]);
+    }
+
+    #[test]
+    fn missing_value_words_are_missing_not_damage() {
+        for cell in ["", "NaN", "NA", "-1.#IND00", "1.#QNAN0", "#N/A"] {
+            assert!(matches!(value(cell), Value::Missing), "{cell:?}");
+        }
+        for cell in ["1.#XYZ", "N.A.", "x"] {
+            assert!(matches!(value(cell), Value::Damaged), "{cell:?}");
+        }
     }
 
     #[test]
