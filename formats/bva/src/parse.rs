@@ -5,6 +5,7 @@
 
 use kokkaku_model::{LengthUnit, ReadError, ReadErrorKind, ReadOptions};
 use kokkaku_readkit::numbers::{scan_f64, shorten};
+use kokkaku_readkit::text::missing_value_word;
 use nom::Parser;
 use nom::branch::alt;
 use nom::bytes::complete::{tag_no_case, take_till1};
@@ -693,7 +694,12 @@ fn data_row(
                 format!("expected {width} numbers in this row, found more"),
             ));
         }
-        let Ok(v) = token.parse::<f64>() else {
+        // `-1.#IND00`, `NA`: a value that is not there, like `NaN` (the sample is invalid).
+        let Ok(v) = token.parse::<f64>().or(if missing_value_word(token) {
+            Ok(f64::NAN)
+        } else {
+            Err(())
+        }) else {
             return Err(syntax(
                 origin,
                 text,

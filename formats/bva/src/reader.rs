@@ -194,8 +194,10 @@ fn segment_sensor(block: &SegmentBlock, frames: usize, notes: &mut Vec<String>) 
         };
         let get = |i: Option<usize>| i.map_or(0.0, |i| row[i]);
         let p = DVec3::new(get(tran[0]), get(tran[1]), get(tran[2]));
-        sensor.positions[f] = axes * p * metres;
         let mut valid = p.is_finite();
+        // A sample that is not there keeps a zero position, as in the other readers, never a
+        // NaN a consumer could trip over.
+        sensor.positions[f] = if valid { axes * p * metres } else { DVec3::ZERO };
         if let Some(o) = sensor.orientations.as_mut() {
             let (x, y, z) = (
                 get(rot[0]) * rot_scale[0],
@@ -299,5 +301,16 @@ mod tests {
             assert_eq!(got.frame_rate, want.frame_rate, "{text:?}");
             assert_eq!(BvaReader.sniff(text.as_bytes()), Some(Confidence::CERTAIN));
         }
+    }
+
+    #[test]
+    fn msvc_nan_words_make_the_sample_invalid() {
+        let head = "Segment: Hips\nFrames: 2\nFrame Time: 0.033333\nXTRAN YTRAN ZTRAN\n";
+        let opts = ReadOptions::default();
+        let text = format!("{head}0.5 38.0 -1.0\n-1.#IND00 1.#QNAN0 NA\n");
+        let r = BvaReader.read(text.as_bytes(), "t.bva", &opts).unwrap();
+        assert_eq!(r.sensors[0].valid, [true, false]);
+        let text = format!("{head}0.5 38.0 -1.0\n1.#XYZ 1 2\n");
+        assert!(BvaReader.read(text.as_bytes(), "t.bva", &opts).is_err());
     }
 }
