@@ -646,6 +646,7 @@ struct RowStats {
     damaged: usize,
     first_damage: Option<usize>,
     padded_last: bool,
+    repeated_headers: usize,
     first_time: Option<f64>,
     last_time: Option<f64>,
 }
@@ -658,6 +659,9 @@ struct RowReader<'t> {
     radians: bool,
     order: EulerOrder,
     decimal_comma: bool,
+    /// The header line (trimmed), when the table has one: a data line equal to it is the
+    /// header of a take appended to the file, not a row.
+    header: Option<&'t str>,
 }
 
 impl RowReader<'_> {
@@ -919,6 +923,7 @@ fn read_table(
         radians,
         order: settings.order,
         decimal_comma,
+        header: has_header.then(|| first.text.trim()),
     };
     let mut stats = RowStats::default();
     let built = rows(
@@ -1026,6 +1031,20 @@ fn rows(
         if line.text.trim().is_empty()
             || (!comment.is_empty() && line.text.trim_start().starts_with(comment))
         {
+            continue;
+        }
+        if reader.header.is_some_and(|h| h == line.text.trim()) {
+            // A logger that appends each take with its own header: the header again.
+            if opts.strict {
+                return Err(syntax(
+                    origin,
+                    text,
+                    line.offset,
+                    line.text.len(),
+                    "expected a data row, found the header row again (takes appended to one file?)",
+                ));
+            }
+            stats.repeated_headers += 1;
             continue;
         }
         parse::row_cells(line.text, delimiter, &mut cells);
@@ -1372,6 +1391,12 @@ fn finish(
     }
     if layout.units_row {
         notes.push("a row of units under the header (`mm`, `s`, …): read as the columns' units, not as data".into());
+    }
+    if stats.repeated_headers > 0 {
+        notes.push(format!(
+            "the header row comes again {} time(s) among the rows (takes appended to one file): skipped",
+            stats.repeated_headers
+        ));
     }
     if stats.padded_last {
         notes.push("the last row is short: its missing cells are marked invalid".into());
