@@ -261,6 +261,33 @@ impl Hasher for MaskHash {
     }
 }
 
+/// The members of a bit set of sensors, lowest first.
+fn ones(mut set: u32) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (set != 0).then(|| {
+            let v = set.trailing_zeros() as usize;
+            set &= set - 1;
+            v
+        })
+    })
+}
+
+/// Per sensor `p`, the sensors that may have `p` as their parent: by joint cost (`allow_j`)
+/// and by either cost (with `allow_k`), as bit sets.
+fn children(allow_j: &[u32], allow_k: &[u32]) -> (Vec<u32>, Vec<u32>) {
+    let n = allow_j.len();
+    let (mut any, mut joint) = (vec![0u32; n], vec![0u32; n]);
+    for (c, (&aj, &ak)) in allow_j.iter().zip(allow_k).enumerate() {
+        for p in ones(aj) {
+            joint[p] |= 1 << c;
+        }
+        for p in ones(aj | ak) {
+            any[p] |= 1 << c;
+        }
+    }
+    (any, joint)
+}
+
 /// Bit `m` of a bit set over sensor sets.
 fn bit(bits: &[u64], m: u32) -> bool {
     bits[(m >> 6) as usize] >> (m & 63) & 1 != 0
@@ -317,6 +344,10 @@ struct Search<'a> {
     /// competitive plan and only slow the search.
     allow_j: Vec<u32>,
     allow_k: Vec<u32>,
+    /// Per sensor, the sensors it may be the parent of, by either cost and by joint cost
+    /// ([`children`]).
+    kids: Vec<u32>,
+    kids_j: Vec<u32>,
     /// Sensors that may not be the head.
     forbid_head: u32,
     /// (hips–chest cost, hips, chest), cheapest first.
@@ -452,10 +483,13 @@ impl Search<'_> {
         let (aj, ak) = (&self.allow_j, &self.allow_k);
         let pj = |p: usize, c: usize| aj[c] & (1 << p) != 0;
         let pk = |p: usize, c: usize| ak[c] & (1 << p) != 0;
-        for u in (0..n).filter(|&u| u != hub && (pj(hub, u) || pk(hub, u))) {
+        // Each sensor's possible children as bit sets, walked lowest first: the same sensors
+        // in the same order as a scan of `0..n` with the filters.
+        let (kids, kids_j) = (&self.kids, &self.kids_j);
+        for u in ones(kids[hub] & !(1 << hub)) {
             let xu_joint = ex(self.j(hub, u), u);
             let xu_skip = ex(self.k(hub, u), u);
-            for w in (0..n).filter(|&w| w != hub && w != u && (pj(u, w) || pk(u, w))) {
+            for w in ones(kids[u] & !(1 << hub | 1 << u)) {
                 if short && (pj(hub, u) && pk(u, w) || pk(hub, u) && pj(u, w)) {
                     // u proximal with the middle missing after it, or u the middle with the
                     // proximal missing; both readings are plans (the second for margins).
@@ -473,7 +507,7 @@ impl Search<'_> {
                 }
                 if self.short < 4 && pj(hub, u) && pj(u, w) {
                     let base = xu_joint + ex(self.j(u, w), w);
-                    for x in (0..n).filter(|&x| x != hub && x != u && x != w && pj(w, x)) {
+                    for x in ones(kids_j[w] & !(1 << hub | 1 << u | 1 << w)) {
                         out.push(Cand {
                             excess: base + ex(self.j(w, x), x),
                             mask: (1 << u) | (1 << w) | (1 << x),
@@ -1007,6 +1041,13 @@ fn search_bounded(
     } else {
         Vec::new()
     };
+    let allow_j = allowed(n, joint, PARENTS);
+    let allow_k = if n < 15 {
+        allowed(n, skip, PARENTS)
+    } else {
+        vec![0; n]
+    };
+    let (kids, kids_j) = children(&allow_j, &allow_k);
     let mut s = Search {
         n,
         joint,
@@ -1023,12 +1064,10 @@ fn search_bounded(
         pruned_min: f64::INFINITY,
         cands: vec![None; n],
         forbid_head,
-        allow_j: allowed(n, joint, PARENTS),
-        allow_k: if n < 15 {
-            allowed(n, skip, PARENTS)
-        } else {
-            vec![0; n]
-        },
+        allow_j,
+        allow_k,
+        kids,
+        kids_j,
         pairs: Vec::new(),
         frontier: Vec::new(),
         first_legs: HashMap::default(),
