@@ -292,6 +292,19 @@ pub(crate) fn classify(raw: &str) -> Column<'_> {
             };
         }
     }
+    // `Sensor1X`, `S2qw`, `1Y`: a key ending in its number, then the channel word, with no
+    // separator (the number is what tells where the key ends).
+    if let Some(last_digit) = name.rfind(|c: char| c.is_ascii_digit())
+        && last_digit + 1 < name.len()
+        && let Some(channel) = channel_word(&name[last_digit + 1..])
+    {
+        let (sensor, role) = role_of(&name[..=last_digit]);
+        return Column::Value {
+            sensor,
+            role,
+            channel,
+        };
+    }
     Column::Unknown
 }
 
@@ -324,6 +337,14 @@ mod tests {
             value("S1", Role::Position, Channel::Y)
         );
         assert_eq!(classify("x_3"), value("3", Role::Plain, Channel::X));
+        assert_eq!(
+            classify("Sensor1X"),
+            value("Sensor1", Role::Plain, Channel::X)
+        );
+        assert_eq!(classify("S2qw"), value("S2", Role::Plain, Channel::Qw));
+        assert_eq!(classify("1Y"), value("1", Role::Plain, Channel::Y));
+        assert_eq!(classify("loc1x"), value("1", Role::Position, Channel::X));
+        assert_eq!(classify("S1Q"), Column::Unknown);
         assert_eq!(
             classify("Head_Yaw"),
             value("Head", Role::Plain, Channel::Az)
