@@ -1,20 +1,18 @@
-//! The clean-stream fast path: a take whose records all follow each other at the layout's
-//! period from the first byte to the last, every frame in the first frame's station order
-//! (the last frame may stop early), is read one station at a time straight into its sample
-//! arrays.
+//! The clean-stream fast path: a take whose records all follow each other at the layout's period
+//! from the first byte to the last, every frame in the first frame's station order (the last frame
+//! may stop early), is read one station at a time straight into its sample arrays.
 //!
-//! Record by record through readkit's `Tracks`, the bookkeeping of one sample (station
-//! lookup, frame test, limit test, padding test, the unit applied in a second pass over the
-//! positions) cost about as much as decoding it, and the decoder's walk over the layout's
-//! optional places cost more than the numbers. A clean stream needs none of it: where each
-//! station's records sit is known from the first frame, so a station's records are read in
-//! chunks of [`CHUNK`] in two stages — the bytes checked and the numbers loaded into arrays,
-//! then the conversion (orientation, sanity, unit, axes) in a loop without branches over
-//! the chunk — and each chunk's samples leave in one copy per array, into arrays reserved
-//! exactly as `Tracks` reserves them. Anything else (damage, a cut record, a station out of
-//! order, a limit, a matrix list) makes [`clean`] give up, and the reader takes the general
-//! path, which names every fault; a property test (`reader::tests`) holds the reader equal to
-//! the one before this path (`reference.rs`), capacities included.
+//! Record by record through readkit's `Tracks`, the bookkeeping of one sample (station lookup,
+//! frame test, limit test, padding test, the unit applied in a second pass over the positions) cost
+//! about as much as decoding it, and the decoder's walk over the layout's optional places cost more
+//! than the numbers. A clean stream needs none of it: where each station's records sit is known
+//! from the first frame, so a station's records are read in chunks of [`CHUNK`] in two stages — the
+//! bytes checked and the numbers loaded into arrays, then the conversion (orientation, sanity,
+//! unit, axes) without branches, each sample array extended in place from an iterator of known
+//! length — into arrays reserved exactly as `Tracks` reserves them. Anything else (damage, a cut
+//! record, a station out of order, a limit, a matrix list) makes [`clean`] give up, and the reader
+//! takes the general path, which names every fault; a property test (`reader::tests`) holds the
+//! reader equal to the one before this path (`reference.rs`), capacities included.
 
 #![allow(
     clippy::inline_always,
@@ -61,17 +59,17 @@ static STATIONS: [u8; 256] = {
     t
 };
 
-/// `N` little-endian floats at `at` of a body, as `Plan::decode` reads each (NaN past the
-/// end, which a body of the layout's width never reaches): one bounds check for the item.
+/// `N` little-endian floats at `at` of a body, as `Plan::decode` reads each: one bounds
+/// check for the item (`None` past the end, which a body of the layout's width never
+/// reaches; the general path would then read the record).
 #[inline(always)]
-fn floats<const N: usize>(body: &[u8], at: usize) -> [f64; N] {
-    let mut out = [f64::NAN; N];
-    if let Some(b) = body.get(at..at + 4 * N) {
-        for (o, w) in out.iter_mut().zip(b.chunks_exact(4)) {
-            *o = f64::from(f32::from_le_bytes([w[0], w[1], w[2], w[3]]));
-        }
+fn floats<const N: usize>(body: &[u8], at: usize) -> Option<[f64; N]> {
+    let b = body.get(at..at + 4 * N)?;
+    let mut out = [0.0; N];
+    for (o, w) in out.iter_mut().zip(b.chunks_exact(4)) {
+        *o = f64::from(f32::from_le_bytes([w[0], w[1], w[2], w[3]]));
     }
-    out
+    Some(out)
 }
 
 /// `true` when every value is finite: `v · 0` is a zero for a finite value and NaN for an
@@ -106,10 +104,8 @@ struct Stage {
     position: [[f64; 3]; CHUNK],
     numbers: [[f64; 4]; CHUNK],
     error: [u8; CHUNK],
-    /// Converted.
-    out_position: [DVec3; CHUNK],
-    out_orientation: [DQuat; CHUNK],
-    out_valid: [bool; CHUNK],
+    /// Whether each orientation is sane.
+    q_ok: [bool; CHUNK],
 }
 
 /// The sums over a take's samples the notes need.
@@ -158,11 +154,14 @@ fn load<const K: u8>(
                 return None;
             }
         }
-        st.position[i] = places.position.map_or([0.0; 3], |p| floats::<3>(body, p));
+        st.position[i] = match places.position {
+            Some(p) => floats::<3>(body, p)?,
+            None => [0.0; 3],
+        };
         st.numbers[i] = match K {
-            QUATERNION => floats::<4>(body, o),
+            QUATERNION => floats::<4>(body, o)?,
             EULER => {
-                let [a, b, c] = floats::<3>(body, o);
+                let [a, b, c] = floats::<3>(body, o)?;
                 [a, b, c, 0.0]
             }
             _ => [0.0; 4],
@@ -172,36 +171,55 @@ fn load<const K: u8>(
     Some(())
 }
 
-/// Converts a loaded chunk of `m` records as the general path converts each record:
-/// `Plan::decode`, the sample's orientation turned to the canonical frame, `Tracks::push`'s
-/// reach and axis turn, the unit as `Tracks::finish` applies it.
-/// No scale multiplies by 1, which changes no value.
+/// Converts a loaded chunk of `m` records as the general path converts each record, and
+/// appends them to the track: `Plan::decode`, the sample's orientation turned to the
+/// canonical frame, `Tracks::push`'s reach and axis turn, the unit as `Tracks::finish` applies
+/// it (no scale multiplies by 1, which changes no value). Each array is extended from an
+/// iterator of known length, written in place without a capacity test per sample.
 #[inline(always)]
-fn convert<const K: u8>(scale: f64, m: usize, st: &mut Stage, totals: &mut Totals) {
-    let mut reach = totals.reach;
-    let mut flagged = 0;
-    for i in 0..m {
-        let p = DVec3::from_array(st.position[i]);
-        let [a, b, c, d] = st.numbers[i];
-        let (q, q_ok) = match K {
-            QUATERNION => sane(DQuat::from_xyzw(b, c, d, a)),
-            EULER => sane(quat_from_euler_zyx_deg(a, b, c)),
-            _ => (DQuat::IDENTITY, true),
-        };
-        let e = st.error[i];
-        flagged += usize::from(e != b' ');
-        let valid = (e == b' ') & all_finite(&st.position[i]) & q_ok;
-        // A valid sample's numbers are finite; an invalid one counts as 0, which never raises
-        // the reach (`Tracks::push` skips it).
-        let r = if valid { p.abs().max_element() } else { 0.0 };
-        reach = if r > reach { r } else { reach };
-        let turned = DVec3::new(-p.y, -p.z, p.x);
-        st.out_position[i] = turned * scale;
-        st.out_orientation[i] = orientation_to_canonical(q);
-        st.out_valid[i] = valid;
+fn convert<const K: u8>(scale: f64, m: usize, st: &mut Stage, t: &mut Track, totals: &mut Totals) {
+    let m = m.min(CHUNK);
+    let Stage {
+        position,
+        numbers,
+        error,
+        q_ok,
+    } = st;
+    if let Some(o) = t.orientations.as_mut() {
+        o.extend((0..m).map(|i| {
+            let [a, b, c, d] = numbers[i];
+            let (q, ok) = match K {
+                QUATERNION => sane(DQuat::from_xyzw(b, c, d, a)),
+                EULER => sane(quat_from_euler_zyx_deg(a, b, c)),
+                _ => (DQuat::IDENTITY, true),
+            };
+            q_ok[i] = ok;
+            orientation_to_canonical(q)
+        }));
+    } else {
+        q_ok[..m].fill(true);
     }
+    let mut reach = totals.reach;
+    t.valid.extend((0..m).map(|i| {
+        let valid = (error[i] == b' ') & all_finite(&position[i]) & q_ok[i];
+        // A valid sample's numbers are finite; an invalid one counts as 0, which never
+        // raises the reach (`Tracks::push` skips it).
+        let r = if valid {
+            DVec3::from_array(position[i]).abs().max_element()
+        } else {
+            0.0
+        };
+        reach = if r > reach { r } else { reach };
+        valid
+    }));
     totals.reach = reach;
-    totals.flagged += flagged;
+    t.positions.extend(
+        position[..m]
+            .iter()
+            .map(|&[x, y, z]| DVec3::new(-y, -z, x) * scale),
+    );
+    t.status.extend_from_slice(&error[..m]);
+    totals.flagged += error[..m].iter().filter(|&&e| e != b' ').count();
 }
 
 /// Reads one station's records into its track.
@@ -240,23 +258,17 @@ fn station(
         match places.orientation {
             Orientation::Quaternion(o) => {
                 load::<QUATERNION>(r, places, o, from, m, st)?;
-                convert::<QUATERNION>(scale, m, st, totals);
+                convert::<QUATERNION>(scale, m, st, &mut t, totals);
             }
             Orientation::Euler(o) => {
                 load::<EULER>(r, places, o, from, m, st)?;
-                convert::<EULER>(scale, m, st, totals);
+                convert::<EULER>(scale, m, st, &mut t, totals);
             }
             Orientation::None => {
                 load::<NONE>(r, places, 0, from, m, st)?;
-                convert::<NONE>(scale, m, st, totals);
+                convert::<NONE>(scale, m, st, &mut t, totals);
             }
         }
-        t.positions.extend_from_slice(&st.out_position[..m]);
-        if let Some(o) = t.orientations.as_mut() {
-            o.extend_from_slice(&st.out_orientation[..m]);
-        }
-        t.valid.extend_from_slice(&st.out_valid[..m]);
-        t.status.extend_from_slice(&st.error[..m]);
         from += m;
     }
     Some(t)
@@ -306,9 +318,7 @@ pub(crate) fn clean(
         position: [[0.0; 3]; CHUNK],
         numbers: [[0.0; 4]; CHUNK],
         error: [0; CHUNK],
-        out_position: [DVec3::ZERO; CHUNK],
-        out_orientation: [DQuat::IDENTITY; CHUNK],
-        out_valid: [false; CHUNK],
+        q_ok: [false; CHUNK],
     });
     let mut totals = Totals {
         reach: 0.0,

@@ -1,20 +1,19 @@
-//! The clean-stream fast path: a take whose records all have the first record's length and
-//! follow each other from the first byte to the last, every frame in the first frame's
-//! station order (the last frame may stop early), each station's list readable, is read one
-//! station at a time straight into its sample arrays.
+//! The clean-stream fast path: a take whose records all have the first record's length and follow
+//! each other from the first byte to the last, every frame in the first frame's station order (the
+//! last frame may stop early), each station's list readable, is read one station at a time straight
+//! into its sample arrays.
 //!
-//! Record by record through readkit's `Tracks`, the bookkeeping of one sample (station
-//! lookup, frame test, limit test, padding test, the unit applied in a second pass over the
-//! positions) and of one record (the station's list looked up, the header through the
-//! general checks) cost about as much as decoding it. A clean stream needs none of it: where
-//! each station's records sit is known from the first frame, so a station's records are read
-//! in chunks of [`CHUNK`] in two stages — the headers checked and the numbers loaded into
-//! arrays, then the conversion (orientation, sanity, unit, axes) in a loop without branches
-//! over the chunk — and each chunk's samples leave in one copy per array, into arrays
-//! reserved exactly as `Tracks` reserves them. Anything else (damage, a cut record, a station
-//! out of order, a record of another length, a list that is not found or does not fit, a
-//! limit) makes [`clean`] give up, and the reader takes the general path, which names every
-//! fault; a property test (`reader::tests`) holds the reader equal to the one before this
+//! Record by record through readkit's `Tracks`, the bookkeeping of one sample (station lookup,
+//! frame test, limit test, padding test, the unit applied in a second pass over the positions) and
+//! of one record (the station's list looked up, the header through the general checks) cost about
+//! as much as decoding it. A clean stream needs none of it: where each station's records sit is
+//! known from the first frame, so a station's records are read in chunks of [`CHUNK`] in two stages
+//! — the headers checked and the numbers loaded into arrays, then the conversion (orientation,
+//! sanity, unit, axes) without branches, each sample array extended in place from an iterator of
+//! known length — into arrays reserved exactly as `Tracks` reserves them. Anything else (damage, a
+//! cut record, a station out of order, a record of another length, a list that is not found or does
+//! not fit, a limit) makes [`clean`] give up, and the reader takes the general path, which names
+//! every fault; a property test (`reader::tests`) holds the reader equal to the one before this
 //! path (`reference.rs`), capacities included.
 
 #![allow(
@@ -105,10 +104,8 @@ struct Stage {
     numbers: [[f64; 4]; CHUNK],
     error: [u8; CHUNK],
     stamp: [u32; CHUNK],
-    /// Converted.
-    out_position: [DVec3; CHUNK],
-    out_orientation: [DQuat; CHUNK],
-    out_valid: [bool; CHUNK],
+    /// Whether each orientation is sane.
+    q_ok: [bool; CHUNK],
 }
 
 /// The sums over a take's samples the notes need.
@@ -167,36 +164,60 @@ fn load<const K: u8>(
     Some(())
 }
 
-/// Converts a loaded chunk of `m` records as the general path converts each record:
-/// `Plan::decode`, the sample's orientation turned to the canonical frame, `Tracks::push`'s
-/// reach and axis turn, the unit as `Tracks::finish` applies it (`scale` 1 changes nothing).
+/// Converts a loaded chunk of `m` records as the general path converts each record, and
+/// appends them to the track: `Plan::decode`, the sample's orientation turned to the
+/// canonical frame, `Tracks::push`'s reach and axis turn, the unit as `Tracks::finish` applies
+/// it (`scale` 1 changes nothing). Each array is extended from an iterator of known length,
+/// written in place without a capacity test per sample.
 #[inline(always)]
-fn convert<const K: u8>(scale: f64, m: usize, st: &mut Stage, totals: &mut Totals) {
+fn convert<const K: u8>(scale: f64, m: usize, st: &mut Stage, t: &mut Track, totals: &mut Totals) {
+    let m = m.min(CHUNK);
+    let Stage {
+        position,
+        numbers,
+        error,
+        q_ok,
+        ..
+    } = st;
+    if let Some(o) = t.orientations.as_mut() {
+        o.extend((0..m).map(|i| {
+            let [a, b, c, d] = numbers[i];
+            let (q, ok) = match K {
+                QUATERNION => sane(DQuat::from_xyzw(b, c, d, a)),
+                EULER => sane(quat_from_euler_zyx_deg(a, b, c)),
+                _ => (DQuat::IDENTITY, true),
+            };
+            q_ok[i] = ok;
+            orientation_to_canonical(q)
+        }));
+    } else {
+        q_ok[..m].fill(true);
+    }
     let mut reach = totals.reach;
     let mut flagged = 0;
-    for i in 0..m {
-        let p = DVec3::from_array(st.position[i]);
-        let [a, b, c, d] = st.numbers[i];
-        let (q, q_ok) = match K {
-            QUATERNION => sane(DQuat::from_xyzw(b, c, d, a)),
-            EULER => sane(quat_from_euler_zyx_deg(a, b, c)),
-            _ => (DQuat::IDENTITY, true),
-        };
-        let e = st.error[i];
+    t.valid.extend((0..m).map(|i| {
+        let e = error[i];
         let ok_error = (e == 0) | (e == b' ');
         flagged += usize::from(!ok_error);
-        let valid = ok_error & all_finite(&st.position[i]) & q_ok;
-        // A valid sample's numbers are finite; an invalid one counts as 0, which never raises
-        // the reach (`Tracks::push` skips it).
-        let r = if valid { p.abs().max_element() } else { 0.0 };
+        let valid = ok_error & all_finite(&position[i]) & q_ok[i];
+        // A valid sample's numbers are finite; an invalid one counts as 0, which never
+        // raises the reach (`Tracks::push` skips it).
+        let r = if valid {
+            DVec3::from_array(position[i]).abs().max_element()
+        } else {
+            0.0
+        };
         reach = if r > reach { r } else { reach };
-        let turned = DVec3::new(-p.y, -p.z, p.x);
-        st.out_position[i] = turned * scale;
-        st.out_orientation[i] = orientation_to_canonical(q);
-        st.out_valid[i] = valid;
-    }
+        valid
+    }));
     totals.reach = reach;
     totals.flagged += flagged;
+    t.positions.extend(
+        position[..m]
+            .iter()
+            .map(|&[x, y, z]| DVec3::new(-y, -z, x) * scale),
+    );
+    t.status.extend_from_slice(&error[..m]);
 }
 
 /// Reads one station's records into its track, and its timestamps into `stamps` if given.
@@ -235,23 +256,17 @@ fn station(
         match (plan.quaternion, plan.euler) {
             (Some(o), _) => {
                 load::<QUATERNION>(r, plan, o, from, m, st)?;
-                convert::<QUATERNION>(scale, m, st, totals);
+                convert::<QUATERNION>(scale, m, st, &mut t, totals);
             }
             (None, Some(o)) => {
                 load::<EULER>(r, plan, o, from, m, st)?;
-                convert::<EULER>(scale, m, st, totals);
+                convert::<EULER>(scale, m, st, &mut t, totals);
             }
             (None, None) => {
                 load::<NONE>(r, plan, 0, from, m, st)?;
-                convert::<NONE>(scale, m, st, totals);
+                convert::<NONE>(scale, m, st, &mut t, totals);
             }
         }
-        t.positions.extend_from_slice(&st.out_position[..m]);
-        if let Some(o) = t.orientations.as_mut() {
-            o.extend_from_slice(&st.out_orientation[..m]);
-        }
-        t.valid.extend_from_slice(&st.out_valid[..m]);
-        t.status.extend_from_slice(&st.error[..m]);
         if let Some(s) = stamps.as_mut() {
             s.extend_from_slice(&st.stamp[..m]);
         }
@@ -322,9 +337,7 @@ pub(crate) fn clean(
         numbers: [[0.0; 4]; CHUNK],
         error: [0; CHUNK],
         stamp: [0; CHUNK],
-        out_position: [DVec3::ZERO; CHUNK],
-        out_orientation: [DQuat::IDENTITY; CHUNK],
-        out_valid: [false; CHUNK],
+        q_ok: [false; CHUNK],
     });
     let mut totals = Totals {
         reach: 0.0,
