@@ -352,6 +352,10 @@ struct Search<'a> {
     forbid_head: u32,
     /// (hips–chest cost, hips, chest), cheapest first.
     pairs: Vec<(f64, usize, usize)>,
+    /// Per pair, its heads cheapest first as a range of `head_list` (`u32::MAX` where not
+    /// made yet).
+    heads: Vec<(u32, u32)>,
+    head_list: Vec<u8>,
     /// Chain candidates per hub, built on first use.
     cands: Vec<Option<Rc<HubCands>>>,
     /// The nodes this pass pruned under its limit (while fewer than `keep` plans were kept),
@@ -556,6 +560,7 @@ impl Search<'_> {
         }
         // Made in (hips, chest) order: that order breaks cost ties, as a stable sort would.
         pairs.sort_unstable_by_key(|&(cost, h, c)| (total_key(cost), h, c));
+        self.heads = vec![(u32::MAX, 0); pairs.len()];
         self.pairs = pairs;
     }
 
@@ -610,17 +615,30 @@ impl Search<'_> {
         if self.prune(hc + self.node_bound(used, self.short), || node) {
             return;
         }
-        let mut heads: Vec<(f64, usize)> = (0..n)
-            .filter(|&e| {
-                used & (1 << e) == 0
+        // A pair's heads, cheapest first, depend on the pair alone: sorted when a pass first
+        // reaches it (on the stack: a mask has at most 32 sensors) and kept for the wider
+        // passes that resume it.
+        let p = usize::from(pair);
+        if self.heads[p].0 == u32::MAX {
+            let mut buf = [(0i64, 0u8); 32];
+            let mut m = 0;
+            for e in 0..n {
+                if used & (1 << e) == 0
                     && self.allow_j[e] & (1 << c) != 0
                     && self.forbid_head & (1 << e) == 0
-            })
-            .map(|e| (self.j(c, e), e))
-            .collect();
-        heads.sort_unstable_by_key(|&(cost, e)| (total_key(cost), e));
-        for (_, e) in heads {
-            self.head(pair, e);
+                {
+                    buf[m] = (total_key(self.j(c, e)), e as u8);
+                    m += 1;
+                }
+            }
+            buf[..m].sort_unstable();
+            let start = self.head_list.len() as u32;
+            self.head_list.extend(buf[..m].iter().map(|&(_, e)| e));
+            self.heads[p] = (start, self.head_list.len() as u32);
+        }
+        let (start, end) = self.heads[p];
+        for k in start..end {
+            self.head(pair, usize::from(self.head_list[k as usize]));
             if self.nodes > self.budget {
                 return;
             }
@@ -1069,6 +1087,8 @@ fn search_bounded(
         kids,
         kids_j,
         pairs: Vec::new(),
+        heads: Vec::new(),
+        head_list: Vec::new(),
         frontier: Vec::new(),
         first_legs: HashMap::default(),
         legs: Vec::new(),
