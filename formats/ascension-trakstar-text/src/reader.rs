@@ -131,6 +131,22 @@ struct Comments {
     unit: Option<LengthUnit>,
 }
 
+/// A header error with help when the header is cut by `;` or TABs: a log re-saved by a
+/// spreadsheet may have traded `PyTrak`'s commas for those (and its points for decimal
+/// commas), which the generic table reader reads.
+fn delimiter_help(e: ReadError, header: &str) -> ReadError {
+    match [';', '\t']
+        .into_iter()
+        .find(|d| !header.contains(',') && header.contains(*d))
+    {
+        Some(d) => e.with_help(format!(
+            "the header's cells are separated by {} (a spreadsheet's re-save?), not PyTrak's commas: `--format table --reader-opt axes=tracker` reads such a table",
+            if d == ';' { "`;`" } else { "TABs" }
+        )),
+        None => e,
+    }
+}
+
 fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
     if input.is_empty() {
         return Err(file(
@@ -163,14 +179,15 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         ));
     };
     let layout = parse::layout(hline).map_err(|expected| {
-        at(
+        let e = at(
             ReadErrorKind::Syntax,
             origin,
             text,
             hoff,
             hline.len(),
             format!("header row: expected {expected} (time,sensor,x,y,z[,a,e,r][,quality])"),
-        )
+        );
+        delimiter_help(e, hline)
     })?;
     let bytes = text.as_bytes();
     // Data start after the header's line ending.
