@@ -768,13 +768,20 @@ impl Search<'_> {
                 }
             }
         } else {
-            for pos in usize::from(from)..cands.list.len() {
-                let pos = pos as u16;
-                if !self.passes_over(&at, &cands, pos, &rules)
-                    && self.step(&at, chains, placed, &cands, pos, &rules)
-                {
+            // The arms scan long lists: the node's share of each candidate's value (the sum
+            // as the step makes it) and the cutoff held across the candidates passed over,
+            // since only a step can move the cutoff.
+            let base = at.cost + rules.bound;
+            let mut cutoff = self.cutoff();
+            let first = usize::from(from);
+            for (pos, cand) in cands.list.iter().enumerate().skip(first) {
+                if base + cand.excess < cutoff && rules.rejects(&at, cand) {
+                    continue;
+                }
+                if self.step(&at, chains, placed, &cands, pos as u16, &rules) {
                     return;
                 }
+                cutoff = self.cutoff();
             }
         }
     }
