@@ -1,15 +1,18 @@
 //! The clean-stream fast path: a take whose records all follow each other at the layout's period
 //! from the first byte to the last, every frame in the first frame's station order (the last frame
-//! may stop early), is read one station at a time straight into its sample arrays.
+//! may stop early), is read a block of frames at a time, station after station within the block,
+//! straight into the sample arrays.
 //!
 //! Record by record through readkit's `Tracks`, the bookkeeping of one sample (station lookup,
 //! frame test, limit test, padding test, the unit applied in a second pass over the positions) cost
 //! about as much as decoding it, and the decoder's walk over the layout's optional places cost more
 //! than the numbers. A clean stream needs none of it: where each station's records sit is known
-//! from the first frame, so a station's records are read in chunks of [`CHUNK`] in two stages — the
-//! bytes checked and the numbers loaded into arrays, then the conversion (orientation, sanity,
-//! unit, axes) without branches, each sample array extended in place from an iterator of known
-//! length — into arrays reserved exactly as `Tracks` reserves them. Anything else (damage, a cut
+//! from the first frame, so the stream is read in blocks of [`CHUNK`] frames, each station's
+//! records of the block in two stages — the bytes checked and the numbers loaded into arrays, then
+//! the conversion (orientation, sanity, unit, axes) without branches, each sample array extended in
+//! place from an iterator of known length — into arrays reserved exactly as `Tracks` reserves them.
+//! The block's bytes stay in the cache while its stations take their records in turn (a whole
+//! station at a time strode through the input and waited on memory). Anything else (damage, a cut
 //! record, a station out of order, a limit, a matrix list) makes [`clean`] give up, and the reader
 //! takes the general path, which names every fault; a property test (`reader::tests`) holds the
 //! reader equal to the one before this path (`reference.rs`), capacities included.
@@ -30,7 +33,8 @@ use kokkaku_readkit::stations::orientation_to_canonical;
 
 use crate::parse::{Orientation, Places, Plan, error_byte, station_number};
 
-/// Records of one station converted together: the stage buffers stay within L1.
+/// Frames of a block, and records of one station converted together: the stage buffers stay
+/// within L1, the block's bytes within L1 or L2.
 const CHUNK: usize = 64;
 
 /// What a clean stream reads as: the sensors sorted by station, positions in the canonical
@@ -222,20 +226,11 @@ fn convert<const K: u8>(scale: f64, m: usize, st: &mut Stage, t: &mut Track, tot
     totals.flagged += error[..m].iter().filter(|&&e| e != b' ').count();
 }
 
-/// Reads one station's records into its track.
-fn station(
-    r: &Records<'_>,
-    places: &Places,
-    scale: Option<f64>,
-    per: usize,
-    st: &mut Stage,
-    totals: &mut Totals,
-) -> Option<Track> {
-    let oriented = places.orientation != Orientation::None;
-    // `Tracks::add_station`, its first push and its reservation: a capacity of
-    // `max(the first push's, per)`.
+/// A station's empty track as `Tracks::add_station`, its first push and its reservation
+/// leave it: a capacity of `max(the first push's, per)` in every array.
+fn track(station: u8, oriented: bool, per: usize) -> Track {
     let mut t = Track {
-        station: r.station,
+        station,
         positions: Vec::new(),
         orientations: oriented.then(Vec::new),
         valid: Vec::new(),
@@ -251,27 +246,35 @@ fn station(
     t.valid.reserve_exact(per);
     t.status.reserve(1);
     t.status.reserve_exact(per);
-    let scale = scale.unwrap_or(1.0);
-    let mut from = 0;
-    while from < r.count {
-        let m = (r.count - from).min(CHUNK);
-        match places.orientation {
-            Orientation::Quaternion(o) => {
-                load::<QUATERNION>(r, places, o, from, m, st)?;
-                convert::<QUATERNION>(scale, m, st, &mut t, totals);
-            }
-            Orientation::Euler(o) => {
-                load::<EULER>(r, places, o, from, m, st)?;
-                convert::<EULER>(scale, m, st, &mut t, totals);
-            }
-            Orientation::None => {
-                load::<NONE>(r, places, 0, from, m, st)?;
-                convert::<NONE>(scale, m, st, &mut t, totals);
-            }
+    t
+}
+
+/// Reads a station's records `from..` (at most [`CHUNK`]) into its track.
+fn chunk(
+    r: &Records<'_>,
+    places: &Places,
+    scale: f64,
+    from: usize,
+    st: &mut Stage,
+    t: &mut Track,
+    totals: &mut Totals,
+) -> Option<()> {
+    let m = r.count.saturating_sub(from).min(CHUNK);
+    match places.orientation {
+        Orientation::Quaternion(o) => {
+            load::<QUATERNION>(r, places, o, from, m, st)?;
+            convert::<QUATERNION>(scale, m, st, t, totals);
         }
-        from += m;
+        Orientation::Euler(o) => {
+            load::<EULER>(r, places, o, from, m, st)?;
+            convert::<EULER>(scale, m, st, t, totals);
+        }
+        Orientation::None => {
+            load::<NONE>(r, places, 0, from, m, st)?;
+            convert::<NONE>(scale, m, st, t, totals);
+        }
     }
-    Some(t)
+    Some(())
 }
 
 /// Reads `input` as a clean stream of `period`-byte records decoded by `plan`, the positions
@@ -324,17 +327,34 @@ pub(crate) fn clean(
         reach: 0.0,
         flagged: 0,
     };
-    let mut tracks = Vec::with_capacity(n);
-    for (k, &s) in order.iter().enumerate() {
-        let r = Records {
-            input,
-            period,
-            first: k * period,
-            stride: n * period,
-            count: full + usize::from(k < rem),
-            station: s,
-        };
-        tracks.push(station(&r, &places, scale, per, &mut st, &mut totals)?);
+    let oriented = places.orientation != Orientation::None;
+    let mut tracks: Vec<Track> = order.iter().map(|&s| track(s, oriented, per)).collect();
+    let records_of = |k: usize| Records {
+        input,
+        period,
+        first: k * period,
+        stride: n * period,
+        count: full + usize::from(k < rem),
+        station: order[k],
+    };
+    let scale = scale.unwrap_or(1.0);
+    // A block of frames at a time, station after station within it: the block's bytes
+    // (about 32 KB for 15 stations) stay in the cache while each station takes its records,
+    // where a whole station at a time strode through the input and waited on memory.
+    let mut from = 0;
+    while from < frames {
+        for (k, t) in tracks.iter_mut().enumerate() {
+            chunk(
+                &records_of(k),
+                &places,
+                scale,
+                from,
+                &mut st,
+                t,
+                &mut totals,
+            )?;
+        }
+        from += CHUNK;
     }
     tracks.sort_by_key(|t| t.station);
     let sensors = tracks

@@ -1,20 +1,22 @@
 //! The clean-stream fast path: a take whose records all have the first record's length and follow
 //! each other from the first byte to the last, every frame in the first frame's station order (the
-//! last frame may stop early), each station's list readable, is read one station at a time straight
-//! into its sample arrays.
+//! last frame may stop early), each station's list readable, is read a block of frames at a time,
+//! station after station within the block, straight into the sample arrays.
 //!
 //! Record by record through readkit's `Tracks`, the bookkeeping of one sample (station lookup,
 //! frame test, limit test, padding test, the unit applied in a second pass over the positions) and
 //! of one record (the station's list looked up, the header through the general checks) cost about
 //! as much as decoding it. A clean stream needs none of it: where each station's records sit is
-//! known from the first frame, so a station's records are read in chunks of [`CHUNK`] in two stages
-//! — the headers checked and the numbers loaded into arrays, then the conversion (orientation,
-//! sanity, unit, axes) without branches, each sample array extended in place from an iterator of
-//! known length — into arrays reserved exactly as `Tracks` reserves them. Anything else (damage, a
-//! cut record, a station out of order, a record of another length, a list that is not found or does
-//! not fit, a limit) makes [`clean`] give up, and the reader takes the general path, which names
-//! every fault; a property test (`reader::tests`) holds the reader equal to the one before this
-//! path (`reference.rs`), capacities included.
+//! known from the first frame, so the stream is read in blocks of [`CHUNK`] frames, each station's
+//! records of the block in two stages — the headers checked and the numbers loaded into arrays,
+//! then the conversion (orientation, sanity, unit, axes) without branches, each sample array
+//! extended in place from an iterator of known length — into arrays reserved exactly as `Tracks`
+//! reserves them. The block's bytes stay in the cache while its stations take their records in turn
+//! (a whole station at a time strode through the input and waited on memory). Anything else
+//! (damage, a cut record, a station out of order, a record of another length, a list that is not
+//! found or does not fit, a limit) makes [`clean`] give up, and the reader takes the general path,
+//! which names every fault; a property test (`reader::tests`) holds the reader equal to the one
+//! before this path (`reference.rs`), capacities included.
 
 #![allow(
     clippy::inline_always,
@@ -33,7 +35,8 @@ use kokkaku_readkit::stations::orientation_to_canonical;
 use crate::parse::{Item, MAX_STATION, PREAMBLES, Plan, detect_list, quick_header};
 use crate::reader::SizeMeaning;
 
-/// Records of one station converted together: the stage buffers stay within L1.
+/// Frames of a block, and records of one station converted together: the stage buffers stay
+/// within L1, the block's bytes within L1 or L2.
 const CHUNK: usize = 64;
 
 /// What a clean stream reads as: the sensors sorted by station, positions in the canonical
@@ -220,21 +223,11 @@ fn convert<const K: u8>(scale: f64, m: usize, st: &mut Stage, t: &mut Track, tot
     t.status.extend_from_slice(&error[..m]);
 }
 
-/// Reads one station's records into its track, and its timestamps into `stamps` if given.
-fn station(
-    r: &Records<'_>,
-    plan: &Plan,
-    scale: f64,
-    per: usize,
-    st: &mut Stage,
-    totals: &mut Totals,
-    mut stamps: Option<&mut Vec<u32>>,
-) -> Option<Track> {
-    let oriented = plan.quaternion.is_some() || plan.euler.is_some();
-    // `Tracks::add_station`, its first push and its reservation: a capacity of
-    // `max(the first push's, per)`.
+/// A station's empty track as `Tracks::add_station`, its first push and its reservation
+/// leave it: a capacity of `max(the first push's, per)` in every array.
+fn track(station: u8, oriented: bool, per: usize) -> Track {
     let mut t = Track {
-        station: r.station,
+        station,
         positions: Vec::new(),
         orientations: oriented.then(Vec::new),
         valid: Vec::new(),
@@ -250,29 +243,71 @@ fn station(
     t.valid.reserve_exact(per);
     t.status.reserve(1);
     t.status.reserve_exact(per);
-    let mut from = 0;
-    while from < r.count {
-        let m = (r.count - from).min(CHUNK);
-        match (plan.quaternion, plan.euler) {
-            (Some(o), _) => {
-                load::<QUATERNION>(r, plan, o, from, m, st)?;
-                convert::<QUATERNION>(scale, m, st, &mut t, totals);
-            }
-            (None, Some(o)) => {
-                load::<EULER>(r, plan, o, from, m, st)?;
-                convert::<EULER>(scale, m, st, &mut t, totals);
-            }
-            (None, None) => {
-                load::<NONE>(r, plan, 0, from, m, st)?;
-                convert::<NONE>(scale, m, st, &mut t, totals);
-            }
+    t
+}
+
+/// Reads a station's records `from..` (at most [`CHUNK`]) into its track, and their
+/// timestamps into `stamps` if given.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the state of the pass, borrowed apart"
+)]
+fn chunk(
+    r: &Records<'_>,
+    plan: &Plan,
+    scale: f64,
+    from: usize,
+    st: &mut Stage,
+    t: &mut Track,
+    totals: &mut Totals,
+    stamps: Option<&mut Vec<u32>>,
+) -> Option<()> {
+    let m = r.count.saturating_sub(from).min(CHUNK);
+    match (plan.quaternion, plan.euler) {
+        (Some(o), _) => {
+            load::<QUATERNION>(r, plan, o, from, m, st)?;
+            convert::<QUATERNION>(scale, m, st, t, totals);
         }
-        if let Some(s) = stamps.as_mut() {
-            s.extend_from_slice(&st.stamp[..m]);
+        (None, Some(o)) => {
+            load::<EULER>(r, plan, o, from, m, st)?;
+            convert::<EULER>(scale, m, st, t, totals);
         }
-        from += m;
+        (None, None) => {
+            load::<NONE>(r, plan, 0, from, m, st)?;
+            convert::<NONE>(scale, m, st, t, totals);
+        }
     }
-    Some(t)
+    if let Some(s) = stamps {
+        s.extend_from_slice(&st.stamp[..m]);
+    }
+    Some(())
+}
+
+/// The tracks as `Tracks::finish` gives them: sorted by station, named by their number, and
+/// padded to `frames` (stations missing from a cut last frame).
+fn finish(mut tracks: Vec<Track>, frames: usize) -> Vec<Sensor> {
+    tracks.sort_by_key(|t| t.station);
+    tracks
+        .into_iter()
+        .map(|mut t| {
+            // `Tracks::finish`'s padding of stations missing from a cut last frame.
+            if t.positions.len() < frames {
+                t.positions.resize(frames, DVec3::ZERO);
+                if let Some(o) = t.orientations.as_mut() {
+                    o.resize(frames, DQuat::IDENTITY);
+                }
+                t.valid.resize(frames, false);
+                t.status.resize(frames, 0);
+            }
+            Sensor {
+                name: t.station.to_string(),
+                positions: t.positions,
+                orientations: t.orientations,
+                valid: t.valid,
+                status: Some(t.status),
+            }
+        })
+        .collect()
 }
 
 /// Reads `input` as a clean stream, sizes meaning `size`, with the `list` option's list or
@@ -344,42 +379,41 @@ pub(crate) fn clean(
         flagged: 0,
     };
     let scale = scale.unwrap_or(1.0);
-    let mut tracks = Vec::with_capacity(n);
-    for (k, (s, plan)) in order.iter().enumerate() {
-        let r = Records {
-            input,
-            period,
-            first: k * period,
-            stride: n * period,
-            count: full + usize::from(k < rem),
-            station: *s,
-            size: h0.size.to_le_bytes(),
-        };
-        let stamps = (stamped == Some(k)).then_some(&mut stamps);
-        tracks.push(station(&r, plan, scale, per, &mut st, &mut totals, stamps)?);
-    }
-    tracks.sort_by_key(|t| t.station);
-    let sensors = tracks
-        .into_iter()
-        .map(|mut t| {
-            // `Tracks::finish`'s padding of stations missing from a cut last frame.
-            if t.positions.len() < frames {
-                t.positions.resize(frames, DVec3::ZERO);
-                if let Some(o) = t.orientations.as_mut() {
-                    o.resize(frames, DQuat::IDENTITY);
-                }
-                t.valid.resize(frames, false);
-                t.status.resize(frames, 0);
-            }
-            Sensor {
-                name: t.station.to_string(),
-                positions: t.positions,
-                orientations: t.orientations,
-                valid: t.valid,
-                status: Some(t.status),
-            }
-        })
+    let mut tracks: Vec<Track> = order
+        .iter()
+        .map(|(s, p)| track(*s, p.quaternion.is_some() || p.euler.is_some(), per))
         .collect();
+    let records_of = |k: usize| Records {
+        input,
+        period,
+        first: k * period,
+        stride: n * period,
+        count: full + usize::from(k < rem),
+        station: order[k].0,
+        size: h0.size.to_le_bytes(),
+    };
+    // A block of frames at a time, station after station within it: the block's bytes
+    // (about 40 KB for 15 stations) stay in the cache while each station takes its records,
+    // where a whole station at a time strode through the input and waited on memory.
+    let mut from = 0;
+    while from < frames {
+        for (k, t) in tracks.iter_mut().enumerate() {
+            let stamps = (stamped == Some(k)).then_some(&mut stamps);
+            let plan = &order[k].1;
+            chunk(
+                &records_of(k),
+                plan,
+                scale,
+                from,
+                &mut st,
+                t,
+                &mut totals,
+                stamps,
+            )?;
+        }
+        from += CHUNK;
+    }
+    let sensors = finish(tracks, frames);
     Some(Clean {
         sensors,
         reach: totals.reach,
