@@ -288,6 +288,38 @@ pub(crate) fn value_decimal_comma(cell: &str) -> Value {
     }
 }
 
+/// A time-of-day cell (`12:03:04.125`, `03:04.5`: hours, minutes, seconds, or minutes and
+/// seconds, as loggers stamp rows with the wall clock) in seconds since midnight; `None` for
+/// anything else, which is left to [`value`].
+pub(crate) fn clock_seconds(cell: &str) -> Option<f64> {
+    let t = cell.trim_matches(' ').trim_matches('"');
+    if !t.contains(':') || t.len() > 32 {
+        return None;
+    }
+    let parts: Vec<&str> = t.split(':').collect();
+    if !(2..=3).contains(&parts.len()) {
+        return None;
+    }
+    let (whole, last) = parts.split_at(parts.len() - 1);
+    let mut secs = 0.0;
+    for (i, p) in whole.iter().enumerate() {
+        let n: u32 = (!p.is_empty() && p.bytes().all(|b| b.is_ascii_digit()))
+            .then(|| p.parse().ok())
+            .flatten()?;
+        // Minutes after hours must be below 60.
+        if i > 0 && n >= 60 {
+            return None;
+        }
+        secs = secs * 60.0 + f64::from(n);
+    }
+    let s = last[0];
+    if s.is_empty() || !s.bytes().all(|b| b.is_ascii_digit() || b == b'.') {
+        return None;
+    }
+    let v: f64 = s.parse().ok()?;
+    (v < 60.0).then_some(secs * 60.0 + v)
+}
+
 /// Whether a data row looks written with decimal commas: at least one cell is a number with
 /// one comma for its point (`12,5`, `-0,0250`) and no cell is a number with a decimal point.
 /// Only asked of tables whose delimiter is not the comma.
@@ -324,6 +356,12 @@ mod tests {
         assert_eq!(value_decimal_comma("1.234,5"), Value::Damaged);
         assert_eq!(value_decimal_comma("1,2,3"), Value::Damaged);
         assert_eq!(value_decimal_comma("a,b"), Value::Damaged);
+        assert_eq!(clock_seconds("12:03:04.125"), Some(43_384.125));
+        assert_eq!(clock_seconds(" 03:04.5"), Some(184.5));
+        assert_eq!(clock_seconds("1:75:00"), None);
+        assert_eq!(clock_seconds("12:03:61"), None);
+        assert_eq!(clock_seconds("1.5"), None);
+        assert_eq!(clock_seconds("a:b"), None);
         assert_eq!(value("NA"), Value::Missing);
         assert_eq!(value(" -1.#IND00"), Value::Missing);
         assert_eq!(value("#N/A"), Value::Missing);

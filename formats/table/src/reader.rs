@@ -1083,8 +1083,16 @@ fn rows(
             stats.padded_last = true;
         }
         stats.rows += 1;
-        if let Some((t, _)) = layout.time
-            && let Some(v) = reader.number(&cells, t, line, stats)?
+        if let Some((t, unit)) = layout.time
+            && let Some(v) = match cells.get(t).and_then(|c| parse::clock_seconds(c.1)) {
+                // A logger's wall-clock time of day (`12:03:04.125`), in the column's unit.
+                Some(secs) => Some(if unit == TimeUnit::Millis {
+                    secs * 1e3
+                } else {
+                    secs
+                }),
+                None => reader.number(&cells, t, line, stats)?,
+            }
         {
             stats.first_time.get_or_insert(v);
             stats.last_time = Some(v);
