@@ -197,7 +197,11 @@ fn segment_sensor(block: &SegmentBlock, frames: usize, notes: &mut Vec<String>) 
         let mut valid = p.is_finite();
         // A sample that is not there keeps a zero position, as in the other readers, never a
         // NaN a consumer could trip over.
-        sensor.positions[f] = if valid { axes * p * metres } else { DVec3::ZERO };
+        sensor.positions[f] = if valid {
+            axes * p * metres
+        } else {
+            DVec3::ZERO
+        };
         if let Some(o) = sensor.orientations.as_mut() {
             let (x, y, z) = (
                 get(rot[0]) * rot_scale[0],
