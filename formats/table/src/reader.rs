@@ -43,7 +43,9 @@ impl FormatReader for TableReader {
     }
 
     fn sniff(&self, head: &[u8]) -> Option<Confidence> {
-        crate::sniff::sniff(&legacy_comment_bytes(&classic_mac_line_ends(head)))
+        crate::sniff::sniff(
+            &legacy_header_bytes(legacy_comment_bytes(&classic_mac_line_ends(head))).0,
+        )
     }
 
     fn read(&self, input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
@@ -51,7 +53,10 @@ impl FormatReader for TableReader {
         let lf = classic_mac_line_ends(input);
         // A lab's `#` comments in a Windows code page (a name with `ü`, `µs`) are not UTF-8;
         // they carry only ASCII settings, so those bytes read as `?` (a note says so).
-        let input = legacy_comment_bytes(&lf);
+        // So may the header's names be (`Hüfte_x`, `Tête_x`): read as `H?fte`, `T?te`.
+        let comments = legacy_comment_bytes(&lf);
+        let mended_comments = matches!(comments, Cow::Owned(_)) && *comments != *lf;
+        let (input, mended_header) = legacy_header_bytes(comments);
         let text = as_text(&input, origin)?;
         let dialect = match opts.params.get("dialect") {
             Some(yaml) => {
@@ -65,9 +70,15 @@ impl FormatReader for TableReader {
         };
         let settings = Settings::new(&dialect, opts, origin)?;
         let mut recording = read_table(text, origin, opts, &dialect, settings)?;
-        if matches!(input, Cow::Owned(_)) {
+        if mended_comments {
             recording.reader_notes.push(
                 "comment lines hold bytes that are not UTF-8 (a Windows code page): read as `?`"
+                    .into(),
+            );
+        }
+        if mended_header {
+            recording.reader_notes.push(
+                "the header holds bytes that are not UTF-8 (a Windows code page): read as `?` in the column names"
                     .into(),
             );
         }
@@ -81,6 +92,44 @@ impl FormatReader for TableReader {
     fn write(&self, recording: &Recording, opts: &WriteOptions) -> Result<Vec<u8>, WriteError> {
         crate::writer::write(recording, opts)
     }
+}
+
+/// `bytes` with every non-ASCII byte of the header line (the first line that is neither blank
+/// nor a `#` comment) turned into `?`, when that line is not UTF-8: a header written in a
+/// Windows code page (`true` then). The same length, so offsets stay the file's; a data row
+/// that is not UTF-8 is still an error at its byte.
+fn legacy_header_bytes(bytes: Cow<'_, [u8]>) -> (Cow<'_, [u8]>, bool) {
+    if std::str::from_utf8(&bytes).is_ok() {
+        return (bytes, false);
+    }
+    let mut start = if bytes.starts_with(b"\xef\xbb\xbf") {
+        3
+    } else {
+        0
+    };
+    while start < bytes.len() {
+        let end = bytes[start..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(bytes.len(), |i| start + i);
+        let line = &bytes[start..end];
+        let body = line.trim_ascii_start();
+        if body.is_empty() || body.starts_with(b"#") {
+            start = end + 1;
+            continue;
+        }
+        if std::str::from_utf8(line).is_ok() {
+            return (bytes, false);
+        }
+        let mut out = bytes.into_owned();
+        for b in &mut out[start..end] {
+            if *b >= 0x80 {
+                *b = b'?';
+            }
+        }
+        return (Cow::Owned(out), true);
+    }
+    (bytes, false)
 }
 
 /// The input as text, or an error at the first byte that is not UTF-8.
