@@ -54,10 +54,18 @@ impl FormatReader for TableReader {
         // A lab's `#` comments in a Windows code page (a name with `ü`, `µs`) are not UTF-8;
         // they carry only ASCII settings, so those bytes read as `?` (a note says so).
         // So may the header's names be (`Hüfte_x`, `Tête_x`): read as `H?fte`, `T?te`.
-        let comments = legacy_comment_bytes(&lf);
-        let mended_comments = matches!(comments, Cow::Owned(_)) && *comments != *lf;
-        let (input, mended_header) = legacy_header_bytes(comments);
-        let text = as_text(&input, origin)?;
+        // Only a file that is not UTF-8 is looked at again, so a text file is checked once.
+        let mended;
+        let (text, mended_comments, mended_header) = match std::str::from_utf8(&lf) {
+            Ok(text) => (text, false, false),
+            Err(_) => {
+                let comments = legacy_comment_bytes(&lf);
+                let in_comments = *comments != *lf;
+                let (bytes, in_header) = legacy_header_bytes(comments);
+                mended = bytes;
+                (as_text(&mended, origin)?, in_comments, in_header)
+            }
+        };
         let dialect = match opts.params.get("dialect") {
             Some(yaml) => {
                 let name = opts
