@@ -1,8 +1,6 @@
 //! [`AscensionTrakstarTextReader`]: `PyTrak` log rows to a [`Recording`] in the canonical frame,
 //! one frame per round of sensors.
 
-use std::borrow::Cow;
-
 use glam::{DMat3, DVec3};
 use kokkaku_model::{
     AxisConvention, Confidence, FormatInfo, FormatReader, LengthUnit, ReadError, ReadErrorKind,
@@ -43,15 +41,23 @@ impl FormatReader for AscensionTrakstarTextReader {
         // (`coding: cp1252`): a subject's name with `é` is not UTF-8, and no setting is lost
         // by reading those bytes as `?`.
         let lf = classic_mac_line_ends(input);
-        let mended = legacy_comment_bytes(&lf);
-        let mut recording = read(&mended, origin, opts)?;
-        if matches!(mended, Cow::Owned(_)) {
-            recording.reader_notes.push(
-                "comment lines hold bytes that are not UTF-8 (a Windows code page, as Expyriment's `coding: cp1252`): read as `?`"
-                    .into(),
-            );
+        // Only a file that failed and is not UTF-8 is mended and read again, so a text file
+        // is checked once, as before.
+        match read(&lf, origin, opts) {
+            Err(e) if std::str::from_utf8(&lf).is_err() => {
+                let mended = legacy_comment_bytes(&lf);
+                if *mended == *lf {
+                    return Err(e);
+                }
+                let mut recording = read(&mended, origin, opts)?;
+                recording.reader_notes.push(
+                    "comment lines hold bytes that are not UTF-8 (a Windows code page, as Expyriment's `coding: cp1252`): read as `?`"
+                        .into(),
+                );
+                Ok(recording)
+            }
+            other => other,
         }
-        Ok(recording)
     }
 
     fn has_writer(&self) -> bool {
