@@ -198,10 +198,12 @@ impl<const W: usize> Batch<W> {
         let word = |i: usize| &self.words[(at + i).min(W - 1)][..n];
         match kind {
             OrientationWords::Angles => {
-                // What `CountAngles::quat_zyx` and `rotate_quat` compute, in stages over the
-                // batch: the table's half-angle sines and cosines into six arrays (loads),
-                // their composition and the turn into the canonical frame (a loop of
-                // products that vectorises), then one loop that only interleaves.
+                // What `CountAngles::quat_zyx` and `rotate_quat` compute, in two stages over
+                // the batch: the table's half-angle sines and cosines into six arrays (loads),
+                // then their composition and the turn into the canonical frame written
+                // straight into `out`. Composing into four arrays first, in a loop that
+                // vectorised, and then interleaving them cost more: the arrays' stores and
+                // loads outweighed the two-wide products.
                 let t = CountAngles::get();
                 let (a, b, c) = (word(0), word(1), word(2));
                 let [sa, ca, sb, cb] = &mut self.quat;
@@ -211,13 +213,11 @@ impl<const W: usize> Batch<W> {
                     [sb[f], cb[f]] = t.half(b[f]);
                     [sc[f], cc[f]] = t.half(c[f]);
                 }
-                for f in 0..n {
-                    let q = compose(sa[f], ca[f], sb[f], cb[f], sc[f], cc[f]);
-                    let q = z_down_quat(q);
-                    (sa[f], ca[f], sb[f], cb[f]) = (q.x, q.y, q.z, q.w);
-                }
-                let (x, y, z, w) = (&sa[..n], &ca[..n], &sb[..n], &cb[..n]);
-                out.extend((0..n).map(|f| DQuat::from_xyzw(x[f], y[f], z[f], w[f])));
+                let (sa, ca, sb, cb) = (&sa[..n], &ca[..n], &sb[..n], &cb[..n]);
+                let (sc, cc) = (&sc[..n], &cc[..n]);
+                out.extend(
+                    (0..n).map(|f| z_down_quat(compose(sa[f], ca[f], sb[f], cb[f], sc[f], cc[f]))),
+                );
             }
             OrientationWords::Matrix => {
                 // What `matrix_units` and `rotate_quat` compute, in loops over arrays with
