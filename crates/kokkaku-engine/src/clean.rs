@@ -843,7 +843,9 @@ fn sweep_rows<const ORIENTED: bool>(
     let cos_min = spike_cos_min();
     let quat = |t: usize| if ORIENTED { ori[t] } else { DQuat::IDENTITY };
     let mut kept = count;
-    if count >= 5 {
+    // Without a window that could be a spike there is nothing to decide, and the typical
+    // step (a median over the sampled steps) is not needed.
+    if count >= 5 && !candidates.is_empty() {
         let med = median_of_keys(steps).sqrt();
         // Never below `lo`, so τ² ≥ lo² (rounding is monotonic): the candidates are every
         // window that can pass.
