@@ -731,32 +731,21 @@ impl Fill<'_> {
         bad: &mut u64,
     ) -> [i16; BATCH] {
         let layout = self.layout;
-        let (mode, len) = (layout.mode, layout.len());
+        let mode = layout.mode;
         let address = self.cycle[j];
         batch.start(frames);
         let frames = batch.len();
         let mut live = [0i16; BATCH];
         let mut buttons = [0u8; BATCH];
-        let mut wrong = 0u64;
-        for f in 0..frames {
-            // Indexed rather than through `chunks`, whose bookkeeping cost more per record
-            // than one bounds check.
-            let r = &bytes[f * stride..f * stride + len];
-            let (w, nonzero, phasing) = lanes_of::<W>(r);
-            for (i, v) in w.into_iter().enumerate() {
-                batch.words[i][f] = v.cast_signed();
-            }
-            live[f] = -i16::from(nonzero);
-            wrong |= phasing;
-            if layout.button {
-                buttons[f] = r[2 * W];
-                wrong |= u64::from(r[2 * W] & 0x80);
-            }
-            if layout.group {
-                wrong |= u64::from(r[len - 1] ^ address);
-            }
-        }
-        *bad |= wrong;
+        // One record loop per layout of the trailing bytes, so that no record tests which
+        // of them the layout has.
+        let (l, b) = (&mut live, &mut buttons);
+        *bad |= match (layout.button, layout.group) {
+            (false, false) => load::<W, false, false>(bytes, stride, address, batch, l, b),
+            (true, false) => load::<W, true, false>(bytes, stride, address, batch, l, b),
+            (false, true) => load::<W, false, true>(bytes, stride, address, batch, l, b),
+            (true, true) => load::<W, true, true>(bytes, stride, address, batch, l, b),
+        };
         for w in &mut batch.words {
             for v in &mut w[..frames] {
                 *v = word_of_lane(v.cast_unsigned());
@@ -785,6 +774,47 @@ impl Fill<'_> {
         }
         live
     }
+}
+
+/// [`Fill::bird`]'s record loop for records of `W` words, with a button byte when `BUTTON`
+/// and an address byte when `GROUP`: the batch's `batch.len()` records at `bytes`, `stride`
+/// bytes apart, into `batch`'s words as lanes (for [`word_of_lane`]), their live masks and
+/// button bytes. Returns bits set where a record breaks the clean-stream rules (its phasing,
+/// bit 7 of its button byte, an address other than `address`).
+#[inline(always)]
+#[allow(
+    clippy::inline_always,
+    reason = "the loop's body is a few loads and stores per record; a call per batch is fine, but the layout's constants must fold"
+)]
+fn load<const W: usize, const BUTTON: bool, const GROUP: bool>(
+    bytes: &[u8],
+    stride: usize,
+    address: u8,
+    batch: &mut Batch<W>,
+    live: &mut [i16; BATCH],
+    buttons: &mut [u8; BATCH],
+) -> u64 {
+    let len = 2 * W + usize::from(BUTTON) + usize::from(GROUP);
+    let mut wrong = 0u64;
+    for f in 0..batch.len() {
+        // Indexed rather than through `chunks`, whose bookkeeping cost more per record
+        // than one bounds check.
+        let r = &bytes[f * stride..f * stride + len];
+        let (w, nonzero, phasing) = lanes_of::<W>(r);
+        for (i, v) in w.into_iter().enumerate() {
+            batch.words[i][f] = v.cast_signed();
+        }
+        live[f] = -i16::from(nonzero);
+        wrong |= phasing;
+        if BUTTON {
+            buttons[f] = r[2 * W];
+            wrong |= u64::from(r[2 * W] & 0x80);
+        }
+        if GROUP {
+            wrong |= u64::from(r[len - 1] ^ address);
+        }
+    }
+    wrong
 }
 
 /// A record's position (inches / full scale × 32768, i.e. counts), orientation (sensor to
