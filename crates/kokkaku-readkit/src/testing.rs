@@ -294,10 +294,108 @@ pub fn random_take(
     rec
 }
 
-/// The full-length take of the text readers' benchmarks: 15 sensors named `S1`..`S15`
-/// swinging on circles (and, with `oriented`, turning), 5,000 frames at 120 Hz in the
-/// canonical frame — the issue's "5,000 frames × 15 sensors", smooth so that every writer
-/// takes it.
+/// How a bench take moves: the three takes the readers' benches and measuring examples have
+/// always written, kept sample for sample so that the bytes they write (and every number
+/// measured on them) stay what they were. [`motion_take`] builds each.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BenchMotion {
+    /// The text readers' take ([`bench_take`]): `S1`..`S15` at 120 Hz, sensor `s` at
+    /// `t = f/120 + s` on a circle of 0.3 m at height `1 + 0.05 s`, turned by `Ry(t)·Rx(t/2)`
+    /// when `oriented`.
+    Swing {
+        /// Whether the sensors carry orientations.
+        oriented: bool,
+    },
+    /// The Polhemus binary and ASCII readers' take: `S0`..`S14` at 120 Hz, sensor `s` at
+    /// `a = f/120 + s` on a circle of 0.3 m at height `0.1 + 0.06 s`, turned by `a` about the
+    /// fixed axis (0.3, 0.9, 0.1).
+    Circle,
+    /// The Ascension readers' take: `1`..`15` with no rate, sensor `k` at `t = f/100` swaying
+    /// along x by `0.3 sin(t + k)`, at height `0.1 k - 0.7`, and along z by
+    /// `0.5 + 0.2 cos(0.7 t)`, turned by `Ry(0.3 t + k)·Rx(0.2 sin t)`.
+    Sway,
+}
+
+impl BenchMotion {
+    /// Sensor `s`'s name.
+    fn name(self, s: u32) -> String {
+        match self {
+            BenchMotion::Circle => format!("S{s}"),
+            BenchMotion::Swing { .. } => format!("S{}", s + 1),
+            BenchMotion::Sway => format!("{}", s + 1),
+        }
+    }
+
+    /// Sensor `s`'s sample at frame `f`: position and orientation. The arithmetic is each
+    /// original take's, operation for operation, so that every sample is the same to the bit.
+    fn sample(self, s: u32, f: usize) -> (DVec3, DQuat) {
+        let k = f64::from(s);
+        match self {
+            BenchMotion::Swing { .. } => {
+                let t = f as f64 / 120.0 + k;
+                (
+                    DVec3::new(0.3 * t.sin(), 1.0 + 0.05 * k, 0.3 * t.cos()),
+                    DQuat::from_rotation_y(t) * DQuat::from_rotation_x(0.5 * t),
+                )
+            }
+            BenchMotion::Circle => {
+                let a = f as f64 / 120.0 + k;
+                (
+                    DVec3::new(0.3 * a.sin(), 0.1 + 0.06 * k, 0.3 * a.cos()),
+                    DQuat::from_axis_angle(DVec3::new(0.3, 0.9, 0.1).normalize(), a),
+                )
+            }
+            BenchMotion::Sway => {
+                let t = f as f64 / 100.0;
+                (
+                    DVec3::new(
+                        0.3 * (t + k).sin(),
+                        0.1 * k - 0.7,
+                        0.5 + 0.2 * (t * 0.7).cos(),
+                    ),
+                    DQuat::from_rotation_y(t * 0.3 + k) * DQuat::from_rotation_x(0.2 * t.sin()),
+                )
+            }
+        }
+    }
+}
+
+/// The full-length take of the readers' benchmarks and measuring examples — the issue's
+/// "5,000 frames × 15 sensors" in the canonical frame, smooth so that every writer takes it —
+/// moving as `motion` says.
+///
+/// ```
+/// use kokkaku_readkit::testing::{BenchMotion, motion_take};
+///
+/// let take = motion_take(BenchMotion::Sway);
+/// assert_eq!((take.sensors.len(), take.frame_count()), (15, 5000));
+/// assert_eq!((take.sensors[0].name.as_str(), take.frame_rate), ("1", None));
+/// assert_eq!(motion_take(BenchMotion::Circle).sensors[0].name, "S0");
+/// ```
+pub fn motion_take(motion: BenchMotion) -> Recording {
+    let frames = 5000;
+    let mut rec = Recording::new(SourceFrame::canonical());
+    rec.frame_rate = match motion {
+        BenchMotion::Sway => None,
+        BenchMotion::Swing { .. } | BenchMotion::Circle => Some(120.0),
+    };
+    let oriented = motion != BenchMotion::Swing { oriented: false };
+    for s in 0..15u32 {
+        let mut sensor = Sensor::new(motion.name(s), frames, oriented);
+        for f in 0..frames {
+            let (p, q) = motion.sample(s, f);
+            sensor.positions[f] = p;
+            if let Some(o) = sensor.orientations.as_mut() {
+                o[f] = q;
+            }
+        }
+        rec.sensors.push(sensor);
+    }
+    rec
+}
+
+/// The full-length take of the text readers' benchmarks: [`motion_take`] of
+/// [`BenchMotion::Swing`].
 ///
 /// ```
 /// let take = kokkaku_readkit::testing::bench_take(false);
@@ -305,20 +403,74 @@ pub fn random_take(
 /// assert!(take.sensors[0].orientations.is_none());
 /// ```
 pub fn bench_take(oriented: bool) -> Recording {
-    let frames = 5000;
-    let mut rec = Recording::new(SourceFrame::canonical());
-    rec.frame_rate = Some(120.0);
-    for s in 0..15u32 {
-        let mut sensor = Sensor::new(format!("S{}", s + 1), frames, oriented);
-        for f in 0..frames {
-            let t = f as f64 / 120.0 + f64::from(s);
-            sensor.positions[f] =
-                DVec3::new(0.3 * t.sin(), 1.0 + 0.05 * f64::from(s), 0.3 * t.cos());
-            if let Some(o) = sensor.orientations.as_mut() {
-                o[f] = DQuat::from_rotation_y(t) * DQuat::from_rotation_x(0.5 * t);
-            }
+    motion_take(BenchMotion::Swing { oriented })
+}
+
+/// The wall times of a measuring example's reads ([`read_loop`]); its `Display` is the
+/// report the examples print: the input's size, the reads and the frames they gave, then the
+/// best, the median and the mean time of one read (none when no read ran).
+#[derive(Clone, Debug)]
+pub struct ReadTimes {
+    /// The input's size in bytes.
+    pub bytes: usize,
+    /// The frames all reads gave together.
+    pub frames: usize,
+    /// Each read's wall time in seconds, sorted.
+    pub seconds: Vec<f64>,
+}
+
+impl std::fmt::Display for ReadTimes {
+    fn fmt(&self, out: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let reads = self.seconds.len();
+        write!(
+            out,
+            "{} bytes, {reads} reads, {} frames",
+            self.bytes, self.frames
+        )?;
+        // The best read is the one least disturbed by other processes; the median and the
+        // mean (what criterion's estimate follows, waits for a core included) for scale.
+        let mean = self.seconds.iter().sum::<f64>() / reads.max(1) as f64;
+        let mib = self.bytes as f64 / f64::from(1 << 20);
+        if let (Some(best), Some(median)) = (self.seconds.first(), self.seconds.get(reads / 2)) {
+            write!(
+                out,
+                "\nbest {:.3} ms ({:.0} MiB/s), median {:.3} ms ({:.0} MiB/s), mean {:.3} ms ({:.0} MiB/s)",
+                best * 1e3,
+                mib / best,
+                median * 1e3,
+                mib / median,
+                mean * 1e3,
+                mib / mean
+            )?;
         }
-        rec.sensors.push(sensor);
+        Ok(())
     }
-    rec
+}
+
+/// The measuring examples' loop: reads `bytes` with `opts` `reads` times under the origin
+/// `bench`, each read timed alone and its recording dropped through `black_box`, so that a
+/// run of `N` reads minus a run of 0 under callgrind counts `N` reads and nothing else.
+pub fn read_loop(
+    reader: &dyn FormatReader,
+    bytes: &[u8],
+    opts: &ReadOptions,
+    reads: usize,
+) -> ReadTimes {
+    let mut frames = 0;
+    let mut seconds = Vec::with_capacity(reads);
+    for _ in 0..reads {
+        let start = std::time::Instant::now();
+        let rec = reader
+            .read(std::hint::black_box(bytes), "bench", opts)
+            .unwrap_or_else(|e| panic!("{e}"));
+        seconds.push(start.elapsed().as_secs_f64());
+        frames += rec.frame_count();
+        drop(std::hint::black_box(rec));
+    }
+    seconds.sort_by(f64::total_cmp);
+    ReadTimes {
+        bytes: bytes.len(),
+        frames,
+        seconds,
+    }
 }

@@ -6,32 +6,12 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use glam::{DQuat, DVec3};
 use kokkaku_format_ascension_trakstar::AscensionTrakstarReader;
-use kokkaku_model::{FormatReader, ReadOptions, Recording, Sensor, SourceFrame, WriteOptions};
-
-fn take() -> Recording {
-    let mut rec = Recording::new(SourceFrame::canonical());
-    for s in 0..15u32 {
-        let k = f64::from(s);
-        let mut sensor = Sensor::new(format!("{}", s + 1), 5000, true);
-        for f in 0..5000 {
-            let t = f as f64 / 100.0;
-            sensor.positions[f] = DVec3::new(
-                0.3 * (t + k).sin(),
-                0.1 * k - 0.7,
-                0.5 + 0.2 * (t * 0.7).cos(),
-            );
-            sensor.orientations.as_mut().expect("oriented")[f] =
-                DQuat::from_rotation_y(t * 0.3 + k) * DQuat::from_rotation_x(0.2 * t.sin());
-        }
-        rec.sensors.push(sensor);
-    }
-    rec
-}
+use kokkaku_model::{FormatReader, ReadOptions, WriteOptions};
+use kokkaku_readkit::testing::{BenchMotion, motion_take};
 
 fn bench(c: &mut Criterion) {
-    let rec = take();
+    let rec = motion_take(BenchMotion::Sway);
     let mut group = c.benchmark_group("ascension-trakstar");
     for record in ["64", "58"] {
         let opts = WriteOptions {

@@ -8,36 +8,16 @@
 
 #![allow(missing_docs, clippy::print_stdout, reason = "a measuring tool")]
 
-use std::hint::black_box;
-
-use glam::{DQuat, DVec3};
 use kokkaku_format_polhemus_fastrak_binary::PolhemusFastrakBinaryReader;
-use kokkaku_model::{FormatReader, ReadOptions, Recording, Sensor, SourceFrame, WriteOptions};
-
-/// The bench's take (`benches/read.rs`).
-fn take() -> Recording {
-    let mut rec = Recording::new(SourceFrame::canonical());
-    rec.frame_rate = Some(120.0);
-    for s in 0..15usize {
-        let mut sensor = Sensor::new(format!("S{s}"), 5000, true);
-        for f in 0..5000usize {
-            let t = f as f64 / 120.0;
-            let a = t + s as f64;
-            sensor.positions[f] = DVec3::new(0.3 * a.sin(), 0.1 + 0.06 * s as f64, 0.3 * a.cos());
-            sensor.orientations.as_mut().expect("oriented")[f] =
-                DQuat::from_axis_angle(DVec3::new(0.3, 0.9, 0.1).normalize(), a);
-        }
-        rec.sensors.push(sensor);
-    }
-    rec
-}
+use kokkaku_model::{FormatReader, ReadOptions, WriteOptions};
+use kokkaku_readkit::testing::{BenchMotion, keep_freed_memory, motion_take, read_loop};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let reads: usize = args.get(1).and_then(|n| n.parse().ok()).unwrap_or(1);
     if args.get(2).map(String::as_str) != Some("fresh") {
         // What the bench does before its kept-memory measurement.
-        kokkaku_readkit::testing::keep_freed_memory();
+        keep_freed_memory();
     }
     let wopts = WriteOptions {
         params: [("list".to_owned(), "2,11,1".to_owned())].into(),
@@ -48,32 +28,11 @@ fn main() {
         ..ReadOptions::default()
     };
     let bytes = PolhemusFastrakBinaryReader
-        .write(&take(), &wopts)
+        .write(&motion_take(BenchMotion::Circle), &wopts)
         .expect("writes");
-    let mut frames = 0;
-    let mut times = Vec::with_capacity(reads);
-    for _ in 0..reads {
-        let start = std::time::Instant::now();
-        let rec = PolhemusFastrakBinaryReader
-            .read(black_box(&bytes), "bench", &ropts)
-            .expect("reads");
-        times.push(start.elapsed().as_secs_f64());
-        frames += rec.frame_count();
-        drop(black_box(rec));
-    }
-    let mean = times.iter().sum::<f64>() / reads.max(1) as f64;
-    times.sort_by(f64::total_cmp);
-    let mib = bytes.len() as f64 / f64::from(1 << 20);
-    println!("{} bytes, {reads} reads, {frames} frames", bytes.len());
-    if let (Some(best), Some(median)) = (times.first(), times.get(reads / 2)) {
-        println!(
-            "best {:.3} ms ({:.0} MiB/s), median {:.3} ms ({:.0} MiB/s), mean {:.3} ms ({:.0} MiB/s)",
-            best * 1e3,
-            mib / best,
-            median * 1e3,
-            mib / median,
-            mean * 1e3,
-            mib / mean
-        );
-    }
+    // The bench's take (`benches/read.rs`), read as its loop reads it.
+    println!(
+        "{}",
+        read_loop(&PolhemusFastrakBinaryReader, &bytes, &ropts, reads)
+    );
 }

@@ -20,28 +20,9 @@
 )]
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use glam::{DQuat, DVec3};
 use kokkaku_format_polhemus_isotrak_binary::PolhemusIsotrakBinaryReader;
-use kokkaku_model::{FormatReader, ReadOptions, Recording, Sensor, SourceFrame, WriteOptions};
-use kokkaku_readkit::testing::keep_freed_memory;
-
-/// A smooth synthetic take: 15 sensors on a body-sized figure, turning slowly.
-fn take() -> Recording {
-    let mut rec = Recording::new(SourceFrame::canonical());
-    rec.frame_rate = Some(120.0);
-    for s in 0..15usize {
-        let mut sensor = Sensor::new(format!("S{s}"), 5000, true);
-        for f in 0..5000usize {
-            let t = f as f64 / 120.0;
-            let a = t + s as f64;
-            sensor.positions[f] = DVec3::new(0.3 * a.sin(), 0.1 + 0.06 * s as f64, 0.3 * a.cos());
-            sensor.orientations.as_mut().expect("oriented")[f] =
-                DQuat::from_axis_angle(DVec3::new(0.3, 0.9, 0.1).normalize(), a);
-        }
-        rec.sensors.push(sensor);
-    }
-    rec
-}
+use kokkaku_model::{FormatReader, ReadOptions, WriteOptions};
+use kokkaku_readkit::testing::{BenchMotion, keep_freed_memory, motion_take};
 
 fn write_opts() -> WriteOptions {
     WriteOptions::default()
@@ -53,7 +34,7 @@ fn read_opts() -> ReadOptions {
 
 fn read(c: &mut Criterion) {
     let bytes = PolhemusIsotrakBinaryReader
-        .write(&take(), &write_opts())
+        .write(&motion_take(BenchMotion::Circle), &write_opts())
         .expect("the writer writes the take");
     let opts = read_opts();
     let mut group = c.benchmark_group("read");
