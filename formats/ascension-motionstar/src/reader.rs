@@ -665,10 +665,14 @@ fn clean_layout(input: &[u8], opts: &ReadOptions) -> Option<CleanLog> {
 /// protocol and size, and every block's address and format bytes as in the first packet: the
 /// grammar then reads each packet as it read the first.
 fn clean_frames(input: &[u8], log: &CleanLog) -> Option<Vec<FramePacket>> {
-    let template: Vec<(usize, [u8; 2])> = log
+    // Each block's address and format bytes as one 16-bit value; a packet's differences are
+    // gathered with `|` over all its blocks, no branch per block (a log that breaks the
+    // pattern anywhere leaves the fast path whichever block it is).
+    let pair = |p: &[u8], at: usize| u16::from_ne_bytes([p[at], p[at + 1]]);
+    let template: Vec<(usize, u16)> = log
         .birds
         .iter()
-        .map(|b| (b.at, [input[b.at], input[b.at + 1]]))
+        .map(|b| (b.at, pair(input, b.at)))
         .collect();
     let size = input[14..16].to_owned();
     let birds = log.birds.len();
@@ -679,7 +683,8 @@ fn clean_frames(input: &[u8], log: &CleanLog) -> Option<Vec<FramePacket>> {
             && packet[14..16] == size[..]
             && template
                 .iter()
-                .all(|(at, b)| packet[*at] == b[0] && packet[*at + 1] == b[1]);
+                .fold(0, |acc, &(at, b)| acc | (pair(packet, at) ^ b))
+                == 0;
         if !same {
             return None;
         }
