@@ -16,12 +16,15 @@
 //!   the standard parser as fallback), a byte search, and cells shortened for messages;
 //! - [`text`]: classic Mac line ends (a lone CR) read as LF, and code-page bytes in `#`
 //!   comments read as `?`, offsets kept; the words tools print for a missing value;
+//! - [`clean_stream`]: the FASTRAK binary and LIBERTY readers' clean-stream conversion: a
+//!   block of one station's loaded records into its sample arrays, and the tracks' finish;
 //! - [`contract`]: the contract every reader keeps on any input, checked by the fuzz targets
 //!   and the property tests;
 //! - `testing` (feature `testing`, dev-dependencies only): the fixture-snapshot and robustness
 //!   test kit.
 
 pub mod ascension;
+pub mod clean_stream;
 pub mod contract;
 pub mod grammar;
 pub mod numbers;

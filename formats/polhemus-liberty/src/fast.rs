@@ -27,17 +27,13 @@
     reason = "the conditions are cheap and computed anyway: `&` keeps the loops free of branches"
 )]
 
-use glam::{DQuat, DVec3};
 use kokkaku_model::{ReadOptions, Sensor};
-use kokkaku_readkit::rotation::quat_from_euler_zyx_deg;
-use kokkaku_readkit::stations::orientation_to_canonical;
+use kokkaku_readkit::clean_stream::{
+    CHUNK, EULER, NONE, QUATERNION, Stage, Totals, Track, convert, finish, floats,
+};
 
 use crate::parse::{Item, MAX_STATION, PREAMBLES, Plan, detect_list, quick_header};
 use crate::reader::SizeMeaning;
-
-/// Frames of a block, and records of one station converted together: the stage buffers stay
-/// within L1, the block's bytes within L1 or L2.
-const CHUNK: usize = 64;
 
 /// What a clean stream reads as: the sensors sorted by station, positions in the canonical
 /// axes (in metres when the unit was known, else in file units), and what the notes need.
@@ -54,67 +50,6 @@ pub(crate) struct Clean {
     pub(crate) preamble: [u8; 2],
     /// The timestamps of the first station whose list has them.
     pub(crate) stamps: Vec<u32>,
-}
-
-/// `N` little-endian floats at `at` of a payload, as `Plan::decode` reads each: one bounds
-/// check for the item (`None` past the end, which a payload of the plan's width never
-/// reaches).
-#[inline(always)]
-fn floats<const N: usize>(body: &[u8], at: usize) -> Option<[f64; N]> {
-    let b = body.get(at..at + 4 * N)?;
-    let mut out = [0.0; N];
-    for (o, w) in out.iter_mut().zip(b.chunks_exact(4)) {
-        *o = f64::from(f32::from_le_bytes([w[0], w[1], w[2], w[3]]));
-    }
-    Some(out)
-}
-
-/// `true` when every value is finite: `v · 0` is a zero for a finite value and NaN for an
-/// infinite or NaN one, so the sum is zero exactly then (`is_finite` on each, without a
-/// compare and branch per value).
-#[inline(always)]
-fn all_finite(values: &[f64]) -> bool {
-    values.iter().fold(0.0, |s, v| s + v * 0.0) == 0.0
-}
-
-/// `sane_orientation` without a branch: the same operations, the result chosen by a mask.
-#[inline(always)]
-fn sane(q: DQuat) -> (DQuat, bool) {
-    let len = q.length();
-    let ok = all_finite(&q.to_array()) & (0.5..2.0).contains(&len);
-    let unit = q * len.recip();
-    (if ok { unit } else { DQuat::IDENTITY }, ok)
-}
-
-/// The orientation kinds as constants, so that each gets its own copy of the loops.
-const NONE: u8 = 0;
-const QUATERNION: u8 = 1;
-const EULER: u8 = 2;
-
-/// One station's sample arrays as `Tracks` builds them.
-struct Track {
-    station: u8,
-    positions: Vec<DVec3>,
-    orientations: Option<Vec<DQuat>>,
-    valid: Vec<bool>,
-    status: Vec<u8>,
-}
-
-/// The stage buffers of one chunk.
-struct Stage {
-    /// Loaded: positions and the orientation's numbers as the file gives them.
-    position: [[f64; 3]; CHUNK],
-    numbers: [[f64; 4]; CHUNK],
-    error: [u8; CHUNK],
-    stamp: [u32; CHUNK],
-    /// Whether each orientation is sane.
-    q_ok: [bool; CHUNK],
-}
-
-/// The sums over a take's samples the notes need.
-struct Totals {
-    reach: f64,
-    flagged: usize,
 }
 
 /// Where one station's records are, and what a good one's header says.
@@ -167,85 +102,6 @@ fn load<const K: u8>(
     Some(())
 }
 
-/// Converts a loaded chunk of `m` records as the general path converts each record, and
-/// appends them to the track: `Plan::decode`, the sample's orientation turned to the
-/// canonical frame, `Tracks::push`'s reach and axis turn, the unit as `Tracks::finish` applies
-/// it (`scale` 1 changes nothing). Each array is extended from an iterator of known length,
-/// written in place without a capacity test per sample.
-#[inline(always)]
-fn convert<const K: u8>(scale: f64, m: usize, st: &mut Stage, t: &mut Track, totals: &mut Totals) {
-    let m = m.min(CHUNK);
-    let Stage {
-        position,
-        numbers,
-        error,
-        q_ok,
-        ..
-    } = st;
-    if let Some(o) = t.orientations.as_mut() {
-        o.extend((0..m).map(|i| {
-            let [a, b, c, d] = numbers[i];
-            let (q, ok) = match K {
-                QUATERNION => sane(DQuat::from_xyzw(b, c, d, a)),
-                EULER => sane(quat_from_euler_zyx_deg(a, b, c)),
-                _ => (DQuat::IDENTITY, true),
-            };
-            q_ok[i] = ok;
-            orientation_to_canonical(q)
-        }));
-    } else {
-        q_ok[..m].fill(true);
-    }
-    let mut reach = totals.reach;
-    let mut flagged = 0;
-    t.valid.extend((0..m).map(|i| {
-        let e = error[i];
-        let ok_error = (e == 0) | (e == b' ');
-        flagged += usize::from(!ok_error);
-        let valid = ok_error & all_finite(&position[i]) & q_ok[i];
-        // A valid sample's numbers are finite; an invalid one counts as 0, which never
-        // raises the reach (`Tracks::push` skips it).
-        let r = if valid {
-            DVec3::from_array(position[i]).abs().max_element()
-        } else {
-            0.0
-        };
-        reach = if r > reach { r } else { reach };
-        valid
-    }));
-    totals.reach = reach;
-    totals.flagged += flagged;
-    t.positions.extend(
-        position[..m]
-            .iter()
-            .map(|&[x, y, z]| DVec3::new(-y, -z, x) * scale),
-    );
-    t.status.extend_from_slice(&error[..m]);
-}
-
-/// A station's empty track as `Tracks::add_station`, its first push and its reservation
-/// leave it: a capacity of `max(the first push's, per)` in every array.
-fn track(station: u8, oriented: bool, per: usize) -> Track {
-    let mut t = Track {
-        station,
-        positions: Vec::new(),
-        orientations: oriented.then(Vec::new),
-        valid: Vec::new(),
-        status: Vec::new(),
-    };
-    t.positions.reserve(1);
-    t.positions.reserve_exact(per);
-    if let Some(o) = t.orientations.as_mut() {
-        o.reserve(1);
-        o.reserve_exact(per);
-    }
-    t.valid.reserve(1);
-    t.valid.reserve_exact(per);
-    t.status.reserve(1);
-    t.status.reserve_exact(per);
-    t
-}
-
 /// Reads a station's records `from..` (at most [`CHUNK`]) into its track, and their
 /// timestamps into `stamps` if given.
 #[allow(
@@ -266,48 +122,21 @@ fn chunk(
     match (plan.quaternion, plan.euler) {
         (Some(o), _) => {
             load::<QUATERNION>(r, plan, o, from, m, st)?;
-            convert::<QUATERNION>(scale, m, st, t, totals);
+            convert::<QUATERNION, true>(scale, m, st, t, totals);
         }
         (None, Some(o)) => {
             load::<EULER>(r, plan, o, from, m, st)?;
-            convert::<EULER>(scale, m, st, t, totals);
+            convert::<EULER, true>(scale, m, st, t, totals);
         }
         (None, None) => {
             load::<NONE>(r, plan, 0, from, m, st)?;
-            convert::<NONE>(scale, m, st, t, totals);
+            convert::<NONE, true>(scale, m, st, t, totals);
         }
     }
     if let Some(s) = stamps {
         s.extend_from_slice(&st.stamp[..m]);
     }
     Some(())
-}
-
-/// The tracks as `Tracks::finish` gives them: sorted by station, named by their number, and
-/// padded to `frames` (stations missing from a cut last frame).
-fn finish(mut tracks: Vec<Track>, frames: usize) -> Vec<Sensor> {
-    tracks.sort_by_key(|t| t.station);
-    tracks
-        .into_iter()
-        .map(|mut t| {
-            // `Tracks::finish`'s padding of stations missing from a cut last frame.
-            if t.positions.len() < frames {
-                t.positions.resize(frames, DVec3::ZERO);
-                if let Some(o) = t.orientations.as_mut() {
-                    o.resize(frames, DQuat::IDENTITY);
-                }
-                t.valid.resize(frames, false);
-                t.status.resize(frames, 0);
-            }
-            Sensor {
-                name: t.station.to_string(),
-                positions: t.positions,
-                orientations: t.orientations,
-                valid: t.valid,
-                status: Some(t.status),
-            }
-        })
-        .collect()
 }
 
 /// Reads `input` as a clean stream, sizes meaning `size`, with the `list` option's list or
@@ -367,21 +196,12 @@ pub(crate) fn clean(
     // The general path keeps the timestamps of the first record's station that has them.
     let stamped = order.iter().position(|(_, p)| p.timestamp.is_some());
     let mut stamps = Vec::new();
-    let mut st = Box::new(Stage {
-        position: [[0.0; 3]; CHUNK],
-        numbers: [[0.0; 4]; CHUNK],
-        error: [0; CHUNK],
-        stamp: [0; CHUNK],
-        q_ok: [false; CHUNK],
-    });
-    let mut totals = Totals {
-        reach: 0.0,
-        flagged: 0,
-    };
+    let mut st = Stage::boxed();
+    let mut totals = Totals::default();
     let scale = scale.unwrap_or(1.0);
     let mut tracks: Vec<Track> = order
         .iter()
-        .map(|(s, p)| track(*s, p.quaternion.is_some() || p.euler.is_some(), per))
+        .map(|(s, p)| Track::new(*s, p.quaternion.is_some() || p.euler.is_some(), per))
         .collect();
     let records_of = |k: usize| Records {
         input,
@@ -422,44 +242,4 @@ pub(crate) fn clean(
         preamble: h0.preamble,
         stamps,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use kokkaku_readkit::polhemus::sane_orientation;
-
-    #[test]
-    fn the_branch_free_sanity_is_readkits() {
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
-        let special = [
-            0.0,
-            -0.0,
-            0.5,
-            1.0,
-            2.0,
-            -2.0,
-            f64::NAN,
-            f64::INFINITY,
-            1e-300,
-        ];
-        for _ in 0..20_000 {
-            let c: [f64; 4] = std::array::from_fn(|_| match next() % 4 {
-                0 => special[(next() % special.len() as u64) as usize],
-                _ => (next() % 4001) as f64 / 2000.0 - 1.0,
-            });
-            let q = DQuat::from_xyzw(c[0], c[1], c[2], c[3]);
-            assert_eq!(
-                format!("{:?}", sane(q)),
-                format!("{:?}", sane_orientation(q))
-            );
-            assert_eq!(all_finite(&c), c.iter().all(|v| v.is_finite()), "{c:?}");
-        }
-    }
 }
