@@ -474,3 +474,100 @@ pub fn read_loop(
         seconds,
     }
 }
+
+/// Everything a read gives, as the tests that hold a rewritten reader to the one it replaced
+/// compare it: the recording with floats by their bits (`{:?}` prints the shortest text that
+/// reads back to the same bits, signed zeros included) and each array's capacity, or the error.
+///
+/// ```
+/// use kokkaku_model::{Recording, Sensor, SourceFrame};
+/// use kokkaku_readkit::testing::read_outcome;
+///
+/// let mut rec = Recording::new(SourceFrame::canonical());
+/// rec.sensors.push(Sensor::new("1", 2, false));
+/// assert!(read_outcome(&Ok(rec)).ends_with("[(2, None, 2, None)]"));
+/// ```
+pub fn read_outcome(r: &Result<Recording, ReadError>) -> String {
+    match r {
+        Ok(rec) => {
+            let caps: Vec<_> = rec
+                .sensors
+                .iter()
+                .map(|s| {
+                    (
+                        s.positions.capacity(),
+                        s.orientations.as_ref().map(Vec::capacity),
+                        s.valid.capacity(),
+                        s.status.as_ref().map(Vec::capacity),
+                    )
+                })
+                .collect();
+            format!("{rec:?} {caps:?}")
+        }
+        Err(e) => format!("{e:?}"),
+    }
+}
+
+/// Damages a generated stream `times` times with numbers from `next`: a bit flipped, a byte
+/// inserted or deleted, or up to `cut - 1` bytes cut from the end or the front (each
+/// dialect's `cut` about a record or two, so that a cut lands mid-record).
+///
+/// ```
+/// use kokkaku_readkit::testing::damage_stream;
+///
+/// let mut x = 7u64;
+/// let mut next = || {
+///     x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+///     x >> 33
+/// };
+/// let mut bytes = vec![0u8; 100];
+/// damage_stream(&mut bytes, 5, 40, &mut next);
+/// assert_ne!(bytes, vec![0u8; 100]);
+/// ```
+pub fn damage_stream(out: &mut Vec<u8>, times: usize, cut: usize, next: &mut impl FnMut() -> u64) {
+    for _ in 0..times {
+        if out.is_empty() {
+            break;
+        }
+        let at = next() as usize % out.len();
+        match next() % 5 {
+            0 => out[at] ^= 1 << (next() % 8),
+            1 => out.insert(at, next() as u8),
+            2 => {
+                out.remove(at);
+            }
+            3 => out.truncate(out.len() - (next() as usize % cut).min(out.len())),
+            _ => {
+                out.drain(..(next() as usize % cut).min(out.len()));
+            }
+        }
+    }
+}
+
+/// Every fixture and scene of dialect `id` under the workspace `root` ([`dialect_files`],
+/// options from each one's name), strict and lenient, reads with `now` as with `before`, by
+/// [`read_outcome`]; and there are at least ten of them, so that the comparison compared
+/// something. What a reader's rewrite is held to against the test-only copy of the old one.
+pub fn assert_every_file_reads_as_before(
+    root: &Path,
+    id: &str,
+    now: impl Fn(&[u8], &str, &ReadOptions) -> Result<Recording, ReadError>,
+    before: impl Fn(&[u8], &str, &ReadOptions) -> Result<Recording, ReadError>,
+) {
+    let files = dialect_files(root, id);
+    for (path, bytes, opts) in &files {
+        for strict in [false, true] {
+            let opts = ReadOptions {
+                strict,
+                ..opts.clone()
+            };
+            assert_eq!(
+                read_outcome(&now(bytes, "f", &opts)),
+                read_outcome(&before(bytes, "f", &opts)),
+                "{}",
+                path.display()
+            );
+        }
+    }
+    assert!(files.len() >= 10, "{} files", files.len());
+}

@@ -350,28 +350,7 @@ mod tests {
     use crate::parse::{LOGICAL, pack, station_char};
     use proptest::prelude::*;
 
-    /// Everything a read gives, floats by their bits (`{:?}` prints the shortest text that
-    /// reads back to the same bits, signed zeros included), with each array's capacity.
-    fn outcome(r: &Result<Recording, ReadError>) -> String {
-        match r {
-            Ok(rec) => {
-                let caps: Vec<_> = rec
-                    .sensors
-                    .iter()
-                    .map(|s| {
-                        (
-                            s.positions.capacity(),
-                            s.orientations.as_ref().map(Vec::capacity),
-                            s.valid.capacity(),
-                            s.status.as_ref().map(Vec::capacity),
-                        )
-                    })
-                    .collect();
-                format!("{rec:?} {caps:?}")
-            }
-            Err(e) => format!("{e:?}"),
-        }
-    }
+    use kokkaku_readkit::testing::read_outcome as outcome;
 
     /// A stream of records from `seed`: `stations` stations in an order that now and then
     /// changes, stations now and then missing, fault letters and stylus states, zero and
@@ -419,23 +398,7 @@ mod tests {
                 out.extend_from_slice(&pack(&l));
             }
         }
-        for _ in 0..damage {
-            if out.is_empty() {
-                break;
-            }
-            let at = next() as usize % out.len();
-            match next() % 5 {
-                0 => out[at] ^= 1 << (next() % 8),
-                1 => out.insert(at, next() as u8),
-                2 => {
-                    out.remove(at);
-                }
-                3 => out.truncate(out.len() - (next() as usize % 25).min(out.len())),
-                _ => {
-                    out.drain(..(next() as usize % 25).min(out.len()));
-                }
-            }
-        }
+        kokkaku_readkit::testing::damage_stream(&mut out, damage, 25, &mut next);
         out
     }
 
@@ -444,19 +407,12 @@ mod tests {
     #[test]
     fn every_fixture_and_scene_reads_as_before() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        let files = kokkaku_readkit::testing::dialect_files(&root, "polhemus-isotrak-binary");
-        for (path, bytes, opts) in &files {
-            for strict in [false, true] {
-                let opts = ReadOptions {
-                    strict,
-                    ..opts.clone()
-                };
-                let now = read(bytes, "f", &opts);
-                let before = crate::reference::read(bytes, "f", &opts);
-                assert_eq!(outcome(&now), outcome(&before), "{}", path.display());
-            }
-        }
-        assert!(files.len() >= 10, "{} files", files.len());
+        kokkaku_readkit::testing::assert_every_file_reads_as_before(
+            &root,
+            "polhemus-isotrak-binary",
+            read,
+            crate::reference::read,
+        );
     }
 
     proptest! {
