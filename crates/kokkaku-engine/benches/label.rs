@@ -16,12 +16,15 @@
 // The bench prints its in-process numbers: that is its output.
 #![allow(missing_docs, clippy::unwrap_used, clippy::print_stdout)]
 
+#[path = "../examples/support/bulk_spec.rs"]
+mod bulk_spec;
+
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
+use bulk_spec::bulk_take;
 use criterion::{Criterion, criterion_group};
 use kokkaku_engine::{Handedness, LabelOptions, Method, clean, label, label_clean};
-use kokkaku_model::Part;
 use kokkaku_synth::{Motion, TakeSpec, generate};
 
 fn take() -> kokkaku_model::Recording {
@@ -29,28 +32,6 @@ fn take() -> kokkaku_model::Recording {
     s.frames = 4576;
     s.shuffle = true;
     generate(&s).recording
-}
-
-/// Take `i` of the bulk collection, as `xtask/src/bench.rs` specifies it (before a dialect
-/// writes it): every third take has 15, 13 and 11 sensors.
-fn bulk_take(i: usize) -> kokkaku_model::Recording {
-    let missing_sets: [&[Part]; 3] = [
-        &[],
-        &[Part::LeftForearm, Part::RightShin],
-        &[
-            Part::LeftUpperArm,
-            Part::RightForearm,
-            Part::LeftThigh,
-            Part::RightShin,
-        ],
-    ];
-    let mut spec = TakeSpec::new(Motion::ALL[i % Motion::ALL.len()], 10_000 + i as u64);
-    spec.frames = 3000 + (i * 797) % 1601;
-    spec.rate_hz = [60.0, 100.0, 120.0][i % 3];
-    spec.height_m = 1.45 + 0.45 * ((i * 37) % 100) as f64 / 100.0;
-    spec.missing = missing_sets[i % 3].to_vec();
-    spec.shuffle = true;
-    generate(&spec).recording
 }
 
 /// Best wall time of `runs` calls of `f`.

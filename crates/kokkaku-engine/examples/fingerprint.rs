@@ -10,6 +10,8 @@
 //! bench's (`cargo xtask bench bulk`'s specs); the sweep takes the `sweep` example's.
 #![allow(clippy::print_stdout, clippy::unwrap_used)]
 
+#[path = "support/bulk_spec.rs"]
+mod bulk_spec;
 #[path = "../tests/common/mod.rs"]
 mod common;
 #[path = "support/sweep_spec.rs"]
@@ -17,30 +19,10 @@ mod sweep_spec;
 
 use std::ops::Range;
 
+use bulk_spec::bulk_take;
 use kokkaku_engine::{LabelOptions, clean, estimate_skeleton, label_clean};
-use kokkaku_model::{Part, Recording};
-use kokkaku_synth::{Motion, TakeSpec, generate};
-
-/// Take `i` of the bulk collection, as the label bench builds it.
-fn bulk_take(i: usize) -> Recording {
-    let missing_sets: [&[Part]; 3] = [
-        &[],
-        &[Part::LeftForearm, Part::RightShin],
-        &[
-            Part::LeftUpperArm,
-            Part::RightForearm,
-            Part::LeftThigh,
-            Part::RightShin,
-        ],
-    ];
-    let mut spec = TakeSpec::new(Motion::ALL[i % Motion::ALL.len()], 10_000 + i as u64);
-    spec.frames = 3000 + (i * 797) % 1601;
-    spec.rate_hz = [60.0, 100.0, 120.0][i % 3];
-    spec.height_m = 1.45 + 0.45 * ((i * 37) % 100) as f64 / 100.0;
-    spec.missing = missing_sets[i % 3].to_vec();
-    spec.shuffle = true;
-    generate(&spec).recording
-}
+use kokkaku_model::Recording;
+use kokkaku_synth::generate;
 
 fn range(arg: Option<&String>) -> Option<Range<u64>> {
     let (a, b) = arg?.split_once("..")?;
