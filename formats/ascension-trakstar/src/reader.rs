@@ -618,28 +618,7 @@ mod tests {
     use kokkaku_model::{EulerOrder, quat_from_euler_deg};
     use proptest::prelude::*;
 
-    /// Everything a read gives, floats by their bits (`{:?}` prints the shortest text that
-    /// reads back to the same bits, signed zeros included), with each array's capacity.
-    fn outcome(r: &Result<Recording, ReadError>) -> String {
-        match r {
-            Ok(rec) => {
-                let caps: Vec<_> = rec
-                    .sensors
-                    .iter()
-                    .map(|s| {
-                        (
-                            s.positions.capacity(),
-                            s.orientations.as_ref().map(Vec::capacity),
-                            s.valid.capacity(),
-                            s.status.as_ref().map(Vec::capacity),
-                        )
-                    })
-                    .collect();
-                format!("{rec:?} {caps:?}")
-            }
-            Err(e) => format!("{e:?}"),
-        }
-    }
+    use kokkaku_readkit::testing::read_outcome as outcome;
 
     /// A dump from `seed`: `sensors` sensors × `frames` frames of `stride`-byte records,
     /// shared or own time stamps, dropouts (all zero), positions in inches or millimetres,
