@@ -53,6 +53,32 @@ pub fn floats<const N: usize>(body: &[u8], at: usize) -> Option<[f64; N]> {
     Some(out)
 }
 
+/// Loads one record's numbers into slot `i` of the stage: the position at `position` (zeros
+/// without one) and the orientation of kind `K` at `o`, as each dialect's `load` reads them
+/// once its header is checked; `None` when the body is too short for them.
+#[inline(always)]
+pub fn load_numbers<const K: u8>(
+    body: &[u8],
+    position: Option<usize>,
+    o: usize,
+    st: &mut Stage,
+    i: usize,
+) -> Option<()> {
+    st.position[i] = match position {
+        Some(p) => floats::<3>(body, p)?,
+        None => [0.0; 3],
+    };
+    st.numbers[i] = match K {
+        QUATERNION => floats::<4>(body, o)?,
+        EULER => {
+            let [a, b, c] = floats::<3>(body, o)?;
+            [a, b, c, 0.0]
+        }
+        _ => [0.0; 4],
+    };
+    Some(())
+}
+
 /// `true` when every value is finite: `v · 0` is a zero for a finite value and NaN for an
 /// infinite or NaN one, so the sum is zero exactly then (`is_finite` on each, without a
 /// compare and branch per value).

@@ -28,7 +28,7 @@
 
 use kokkaku_model::{ReadOptions, Sensor};
 use kokkaku_readkit::clean_stream::{
-    CHUNK, EULER, NONE, QUATERNION, Stage, Totals, Track, convert, finish, floats,
+    CHUNK, EULER, NONE, QUATERNION, Stage, Totals, Track, convert, finish, load_numbers,
 };
 
 use crate::parse::{Orientation, Places, Plan, error_byte, station_number};
@@ -94,18 +94,7 @@ fn load<const K: u8>(
                 return None;
             }
         }
-        st.position[i] = match places.position {
-            Some(p) => floats::<3>(body, p)?,
-            None => [0.0; 3],
-        };
-        st.numbers[i] = match K {
-            QUATERNION => floats::<4>(body, o)?,
-            EULER => {
-                let [a, b, c] = floats::<3>(body, o)?;
-                [a, b, c, 0.0]
-            }
-            _ => [0.0; 4],
-        };
+        load_numbers::<K>(body, places.position, o, st, i)?;
         st.error[i] = *e;
     }
     Some(())

@@ -29,7 +29,7 @@
 
 use kokkaku_model::{ReadOptions, Sensor};
 use kokkaku_readkit::clean_stream::{
-    CHUNK, EULER, NONE, QUATERNION, Stage, Totals, Track, convert, finish, floats,
+    CHUNK, EULER, NONE, QUATERNION, Stage, Totals, Track, convert, finish, load_numbers,
 };
 
 use crate::parse::{Item, MAX_STATION, PREAMBLES, Plan, detect_list, quick_header};
@@ -82,18 +82,7 @@ fn load<const K: u8>(
         if !PREAMBLES.contains(&&[h[0], h[1]]) || h[2] != r.station || [h[6], h[7]] != r.size {
             return None;
         }
-        st.position[i] = match plan.position {
-            Some(p) => floats::<3>(body, p)?,
-            None => [0.0; 3],
-        };
-        st.numbers[i] = match K {
-            QUATERNION => floats::<4>(body, o)?,
-            EULER => {
-                let [a, b, c] = floats::<3>(body, o)?;
-                [a, b, c, 0.0]
-            }
-            _ => [0.0; 4],
-        };
+        load_numbers::<K>(body, plan.position, o, st, i)?;
         if let Some(t) = plan.timestamp {
             st.stamp[i] = u32::from_le_bytes(*body.get(t..)?.first_chunk::<4>()?);
         }
