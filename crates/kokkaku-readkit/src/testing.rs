@@ -406,6 +406,25 @@ pub fn bench_take(oriented: bool) -> Recording {
     motion_take(BenchMotion::Swing { oriented })
 }
 
+/// The measuring examples' arguments `READS [fresh]` (what follows the program's own, such
+/// as a mode): the number of reads, 1 when not given. Unless `fresh`, it first lets the
+/// allocator keep freed memory ([`keep_freed_memory`]), as the benches do before their
+/// second measurement and the CLI before bulk work; `fresh` leaves every read to fault its
+/// output in afresh.
+///
+/// ```
+/// use kokkaku_readkit::testing::read_loop_setup;
+///
+/// assert_eq!(read_loop_setup(&["4".to_owned(), "fresh".to_owned()]), 4);
+/// assert_eq!(read_loop_setup(&[]), 1);
+/// ```
+pub fn read_loop_setup(args: &[String]) -> usize {
+    if args.get(1).map(String::as_str) != Some("fresh") {
+        keep_freed_memory();
+    }
+    args.first().and_then(|n| n.parse().ok()).unwrap_or(1)
+}
+
 /// The wall times of a measuring example's reads ([`read_loop`]); its `Display` is the
 /// report the examples print: the input's size, the reads and the frames they gave, then the
 /// best, the median and the mean time of one read (none when no read ran).

@@ -10,15 +10,11 @@
 
 use kokkaku_format_polhemus_fastrak_binary::PolhemusFastrakBinaryReader;
 use kokkaku_model::{FormatReader, ReadOptions, WriteOptions};
-use kokkaku_readkit::testing::{BenchMotion, keep_freed_memory, motion_take, read_loop};
+use kokkaku_readkit::testing::{BenchMotion, motion_take, read_loop, read_loop_setup};
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let reads: usize = args.get(1).and_then(|n| n.parse().ok()).unwrap_or(1);
-    if args.get(2).map(String::as_str) != Some("fresh") {
-        // What the bench does before its kept-memory measurement.
-        keep_freed_memory();
-    }
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let reads = read_loop_setup(&args);
     let wopts = WriteOptions {
         params: [("list".to_owned(), "2,11,1".to_owned())].into(),
         ..WriteOptions::default()
