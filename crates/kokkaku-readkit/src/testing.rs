@@ -494,6 +494,67 @@ pub fn read_loop(
     }
 }
 
+/// A generated stream's number in [-1, 1], in steps of 10⁻⁴, from a reader test's own
+/// generator `next` (the binary Polhemus readers' streams: [`stream_position`],
+/// [`stream_euler`], [`stream_quaternion`], [`push_stream_floats`]).
+pub fn stream_unit(next: &mut dyn FnMut() -> u64) -> f32 {
+    (next() % 20_001) as f32 / 10_000.0 - 1.0
+}
+
+/// A generated stream's position: three coordinates within `±reach`.
+pub fn stream_position(next: &mut dyn FnMut() -> u64, reach: f64) -> Vec<f32> {
+    (0..3).map(|_| stream_unit(next) * reach as f32).collect()
+}
+
+/// A generated stream's Euler angles in degrees: within a half turn, one in eight beyond
+/// two turns.
+pub fn stream_euler(next: &mut dyn FnMut() -> u64) -> Vec<f32> {
+    (0..3)
+        .map(|_| {
+            stream_unit(next)
+                * if next().is_multiple_of(8) {
+                    900.0
+                } else {
+                    180.0
+                }
+        })
+        .collect()
+}
+
+/// A generated stream's quaternion: of unit length, one in sixteen zero and one in sixteen
+/// three times too long (short ones kept short by a floor on the length divided by).
+pub fn stream_quaternion(next: &mut dyn FnMut() -> u64) -> Vec<f32> {
+    let q: Vec<f32> = (0..4).map(|_| stream_unit(next)).collect();
+    let len = q.iter().map(|v| v * v).sum::<f32>().sqrt().max(1e-3);
+    let k = match next() % 16 {
+        0 => 0.0,
+        1 => 3.0,
+        _ => 1.0 / len,
+    };
+    q.iter().map(|v| v * k).collect()
+}
+
+/// Appends an item's values as little-endian floats, one item in 64 with its first value
+/// made NaN, infinite or a negative zero.
+///
+/// ```
+/// use kokkaku_readkit::testing::push_stream_floats;
+///
+/// let mut out = Vec::new();
+/// push_stream_floats(&mut out, vec![1.0, 2.0], &mut || 1);
+/// assert_eq!(out[4..], 2.0f32.to_le_bytes());
+/// ```
+pub fn push_stream_floats(out: &mut Vec<u8>, mut vals: Vec<f32>, next: &mut dyn FnMut() -> u64) {
+    if next().is_multiple_of(64)
+        && let Some(first) = vals.first_mut()
+    {
+        *first = [f32::NAN, f32::INFINITY, -0.0][(next() % 3) as usize];
+    }
+    for v in vals {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+}
+
 /// Everything a read gives, as the tests that hold a rewritten reader to the one it replaced
 /// compare it: the recording with floats by their bits (`{:?}` prints the shortest text that
 /// reads back to the same bits, signed zeros included) and each array's capacity, or the error.

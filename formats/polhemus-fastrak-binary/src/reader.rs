@@ -384,6 +384,9 @@ mod tests {
     use proptest::prelude::*;
 
     use kokkaku_readkit::testing::read_outcome as outcome;
+    use kokkaku_readkit::testing::{
+        push_stream_floats, stream_euler, stream_position, stream_quaternion, stream_unit,
+    };
 
     /// The output lists the streams are written with.
     const LISTS: [&str; 7] = [
@@ -441,9 +444,8 @@ mod tests {
                     _ => b' ',
                 };
                 out.extend_from_slice(&[b'0', s, e]);
-                let unit = |n: &mut dyn FnMut() -> u64| (n() % 20_001) as f32 / 10_000.0 - 1.0;
                 for li in &items {
-                    let mut vals: Vec<f32> = match li.item {
+                    let vals: Vec<f32> = match li.item {
                         Item::Space => {
                             out.push(b' ');
                             continue;
@@ -456,30 +458,12 @@ mod tests {
                             out.push(b'0' + (next() % 2) as u8);
                             continue;
                         }
-                        Item::Position | Item::Relative => {
-                            (0..3).map(|_| unit(&mut next) * reach as f32).collect()
-                        }
-                        Item::Euler => (0..3)
-                            .map(|_| unit(&mut next) * if next() % 8 == 0 { 900.0 } else { 180.0 })
-                            .collect(),
-                        Item::Cosines(_) => (0..3).map(|_| unit(&mut next)).collect(),
-                        Item::Quaternion => {
-                            let q: Vec<f32> = (0..4).map(|_| unit(&mut next)).collect();
-                            let len = q.iter().map(|v| v * v).sum::<f32>().sqrt().max(1e-3);
-                            let k = match next() % 16 {
-                                0 => 0.0,
-                                1 => 3.0,
-                                _ => 1.0 / len,
-                            };
-                            q.iter().map(|v| v * k).collect()
-                        }
+                        Item::Position | Item::Relative => stream_position(&mut next, reach),
+                        Item::Euler => stream_euler(&mut next),
+                        Item::Cosines(_) => (0..3).map(|_| stream_unit(&mut next)).collect(),
+                        Item::Quaternion => stream_quaternion(&mut next),
                     };
-                    if next() % 64 == 0 {
-                        vals[0] = [f32::NAN, f32::INFINITY, -0.0][(next() % 3) as usize];
-                    }
-                    for v in vals {
-                        out.extend_from_slice(&v.to_le_bytes());
-                    }
+                    push_stream_floats(&mut out, vals, &mut next);
                 }
             }
         }

@@ -534,6 +534,9 @@ mod tests {
     use proptest::prelude::*;
 
     use kokkaku_readkit::testing::read_outcome as outcome;
+    use kokkaku_readkit::testing::{
+        push_stream_floats, stream_euler, stream_position, stream_quaternion,
+    };
 
     /// The output lists the streams are written with.
     const LISTS: [&str; 7] = ["2,7,8,0", "2,7", "2,4", "2,4,8,10,1", "2", "2,8", "7,2,0,1"];
@@ -598,9 +601,8 @@ mod tests {
                 out.extend_from_slice(&preamble);
                 out.extend_from_slice(&[station, b'P', e, 0]);
                 out.extend_from_slice(&(width as u16).to_le_bytes());
-                let unit = |n: &mut dyn FnMut() -> u64| (n() % 20_001) as f32 / 10_000.0 - 1.0;
                 for item in list {
-                    let mut vals: Vec<f32> = match item {
+                    let vals: Vec<f32> = match item {
                         Item::Space => {
                             out.push(b' ');
                             continue;
@@ -617,27 +619,11 @@ mod tests {
                             out.extend_from_slice(&((next() % 3) as u32).to_le_bytes());
                             continue;
                         }
-                        Item::Position => (0..3).map(|_| unit(&mut next) * reach as f32).collect(),
-                        Item::Euler => (0..3)
-                            .map(|_| unit(&mut next) * if next() % 8 == 0 { 900.0 } else { 180.0 })
-                            .collect(),
-                        Item::Quaternion => {
-                            let q: Vec<f32> = (0..4).map(|_| unit(&mut next)).collect();
-                            let len = q.iter().map(|v| v * v).sum::<f32>().sqrt().max(1e-3);
-                            let k = match next() % 16 {
-                                0 => 0.0,
-                                1 => 3.0,
-                                _ => 1.0 / len,
-                            };
-                            q.iter().map(|v| v * k).collect()
-                        }
+                        Item::Position => stream_position(&mut next, reach),
+                        Item::Euler => stream_euler(&mut next),
+                        Item::Quaternion => stream_quaternion(&mut next),
                     };
-                    if next() % 64 == 0 {
-                        vals[0] = [f32::NAN, f32::INFINITY, -0.0][(next() % 3) as usize];
-                    }
-                    for v in vals {
-                        out.extend_from_slice(&v.to_le_bytes());
-                    }
+                    push_stream_floats(&mut out, vals, &mut next);
                 }
             }
         }
