@@ -140,6 +140,51 @@ fn total_key(x: f64) -> i64 {
     b ^ ((b >> 63).cast_unsigned() >> 1).cast_signed()
 }
 
+/// Bits of a candidate's position in the one-word sort keys of [`Search::candidates`]
+/// (positions are `u16` throughout the search).
+const POS_BITS: u32 = 16;
+/// The position's bits of such a key.
+const POS_MASK: u64 = (1 << POS_BITS) - 1;
+
+/// `out` by excess, then [`Cand::tiebreak`], then position in `out` (see
+/// [`Search::candidates`]): the order of the full keys excess, tiebreak, position.
+fn in_order(out: &[Cand]) -> Vec<Cand> {
+    // The keys are made once and sorted as integers, the position as the lowest bits.
+    let full = |i: usize| {
+        let c = &out[i];
+        let excess = total_key(c.excess).cast_unsigned() ^ (1 << 63);
+        u128::from(excess) << 64 | u128::from(c.tiebreak()) << 32 | i as u128
+    };
+    if out.len() <= 1 << POS_BITS {
+        // One word a candidate, cheaper to sort than the full key: the excess key's high
+        // bits over the position. That is the full key's order wherever the high bits
+        // differ (they are its highest bits); the rare runs alike in them (excesses within
+        // a few ulps, or equal) are then put in the full key's order, so the order is the
+        // full key's throughout.
+        let mut keys: Vec<u64> = (0..out.len())
+            .map(|i| (full(i) >> 64) as u64 & !POS_MASK | i as u64)
+            .collect();
+        keys.sort_unstable();
+        let mut a = 0;
+        while a < keys.len() {
+            let high = keys[a] & !POS_MASK;
+            let b = a + keys[a..]
+                .iter()
+                .take_while(|&&k| k & !POS_MASK == high)
+                .count();
+            if b - a > 1 {
+                keys[a..b].sort_unstable_by_key(|&k| full((k & POS_MASK) as usize));
+            }
+            a = b;
+        }
+        keys.iter().map(|&k| out[(k & POS_MASK) as usize]).collect()
+    } else {
+        let mut keys: Vec<u128> = (0..out.len()).map(full).collect();
+        keys.sort_unstable();
+        keys.iter().map(|&k| out[k as u32 as usize]).collect()
+    }
+}
+
 /// The candidates of one hub, and an index of them by sensor set.
 struct HubCands {
     /// By excess, then sensors (see [`Search::candidates`]).
@@ -527,17 +572,7 @@ impl Search<'_> {
         // (two-sensor readings before the three-sensor chain, the proximal reading first):
         // with that as the last key no two candidates compare equal, so an unstable sort
         // gives the one order a stable sort would.
-        // The keys are made once and sorted as integers, the position as the lowest bits.
-        let mut keys: Vec<u128> = out
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                let excess = total_key(c.excess).cast_unsigned() ^ (1 << 63);
-                u128::from(excess) << 64 | u128::from(c.tiebreak()) << 32 | i as u128
-            })
-            .collect();
-        keys.sort_unstable();
-        let out: Vec<Cand> = keys.iter().map(|&k| out[k as u32 as usize]).collect();
+        let out = in_order(&out);
         let rc = Rc::new(HubCands {
             list: out,
             n,
@@ -1331,6 +1366,66 @@ mod tests {
         }
         assert!(compared >= 600, "the searches must find plans");
         assert!(fewer > 0, "the bound must prune somewhere");
+    }
+
+    /// The one-word sort of a hub's candidates gives the full keys' order, ties and
+    /// near-ties too.
+    #[test]
+    fn candidates_are_in_the_full_keys_order() {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut runs = 0;
+        for len in [0, 1, 2, 7, 300, 2000] {
+            // Excesses from a few values, some a few ulps apart (alike in the one-word keys'
+            // high bits), some far apart, signed zeros, an infinity, sensors and places at
+            // random: ties of every kind.
+            let base = [0.0, -0.0, 0.25, 1.0, -3.5, f64::INFINITY, 1e-9];
+            let list: Vec<Cand> = (0..len)
+                .map(|_| {
+                    let r = next();
+                    let x = base[(r % 7) as usize];
+                    let x = if r >> 3 & 1 == 1 && x.is_finite() && x != 0.0 {
+                        f64::from_bits(x.to_bits() + (r >> 4) % 5)
+                    } else {
+                        x
+                    };
+                    let s = [(r >> 8) % 15, (r >> 12) % 15, (r >> 16) % 15].map(|v| v as u8);
+                    Cand {
+                        excess: x,
+                        mask: 1 << s[0] | 1 << s[1],
+                        s,
+                        places: [(r >> 20) % 3, (r >> 22) % 3, 2].map(|v| v as u8),
+                        len: 2 + ((r >> 24) % 2) as u8,
+                    }
+                })
+                .collect();
+            let full = |i: usize, c: &Cand| {
+                let excess = total_key(c.excess).cast_unsigned() ^ (1 << 63);
+                u128::from(excess) << 64 | u128::from(c.tiebreak()) << 32 | i as u128
+            };
+            let mut keys: Vec<u128> = list.iter().enumerate().map(|(i, c)| full(i, c)).collect();
+            keys.sort_unstable();
+            runs += keys.windows(2).filter(|w| w[0] >> 80 == w[1] >> 80).count();
+            let want: Vec<Cand> = keys.iter().map(|&k| list[k as u32 as usize]).collect();
+            let got = in_order(&list);
+            assert_eq!(got.len(), want.len());
+            for (a, b) in got.iter().zip(&want) {
+                assert_eq!(
+                    (a.excess.to_bits(), a.tiebreak()),
+                    (b.excess.to_bits(), b.tiebreak()),
+                    "len {len}"
+                );
+            }
+        }
+        assert!(
+            runs > 1000,
+            "the lists must hold runs alike in the high bits: {runs}"
+        );
     }
 
     /// The search that resumes pruned nodes and looks up the last chains by sensor set finds
