@@ -294,6 +294,68 @@ pub fn random_take(
     rec
 }
 
+/// The Ascension readers' test take: `sensors` × `frames` oriented samples from a xorshift
+/// stream of `seed`, positions in a body-sized box (1 m × 1.8 m × 1 m about the origin),
+/// orientations from random YXZ Euler angles; sensor `s` named `3s + 2` (birds' addresses
+/// are not their order).
+///
+/// ```
+/// let rec = kokkaku_readkit::testing::ascension_take(3, 4, 7);
+/// assert_eq!((rec.sensors.len(), rec.frame_count()), (3, 4));
+/// assert_eq!(rec.sensors[1].name, "5");
+/// assert!(rec.sensors[0].positions.iter().all(|p| p.y.abs() <= 0.9));
+/// ```
+pub fn ascension_take(sensors: usize, frames: usize, seed: u64) -> Recording {
+    let mut rec = Recording::new(SourceFrame::canonical());
+    let mut x = seed | 1;
+    let mut next = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for s in 0..sensors {
+        let mut sensor = Sensor::new((s * 3 + 2).to_string(), frames, true);
+        for f in 0..frames {
+            sensor.positions[f] = DVec3::new(next() - 0.5, next() * 1.8 - 0.9, next() - 0.5);
+            sensor.orientations.as_mut().expect("oriented")[f] =
+                DQuat::from_euler(glam::EulerRot::YXZ, next() * 6.3, next() * 3.1, next())
+                    .normalize();
+        }
+        rec.sensors.push(sensor);
+    }
+    rec
+}
+
+/// [`ascension_take`] with its positions replaced by a body `size.0` metres across (the
+/// sensors spread along y) before frame `switch` and `size.1` from there on: a take whose
+/// full-scale choice (36, 72 or 144 in) changes part-way, for the Ascension readers' tests of
+/// a first scale guess that the whole take overturns.
+///
+/// ```
+/// let rec = kokkaku_readkit::testing::sized_take(3, 10, 1, (0.4, 1.6), 5);
+/// let across = |f: usize| rec.sensors[2].positions[f].y - rec.sensors[0].positions[f].y;
+/// assert!((across(0) - 0.4).abs() < 1e-12 && (across(9) - 1.6).abs() < 1e-12);
+/// ```
+pub fn sized_take(
+    sensors: usize,
+    frames: usize,
+    seed: u64,
+    size: (f64, f64),
+    switch: usize,
+) -> Recording {
+    let mut rec = ascension_take(sensors, frames, seed);
+    let last = (sensors - 1).max(1) as f64;
+    for (k, s) in rec.sensors.iter_mut().enumerate() {
+        for (f, p) in s.positions.iter_mut().enumerate() {
+            let across = if f < switch { size.0 } else { size.1 };
+            let t = f as f64 * 0.05;
+            *p = DVec3::new(0.1 * t.sin(), across * (k as f64 / last - 0.5), 0.2);
+        }
+    }
+    rec
+}
+
 /// How a bench take moves: the three takes the readers' benches and measuring examples have
 /// always written, kept sample for sample so that the bytes they write (and every number
 /// measured on them) stay what they were. [`motion_take`] builds each.

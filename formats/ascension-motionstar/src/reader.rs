@@ -996,6 +996,7 @@ fn clean_scale_stats(packets: &[u8], len: usize, birds: &[BirdBlock]) -> ScaleSt
 mod tests {
     use super::*;
     use kokkaku_model::{EulerOrder, quat_from_euler_deg};
+    use kokkaku_readkit::testing::{ascension_take, sized_take};
 
     #[test]
     fn the_constant_matrix_is_the_tracker_frame() {
@@ -1034,27 +1035,6 @@ mod tests {
     }
 
     /// A take of `n` sensors named `2`, `5`, … with random positions and orientations.
-    fn take(n: usize, frames: usize, seed: u64) -> Recording {
-        let mut rec = Recording::new(SourceFrame::canonical());
-        let mut x = seed | 1;
-        let mut next = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
-        for s in 0..n {
-            let mut sensor = Sensor::new((s * 3 + 2).to_string(), frames, true);
-            for f in 0..frames {
-                sensor.positions[f] = DVec3::new(next() - 0.5, next() * 1.8 - 0.9, next() - 0.5);
-                sensor.orientations.as_mut().expect("oriented")[f] =
-                    DQuat::from_euler(glam::EulerRot::YXZ, next() * 6.3, next() * 3.1, next())
-                        .normalize();
-            }
-            rec.sensors.push(sensor);
-        }
-        rec
-    }
 
     #[test]
     fn the_clean_log_path_reads_what_the_general_path_reads() {
@@ -1087,7 +1067,7 @@ mod tests {
                     .into(),
                     ..WriteOptions::default()
                 };
-                let mut rec = take(sensors, 70, 11 + k as u64);
+                let mut rec = ascension_take(sensors, 70, 11 + k as u64);
                 rec.sensors[0].valid[3] = false; // a zero block
                 let bytes = crate::writer::write(&rec, &opts).expect("writes");
                 let len = bytes.len() / 70;
@@ -1145,7 +1125,7 @@ mod tests {
                 params: [("mode".to_owned(), mode.to_owned())].into(),
                 ..WriteOptions::default()
             };
-            let mut rec = take(3, frames, seed);
+            let mut rec = ascension_take(3, frames, seed);
             rec.sensors[1].valid[frames / 2] = false;
             crate::writer::write(&rec, &opts).expect("writes")
         };
@@ -1194,27 +1174,6 @@ mod tests {
     /// the whole take's choice.
     fn two_sized_take(near: f64, far: f64) -> Recording {
         sized_take(5, 300, 11, (near, far), BATCH)
-    }
-
-    /// A take of `sensors` sensors and `frames` frames whose body is `size.0` metres across
-    /// before frame `switch` and `size.1` from there on.
-    fn sized_take(
-        sensors: usize,
-        frames: usize,
-        seed: u64,
-        size: (f64, f64),
-        switch: usize,
-    ) -> Recording {
-        let mut rec = take(sensors, frames, seed);
-        let last = (sensors - 1).max(1) as f64;
-        for (k, s) in rec.sensors.iter_mut().enumerate() {
-            for (f, p) in s.positions.iter_mut().enumerate() {
-                let across = if f < switch { size.0 } else { size.1 };
-                let t = f as f64 * 0.05;
-                *p = DVec3::new(0.1 * t.sin(), across * (k as f64 / last - 0.5), 0.2);
-            }
-        }
-        rec
     }
 
     #[test]
@@ -1331,7 +1290,7 @@ mod tests {
                 .into(),
                 ..kokkaku_model::WriteOptions::default()
             };
-            let mut rec = take(sensors, frames, seed);
+            let mut rec = ascension_take(sensors, frames, seed);
             rec.sensors[0].valid[frames / 2] = false;
             let Ok(mut bytes) = crate::writer::write(&rec, &wopts) else {
                 return Ok(());
