@@ -385,9 +385,18 @@ pub fn clean(
     // The alignment looks at the samples as they were before spike masking.
     set_samples(&mut take, &spikes, true);
     let turned = align_hemispheres(&mut take);
+    let runs = align_runs(&mut take);
     set_samples(&mut take, &spikes, false);
-    for (c, turned) in take.counts.iter_mut().zip(turned) {
-        if turned {
+    for (i, c) in take.counts.iter_mut().enumerate() {
+        if runs[i] {
+            // Runs changed sign: count the repaired samples again.
+            let row = i * len..(i + 1) * len;
+            c.flips_repaired = take.valid[row.clone()]
+                .iter()
+                .zip(&take.negate[row])
+                .filter(|&(&v, &neg)| v && neg)
+                .count();
+        } else if turned[i] {
             // Every valid sample changed its sign: the repaired ones are now the others.
             c.flips_repaired = c.valid - c.flips_repaired;
         }
@@ -987,26 +996,16 @@ fn align_hemispheres(take: &mut CleanTake<'_>) -> Vec<bool> {
                 continue;
             }
             let p = pts[row.start + i];
-            // Nearest-other distance is robust to the other sensors' own errors.
-            let (mut near_p, mut near_m, mut any) = (f64::INFINITY, f64::INFINITY, false);
             let others = pts[row.clone()]
                 .iter()
                 .zip(&ok[row])
                 .enumerate()
-                .filter(|&(j, (_, v))| j != i && *v);
-            for (_, (o, _)) in others {
-                near_p = near_p.min(o.distance_squared(p));
-                near_m = near_m.min(o.distance_squared(-p));
-                any = true;
-            }
-            if !any {
-                continue;
-            }
-            // Only a clear case counts: near the transmitter both readings are near the body.
-            if near_m < 0.25 * near_p {
-                flip += 1;
-            } else {
-                keep += 1;
+                .filter(|&(j, (_, v))| j != i && *v)
+                .map(|(_, (o, _))| *o);
+            match nearer_negated(p, others) {
+                Some(true) => flip += 1,
+                Some(false) => keep += 1,
+                None => {}
             }
         }
         if flip > keep {
@@ -1022,6 +1021,84 @@ fn align_hemispheres(take: &mut CleanTake<'_>) -> Vec<bool> {
         }
     }
     turned
+}
+
+/// A sample's vote on its hemisphere, from the other sensors' positions at its frame:
+/// `Some(true)` where the negated position is clearly nearer the body (its nearest other
+/// sensor under half as far), `Some(false)` where it is not, `None` without another sensor.
+/// Nearest-other distance is robust to the other sensors' own errors; only a clear case
+/// counts, since near the transmitter both readings are near the body.
+fn nearer_negated(p: DVec3, others: impl Iterator<Item = DVec3>) -> Option<bool> {
+    let (mut near_p, mut near_m, mut any) = (f64::INFINITY, f64::INFINITY, false);
+    for o in others {
+        near_p = near_p.min(o.distance_squared(p));
+        near_m = near_m.min(o.distance_squared(-p));
+        any = true;
+    }
+    any.then_some(near_m < 0.25 * near_p)
+}
+
+/// Puts each run of a sensor's samples between two sign changes of its repair in the
+/// hemisphere of the body, as [`align_hemispheres`] does for a sensor as a whole: a jump the
+/// sweep took for a hemisphere flip that was none (a limb that jumps across the transmitter
+/// in one frame: a glitch, or a hand swung past it at a low rate) negates the run after it,
+/// and only the body can tell. Each run votes at up to 60 spread frames of its own; a run
+/// that votes for the other sign by a majority is negated. Returns, per sensor, whether a
+/// run was. A sensor whose valid samples all have one sign has one run, which
+/// `align_hemispheres` has decided: it is passed over. Called before the repair counts are
+/// updated for the alignment (they are the sweep's, which tell whether it negated any).
+fn align_runs(take: &mut CleanTake<'_>) -> Vec<bool> {
+    let (n, len) = (take.sensors(), take.len);
+    let mut changed = vec![false; n];
+    let mut bounds = Vec::new();
+    for (i, changed) in changed.iter_mut().enumerate() {
+        // The sweep negated no valid sample (its repair count, not yet updated for the
+        // alignment): one sign, one run.
+        if take.counts[i].flips_repaired == 0 {
+            continue;
+        }
+        let row = i * len..(i + 1) * len;
+        bounds.clear();
+        bounds.push(0);
+        let mut last = None;
+        for t in 0..len {
+            if take.valid[row.start + t] {
+                let sign = take.negate[row.start + t];
+                if last.is_some_and(|l| l != sign) {
+                    bounds.push(t);
+                }
+                last = Some(sign);
+            }
+        }
+        if bounds.len() < 2 {
+            continue;
+        }
+        bounds.push(len);
+        for w in bounds.windows(2) {
+            let (r0, r1) = (w[0], w[1]);
+            let (mut flip, mut keep) = (0usize, 0usize);
+            for t in spread_range(r1 - r0, 60).into_iter().map(|k| r0 + k) {
+                if !take.valid(i, t) {
+                    continue;
+                }
+                let others = (0..n)
+                    .filter(|&j| j != i && take.valid(j, t))
+                    .map(|j| take.position(j, t));
+                match nearer_negated(take.position(i, t), others) {
+                    Some(true) => flip += 1,
+                    Some(false) => keep += 1,
+                    None => {}
+                }
+            }
+            if flip > keep {
+                for v in &mut take.negate[row.start + r0..row.start + r1] {
+                    *v = !*v;
+                }
+                *changed = true;
+            }
+        }
+    }
+    changed
 }
 
 #[cfg(test)]
@@ -1121,6 +1198,56 @@ mod tests {
         let c = clean(&r, None, Handedness::Right);
         assert!(c.position(1, 0).x > 0.0);
         assert!(c.position(1, 59).x > 0.0);
+    }
+
+    /// A hand that jumps across the transmitter in one frame (a glitch, or a fast swing at a
+    /// low rate) makes the long step and short sum of a hemisphere flip; the body shows that
+    /// both sides of the jump were right as read.
+    #[test]
+    fn a_jump_across_the_transmitter_that_is_no_flip_is_undone() {
+        // A body walking along −z past the transmitter (the origin) 15 cm to its side, a
+        // hand beside it passing through the transmitter's place: at frame 30 it jumps 16 cm,
+        // from 8 cm behind the body to 8 cm ahead (z = +0.077 to −0.092), as a flip would.
+        let frames = 90;
+        let z = |t: usize| 0.28 - 0.007 * t as f64;
+        let mut r = Recording::new(SourceFrame::canonical());
+        for k in 0..4i32 {
+            let mut s = Sensor::new(format!("B{k}"), frames, true);
+            for t in 0..frames {
+                let a = t as f64 * 0.05;
+                s.positions[t] = DVec3::new(
+                    -0.15 + 0.01 * a.sin(),
+                    0.3 * f64::from(k) - 0.3,
+                    z(t) - 0.08,
+                );
+                s.orientations.as_mut().unwrap()[t] = DQuat::from_rotation_y(a);
+            }
+            r.sensors.push(s);
+        }
+        let mut hand = Sensor::new("hand", frames, true);
+        for t in 0..frames {
+            let hz = if t < 30 { z(t) } else { z(t) - 0.162 };
+            hand.positions[t] = DVec3::new(0.005, 0.005, hz);
+            hand.orientations.as_mut().unwrap()[t] = DQuat::from_rotation_x(t as f64 * 0.02);
+        }
+        r.sensors.push(hand);
+        let c = clean(&r, None, Handedness::Right);
+        for t in 0..frames {
+            assert!(c.valid(4, t), "frame {t}");
+            assert_eq!(c.position(4, t), r.sensors[4].positions[t], "frame {t}");
+        }
+        assert_eq!(c.counts[4].flips_repaired, 0);
+        // A real flip of the same hand as well, read negated for frames 75..83 (40 cm and more
+        // from the transmitter, so the jumps show): every run is put right.
+        let mut flipped = r.clone();
+        for t in 75..83 {
+            flipped.sensors[4].positions[t] = -flipped.sensors[4].positions[t];
+        }
+        let c = clean(&flipped, None, Handedness::Right);
+        for t in 0..frames {
+            assert_eq!(c.position(4, t), r.sensors[4].positions[t], "frame {t}");
+        }
+        assert_eq!(c.counts[4].flips_repaired, 8);
     }
 
     #[test]
