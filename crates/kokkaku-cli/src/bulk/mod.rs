@@ -100,7 +100,10 @@ pub(crate) fn run(
             .enumerate()
             .map(|(index, (job, out))| {
                 progress.start(&job.input);
-                let entry = convert_job(job, out, opts, convert, &committer, index);
+                let entry = match &job.note {
+                    Some(note) => noted_entry(job, note, &jobs, &outputs),
+                    None => convert_job(job, out, opts, convert, &committer, index),
+                };
                 progress.finish(&entry);
                 entry
             })
@@ -200,6 +203,32 @@ fn convert_job(
     }
 }
 
+/// The entry of something the walk listed without a file to convert.
+fn noted_entry(job: &Job, note: &walk::Note, jobs: &[Job], outputs: &[PathBuf]) -> Entry {
+    let origin = job.input.display().to_string();
+    let (outcome, reason, output) = match note {
+        walk::Note::Failed(why) => (Outcome::Failed, format!("{origin}: {why}"), None),
+        walk::Note::NotAFile(why) => (Outcome::Unclaimed, format!("{origin}: {why}"), None),
+        walk::Note::Loop(why) => (Outcome::Skipped, why.clone(), None),
+        walk::Note::SameAs(first) => {
+            let output = outputs.get(*first).map(|o| o.display().to_string());
+            let first = jobs
+                .get(*first)
+                .map(|j| j.input.display().to_string())
+                .unwrap_or_default();
+            (
+                Outcome::Skipped,
+                format!("the same file as `{first}`, converted once"),
+                output,
+            )
+        }
+    };
+    let mut e = Entry::new(origin, outcome);
+    e.reason = Some(reason);
+    e.output = output;
+    e
+}
+
 fn first_line(s: &str) -> String {
     s.lines().next().unwrap_or("").trim().to_owned()
 }
@@ -212,13 +241,16 @@ fn output_paths(out_dir: &Path, jobs: &[Job], ext: &str) -> Vec<PathBuf> {
         .map(|j| walk::output_path(out_dir, j, ext))
         .collect();
     let mut count: BTreeMap<&Path, usize> = BTreeMap::new();
-    for p in &plain {
-        *count.entry(p.as_path()).or_default() += 1;
+    // Only files to convert claim an output name: a listed loop or duplicate writes nothing.
+    for (j, p) in jobs.iter().zip(&plain) {
+        if j.note.is_none() {
+            *count.entry(p.as_path()).or_default() += 1;
+        }
     }
     jobs.iter()
         .zip(&plain)
         .map(|(j, p)| {
-            if count[p.as_path()] > 1 {
+            if count.get(p.as_path()).is_some_and(|&n| n > 1) {
                 let mut name = j.relative.clone().into_os_string();
                 name.push(format!(".{ext}"));
                 out_dir.join(name)
@@ -286,14 +318,17 @@ mod tests {
             Job {
                 input: "d/a.bva".into(),
                 relative: "a.bva".into(),
+                note: None,
             },
             Job {
                 input: "d/a.trc".into(),
                 relative: "a.trc".into(),
+                note: None,
             },
             Job {
                 input: "d/b.trc".into(),
                 relative: "b.trc".into(),
+                note: None,
             },
         ];
         let out = output_paths(Path::new("o"), &jobs, "bvh");

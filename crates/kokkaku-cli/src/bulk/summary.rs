@@ -9,11 +9,13 @@ use serde::Serialize;
 pub(crate) enum Outcome {
     /// Read, labelled and written.
     Converted,
-    /// Its output exists already (rerun without `--force`).
+    /// Its output exists already (rerun without `--force`), or it is a file already listed
+    /// (reached again through a symbolic link), or a link looping back into the walk.
     Skipped,
-    /// A reader claimed it but it could not be converted.
+    /// A reader claimed it but it could not be converted, or it could not be read at all
+    /// (a dangling link, a folder that cannot be listed).
     Failed,
-    /// No reader claims it.
+    /// No reader claims it, or it is no regular file (FIFO, socket, device; never opened).
     Unclaimed,
 }
 

@@ -1,16 +1,51 @@
 //! Which files a bulk run converts: the inputs given, folders walked recursively (sorted, so
 //! the order never depends on the file system), filtered by `--glob`, each with the path its
 //! output takes under the output folder (the tree below a folder input is mirrored).
+//!
+//! Nothing below a folder is passed over in silence, because an archivist reads the summary
+//! as the list of what the archive holds: symbolic links are followed (to a file: converted
+//! under the link's name; to a folder: walked, mirrored under the link's name), a link that
+//! leads nowhere and a folder that cannot be listed are failed inputs with the system's
+//! reason, a link back to a folder being walked (a loop) is listed and not followed, a
+//! FIFO, socket or device is listed and never opened (reading a FIFO would block the run),
+//! and a file reached twice (a link into the archive, an input given twice) is converted once
+//! and listed the second time with the path it was converted under.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// One file to convert.
+/// One file to convert, or one thing found that is listed without being converted.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub(crate) struct Job {
     /// The input as it will be named in logs and the summary.
     pub(crate) input: PathBuf,
     /// The output's path relative to the output folder, without its new ending.
     pub(crate) relative: PathBuf,
+    /// Why this is listed but not converted; `None` for a file to convert.
+    pub(crate) note: Option<Note>,
+}
+
+impl Job {
+    fn file(input: PathBuf, relative: PathBuf) -> Self {
+        Job {
+            input,
+            relative,
+            note: None,
+        }
+    }
+}
+
+/// Why an entry of the walk is listed but not converted.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) enum Note {
+    /// It cannot be read or listed (a dangling link, an unreadable folder): a failed input.
+    Failed(String),
+    /// Not a regular file (FIFO, socket, device): unclaimed, never opened.
+    NotAFile(String),
+    /// A link back to a folder being walked: skipped, its files are listed under the folder.
+    Loop(String),
+    /// The same file as the job with this index (by walk order): skipped, converted once.
+    SameAs(usize),
 }
 
 /// Why the inputs could not be listed.
@@ -19,15 +54,17 @@ pub(crate) enum WalkError {
     #[error("{0}: no such file or folder")]
     #[diagnostic(code(kokkaku::convert::no_input))]
     Missing(String),
-    #[error("{path}: cannot list the folder: {source}")]
-    #[diagnostic(code(kokkaku::convert::io))]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
     #[error("--glob `{pattern}`: {message}")]
     #[diagnostic(code(kokkaku::usage))]
     Glob { pattern: String, message: String },
+}
+
+/// One thing found below a folder, before the glob.
+struct Found {
+    path: PathBuf,
+    /// Reached through a symbolic link (the link itself or a linked folder above it).
+    via_link: bool,
+    note: Option<Note>,
 }
 
 /// Lists the jobs for these inputs. `glob` filters files by their path relative to the folder
@@ -48,52 +85,189 @@ pub(crate) fn jobs(
         .transpose()?;
     let skip = skip.and_then(|s| s.canonicalize().ok());
     let mut out = Vec::new();
+    let mut via_link = Vec::new();
     for input in inputs {
         if input.is_dir() {
-            let mut files = Vec::new();
-            walk(input, &mut files, skip.as_deref())?;
-            files.sort();
-            for f in files {
-                let relative = f.strip_prefix(input).unwrap_or(&f).to_path_buf();
+            let mut found = Vec::new();
+            let mut ancestors = Vec::new();
+            walk(input, false, &mut ancestors, &mut found, skip.as_deref());
+            found.sort_by(|a, b| a.path.cmp(&b.path));
+            for f in found {
+                let relative = f.path.strip_prefix(input).unwrap_or(&f.path).to_path_buf();
                 if pattern.as_ref().is_none_or(|p| p.matches_path(&relative)) {
-                    out.push(Job { input: f, relative });
+                    via_link.push(f.via_link);
+                    out.push(Job {
+                        input: f.path,
+                        relative,
+                        note: f.note,
+                    });
                 }
             }
-        } else if input.is_file() {
+        } else if let Ok(meta) = std::fs::metadata(input) {
             let relative = PathBuf::from(input.file_name().unwrap_or_default());
             if pattern.as_ref().is_none_or(|p| p.matches_path(&relative)) {
-                out.push(Job {
-                    input: input.clone(),
-                    relative,
-                });
+                let mut job = Job::file(input.clone(), relative);
+                if !meta.is_file() {
+                    job.note = Some(Note::NotAFile(not_a_file(&meta)));
+                }
+                via_link.push(false);
+                out.push(job);
             }
         } else {
             return Err(WalkError::Missing(input.display().to_string()));
         }
     }
+    mark_duplicates(&mut out, &via_link);
     Ok(out)
 }
 
-fn walk(dir: &Path, out: &mut Vec<PathBuf>, skip: Option<&Path>) -> Result<(), WalkError> {
-    if let Some(s) = skip
-        && dir.canonicalize().is_ok_and(|d| d == s)
+/// Lists `dir` into `found`. `ancestors` holds the canonical paths of the folders being
+/// walked, so a link back to one of them is seen as a loop instead of being followed for ever.
+fn walk(
+    dir: &Path,
+    via_link: bool,
+    ancestors: &mut Vec<PathBuf>,
+    found: &mut Vec<Found>,
+    skip: Option<&Path>,
+) {
+    let canonical = dir.canonicalize().ok();
+    if let (Some(s), Some(d)) = (skip, &canonical)
+        && d == s
     {
-        return Ok(());
+        return;
     }
-    let entries = std::fs::read_dir(dir).map_err(|source| WalkError::Io {
-        path: dir.display().to_string(),
-        source,
-    })?;
-    for e in entries.filter_map(Result::ok) {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(entries) => entries,
+        Err(e) => {
+            found.push(Found {
+                path: dir.to_path_buf(),
+                via_link,
+                note: Some(Note::Failed(format!("cannot list the folder: {e}"))),
+            });
+            return;
+        }
+    };
+    if let Some(d) = &canonical {
+        ancestors.push(d.clone());
+    }
+    for e in entries {
+        let e = match e {
+            Ok(e) => e,
+            Err(err) => {
+                found.push(Found {
+                    path: dir.to_path_buf(),
+                    via_link,
+                    note: Some(Note::Failed(format!("cannot list the folder: {err}"))),
+                });
+                break;
+            }
+        };
         let p = e.path();
-        let Ok(kind) = e.file_type() else { continue };
-        if kind.is_dir() {
-            walk(&p, out, skip)?;
-        } else if kind.is_file() {
-            out.push(p);
+        let Ok(kind) = e.file_type() else {
+            found.push(failed(p, via_link, "cannot tell what it is"));
+            continue;
+        };
+        let link = kind.is_symlink();
+        let meta = if link {
+            match std::fs::metadata(&p) {
+                Ok(m) => m,
+                Err(err) => {
+                    let target = std::fs::read_link(&p)
+                        .map(|t| t.display().to_string())
+                        .unwrap_or_default();
+                    let why =
+                        format!("a symbolic link to `{target}` that cannot be followed: {err}");
+                    found.push(failed(p, via_link, &why));
+                    continue;
+                }
+            }
+        } else {
+            match e.metadata() {
+                Ok(m) => m,
+                Err(err) => {
+                    found.push(failed(p, via_link, &err.to_string()));
+                    continue;
+                }
+            }
+        };
+        let reached_by_link = via_link || link;
+        if meta.is_dir() {
+            let target = p.canonicalize().ok();
+            if link && let Some(t) = target.filter(|t| ancestors.contains(t)) {
+                found.push(Found {
+                    path: p,
+                    via_link: true,
+                    note: Some(Note::Loop(format!(
+                        "a symbolic link back to `{}`, a folder being walked: not followed",
+                        t.display()
+                    ))),
+                });
+                continue;
+            }
+            walk(&p, reached_by_link, ancestors, found, skip);
+        } else {
+            let note = (!meta.is_file()).then(|| Note::NotAFile(not_a_file(&meta)));
+            found.push(Found {
+                path: p,
+                via_link: reached_by_link,
+                note,
+            });
         }
     }
-    Ok(())
+    if canonical.is_some() {
+        ancestors.pop();
+    }
+}
+
+fn failed(path: PathBuf, via_link: bool, why: &str) -> Found {
+    Found {
+        path,
+        via_link,
+        note: Some(Note::Failed(why.to_owned())),
+    }
+}
+
+fn not_a_file(meta: &std::fs::Metadata) -> String {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt as _;
+        let t = meta.file_type();
+        if t.is_fifo() {
+            return "a FIFO (named pipe), not a file: not read".into();
+        }
+        if t.is_socket() {
+            return "a socket, not a file: not read".into();
+        }
+        if t.is_block_device() || t.is_char_device() {
+            return "a device, not a file: not read".into();
+        }
+    }
+    let _ = meta;
+    "not a regular file: not read".into()
+}
+
+/// Marks every file reached a second time (the same file by its canonical path) as the same
+/// as its first: the one reached without a symbolic link if there is one (so a link into the
+/// archive does not take the file's own place), else the first in walk order.
+fn mark_duplicates(jobs: &mut [Job], via_link: &[bool]) {
+    let mut groups: BTreeMap<PathBuf, Vec<usize>> = BTreeMap::new();
+    for (i, j) in jobs.iter().enumerate() {
+        if j.note.is_none()
+            && let Ok(c) = j.input.canonicalize()
+        {
+            groups.entry(c).or_default().push(i);
+        }
+    }
+    for members in groups.values().filter(|m| m.len() > 1) {
+        let first = members
+            .iter()
+            .copied()
+            .find(|&i| !via_link[i])
+            .unwrap_or(members[0]);
+        for &i in members.iter().filter(|&&i| i != first) {
+            jobs[i].note = Some(Note::SameAs(first));
+        }
+    }
 }
 
 /// The output path of a job: under `out_dir`, with the input's ending replaced by `ext`

@@ -11,6 +11,7 @@
     reason = "an end-to-end scenario reads best as one story"
 )]
 
+mod archive;
 mod cli;
 mod convert;
 mod export;

@@ -1,0 +1,221 @@
+//! The archivist's collection as real archives hold it: symbolic links (to a file, to a
+//! folder, a loop, a dangling one), special files, folders that cannot be listed, unreadable
+//! files. Every one is listed in the summary with what happened and why, and the rest of the
+//! batch goes on.
+
+use std::path::{Path, PathBuf};
+
+use crate::support::{kokkaku, root, stderr};
+
+/// A scratch folder removed when dropped.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(name: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("kokkaku-it-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Scratch(dir)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A committed take small enough to convert quickly.
+fn take() -> Vec<u8> {
+    std::fs::read(root().join("fixtures/scenes/bva/kata_n15_shuffled_z-down_in.bva")).unwrap()
+}
+
+/// Runs `convert IN --out-dir OUT --to yaml` (plus `extra`); returns the summary's entries by
+/// input path relative to `base`, and the process output.
+fn convert(
+    base: &Path,
+    input: &Path,
+    out: &Path,
+    extra: &[&str],
+) -> (
+    std::collections::BTreeMap<String, serde_yaml::Value>,
+    std::process::Output,
+) {
+    let mut args = vec![
+        "convert",
+        input.to_str().unwrap(),
+        "--out-dir",
+        out.to_str().unwrap(),
+        "--to",
+        "yaml",
+    ];
+    args.extend_from_slice(extra);
+    let o = kokkaku(&args);
+    let text = std::fs::read_to_string(out.join("kokkaku-summary.yaml"))
+        .unwrap_or_else(|e| panic!("no summary ({e}): {}", stderr(&o)));
+    let y: serde_yaml::Value = serde_yaml::from_str(&text).unwrap();
+    let prefix = format!("{}/", base.display());
+    let entries = y["inputs"]
+        .as_sequence()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            let input = e["input"].as_str().unwrap();
+            (
+                input.strip_prefix(&prefix).unwrap_or(input).to_owned(),
+                e.clone(),
+            )
+        })
+        .collect();
+    (entries, o)
+}
+
+fn field<'a>(e: &'a serde_yaml::Value, key: &str) -> &'a str {
+    e[key].as_str().unwrap_or("")
+}
+
+#[cfg(unix)]
+#[test]
+fn symbolic_links_are_followed_listed_or_reported() {
+    use std::os::unix::fs::symlink;
+    let s = Scratch::new("links");
+    let a = s.0.join("archive");
+    std::fs::create_dir_all(a.join("takes/1998")).unwrap();
+    std::fs::write(a.join("takes/1998/kata.bva"), take()).unwrap();
+    std::fs::create_dir_all(s.0.join("elsewhere")).unwrap();
+    std::fs::write(s.0.join("elsewhere/outside.bva"), take()).unwrap();
+    symlink("takes/1998/kata.bva", a.join("a_link_to_a_take.bva")).unwrap();
+    symlink("takes", a.join("by_year")).unwrap(); // a second way into the same folder
+    symlink("../elsewhere", a.join("linked")).unwrap(); // a folder outside the archive
+    symlink("..", a.join("takes/up")).unwrap(); // a loop
+    symlink("nowhere.bva", a.join("dangling.bva")).unwrap();
+    let fifo = a.join("pipe.bva");
+    let have_fifo = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|st| st.success());
+
+    let (e, o) = convert(&a, &a, &s.0.join("out"), &["--jobs", "2"]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "the dangling link fails: {}",
+        stderr(&o)
+    );
+    let real = &e["takes/1998/kata.bva"];
+    assert_eq!(field(real, "outcome"), "converted", "{e:?}");
+    let real_out = field(real, "output");
+    // The link to the take and the linked folder reach the same file: converted once, under
+    // its own path, and listed with where it went.
+    for twin in ["a_link_to_a_take.bva", "by_year/1998/kata.bva"] {
+        assert_eq!(field(&e[twin], "outcome"), "skipped", "{twin}: {e:?}");
+        assert_eq!(field(&e[twin], "output"), real_out, "{twin}");
+        assert!(
+            field(&e[twin], "reason").contains("takes/1998/kata.bva"),
+            "{twin}"
+        );
+    }
+    // A folder outside the archive, reached by a link: walked and mirrored under its name.
+    assert_eq!(
+        field(&e["linked/outside.bva"], "outcome"),
+        "converted",
+        "{e:?}"
+    );
+    assert!(s.0.join("out/linked/outside.yaml").is_file());
+    // The loop is listed, not followed (no `takes/up/takes/...` entries).
+    assert_eq!(field(&e["takes/up"], "outcome"), "skipped", "{e:?}");
+    assert!(field(&e["takes/up"], "reason").contains("not followed"));
+    assert!(
+        e.keys().all(|k| !k.starts_with("takes/up/")),
+        "{:?}",
+        e.keys()
+    );
+    let dangling = &e["dangling.bva"];
+    assert_eq!(field(dangling, "outcome"), "failed");
+    assert!(
+        field(dangling, "reason").contains("dangling.bva"),
+        "{dangling:?}"
+    );
+    assert!(
+        field(dangling, "reason").contains("nowhere.bva"),
+        "{dangling:?}"
+    );
+    assert!(
+        stderr(&o).contains("dangling.bva"),
+        "failures said on stderr"
+    );
+    if have_fifo {
+        // Never opened: reading a FIFO would block the run for ever.
+        assert_eq!(field(&e["pipe.bva"], "outcome"), "unclaimed", "{e:?}");
+        assert!(field(&e["pipe.bva"], "reason").contains("FIFO"));
+    }
+}
+
+/// A folder that cannot be listed, built portably: nested so deep that its path is longer
+/// than the system allows (`ENAMETOOLONG`, whoever runs the test). The tree is built bottom
+/// up by renames, so that no call is given a long path.
+fn too_deep(base: &Path) -> PathBuf {
+    let name = "d".repeat(200);
+    std::fs::create_dir_all(base.join(&name)).unwrap();
+    std::fs::write(base.join(&name).join("deep.bva"), take()).unwrap();
+    let mut depth = 1;
+    while depth * (name.len() + 1) < 5000 {
+        let tmp = base.join("x");
+        std::fs::create_dir(&tmp).unwrap();
+        std::fs::rename(base.join(&name), tmp.join(&name)).unwrap();
+        std::fs::rename(&tmp, base.join(&name)).unwrap();
+        depth += 1;
+    }
+    base.join(name)
+}
+
+#[test]
+fn a_folder_that_cannot_be_listed_fails_alone() {
+    let s = Scratch::new("unlisted");
+    let a = s.0.join("archive");
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::write(a.join("good.bva"), take()).unwrap();
+    too_deep(&a);
+    let (e, o) = convert(&a, &a, &s.0.join("out"), &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(field(&e["good.bva"], "outcome"), "converted", "{e:?}");
+    let failed: Vec<_> = e
+        .values()
+        .filter(|v| field(v, "outcome") == "failed")
+        .collect();
+    assert_eq!(failed.len(), 1, "{e:?}");
+    assert!(
+        field(failed[0], "reason").contains("cannot list the folder"),
+        "{:?}",
+        failed[0]
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn an_unreadable_file_fails_alone_and_keeps_its_mode() {
+    use std::os::unix::fs::PermissionsExt as _;
+    let s = Scratch::new("unreadable");
+    let a = s.0.join("archive");
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::write(a.join("good.bva"), take()).unwrap();
+    let locked = a.join("locked.bva");
+    std::fs::write(&locked, take()).unwrap();
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o000)).unwrap();
+    // Whether the file can be read depends on who runs the test (root reads it anyway).
+    let readable = std::fs::File::open(&locked).is_ok();
+    let (e, o) = convert(&a, &a, &s.0.join("out"), &[]);
+    assert_eq!(field(&e["good.bva"], "outcome"), "converted", "{e:?}");
+    let entry = &e["locked.bva"];
+    if readable {
+        assert_eq!(field(entry, "outcome"), "converted", "{entry:?}");
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    } else {
+        assert_eq!(field(entry, "outcome"), "failed", "{entry:?}");
+        assert!(field(entry, "reason").contains("locked.bva"), "{entry:?}");
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    }
+    let mode = std::fs::metadata(&locked).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode, 0, "the input's permissions are untouched");
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o600)).unwrap();
+}
