@@ -15,7 +15,7 @@ mod progress;
 mod summary;
 mod walk;
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
@@ -83,9 +83,11 @@ pub(crate) fn run(
             opts.out_dir.display()
         )
     })?;
+    refuse_input_folder_as_output(inputs, opts.out_dir)?;
     remove_stale_temporaries(opts.out_dir);
-    let jobs = walk::jobs(inputs, opts.glob, Some(opts.out_dir))?;
+    let mut jobs = walk::jobs(inputs, opts.glob, Some(opts.out_dir))?;
     let outputs = output_paths(opts.out_dir, &jobs, opts.ext);
+    keep_inputs_unwritten(&mut jobs, &outputs);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.jobs.unwrap_or(0))
         .build()
@@ -129,6 +131,60 @@ pub(crate) fn run(
         },
     )?;
     Ok(summary)
+}
+
+/// An output folder that is an input folder would be left out of its own walk (it is the
+/// output folder), so nothing would be converted, and outputs would mix with the takes
+/// (a CSV output is a table input to the next run): a command-line error.
+fn refuse_input_folder_as_output(inputs: &[PathBuf], out_dir: &Path) -> miette::Result<()> {
+    let Ok(out) = out_dir.canonicalize() else {
+        return Ok(());
+    };
+    for input in inputs.iter().filter(|i| i.is_dir()) {
+        if input.canonicalize().is_ok_and(|i| i == out) {
+            return Err(miette::miette!(
+                code = "kokkaku::usage",
+                help = "give an output folder outside the input folder, or a new folder inside it",
+                "--out-dir {} is the input folder {}",
+                out_dir.display(),
+                input.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Fails every job whose output would be one of the run's inputs (a file given directly with
+/// the output folder its own folder, `a.csv` to `--to csv`): with `--force` it would be
+/// overwritten, without it skipped as if converted. Inputs are never modified.
+fn keep_inputs_unwritten(jobs: &mut [Job], outputs: &[PathBuf]) {
+    let inputs: BTreeMap<PathBuf, usize> = jobs
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| j.note.is_none())
+        .filter_map(|(i, j)| j.input.canonicalize().ok().map(|c| (c, i)))
+        .collect();
+    for (i, out) in outputs.iter().enumerate() {
+        // The output itself may not exist yet: its folder's canonical path and its name.
+        let Some(canonical) = out
+            .parent()
+            .and_then(|d| d.canonicalize().ok())
+            .zip(out.file_name())
+            .map(|(d, n)| d.join(n))
+        else {
+            continue;
+        };
+        if let Some(&k) = inputs.get(&canonical)
+            && jobs[i].note.is_none()
+        {
+            let why = format!(
+                "its output `{}` would replace the input `{}`: not converted",
+                out.display(),
+                jobs[k].input.display()
+            );
+            jobs[i].note = Some(walk::Note::Failed(why));
+        }
+    }
 }
 
 /// Lets the allocator keep the memory one take freed for the next.
@@ -233,9 +289,45 @@ fn first_line(s: &str) -> String {
     s.lines().next().unwrap_or("").trim().to_owned()
 }
 
-/// Output paths; where two inputs would share one (`a.bva` and `a.trc`), both keep their
-/// ending in the name (`a.bva.bvh`, `a.trc.bvh`).
+/// Output paths, one per job and never two alike (two workers writing one path would leave
+/// either take under it, and the summary naming both). Where two inputs would share one
+/// (`a.bva` and `a.trc`), both keep their ending in the name (`a.bva.bvh`, `a.trc.bvh`);
+/// where that is not enough (the same relative path below two folders given, two files of
+/// one name given directly) or the name is the summary's, the first in walk order keeps it
+/// and each later one gets `-2`, `-3`, … before its ending, a name no other output wants.
 fn output_paths(out_dir: &Path, jobs: &[Job], ext: &str) -> Vec<PathBuf> {
+    let kept = outputs_keeping_endings(out_dir, jobs, ext);
+    let wanted: BTreeSet<&Path> = jobs
+        .iter()
+        .zip(&kept)
+        .filter(|(j, _)| j.note.is_none())
+        .map(|(_, p)| p.as_path())
+        .collect();
+    let mut taken: BTreeSet<PathBuf> = BTreeSet::from([out_dir.join(SUMMARY_FILE)]);
+    let mut out = Vec::with_capacity(jobs.len());
+    for (j, p) in jobs.iter().zip(&kept) {
+        if j.note.is_some() || taken.insert(p.clone()) {
+            out.push(p.clone());
+            continue;
+        }
+        let stem = p
+            .file_stem()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned();
+        // Among jobs + 2 numbers one is free: every other output and the summary take one.
+        let unique = (2..jobs.len() + 3)
+            .map(|n| p.with_file_name(format!("{stem}-{n}.{ext}")))
+            .find(|c| !wanted.contains(c.as_path()) && !taken.contains(c))
+            .unwrap_or_else(|| p.clone());
+        taken.insert(unique.clone());
+        out.push(unique);
+    }
+    out
+}
+
+/// The outputs' names from the inputs', an input's ending kept where two would share one.
+fn outputs_keeping_endings(out_dir: &Path, jobs: &[Job], ext: &str) -> Vec<PathBuf> {
     let plain: Vec<PathBuf> = jobs
         .iter()
         .map(|j| walk::output_path(out_dir, j, ext))
@@ -338,6 +430,33 @@ mod tests {
                 PathBuf::from("o/a.bva.bvh"),
                 PathBuf::from("o/a.trc.bvh"),
                 PathBuf::from("o/b.bvh")
+            ]
+        );
+    }
+
+    #[test]
+    fn outputs_still_shared_get_numbered_names_no_other_output_wants() {
+        let job = |input: &str, relative: &str| Job {
+            input: input.into(),
+            relative: relative.into(),
+            note: None,
+        };
+        let jobs = vec![
+            job("d1/x.bva", "x.bva"),
+            job("d2/x.bva", "x.bva"),
+            job("d3/x.bva", "x.bva"),
+            job("d4/x.bva-2.bva", "x.bva-2.bva"), // wants `x.bva-2.yaml` itself
+            job("kokkaku-summary.bva", "kokkaku-summary.bva"),
+        ];
+        let out = output_paths(Path::new("o"), &jobs, "yaml");
+        assert_eq!(
+            out,
+            [
+                PathBuf::from("o/x.bva.yaml"),
+                PathBuf::from("o/x.bva-3.yaml"),
+                PathBuf::from("o/x.bva-4.yaml"),
+                PathBuf::from("o/x.bva-2.yaml"),
+                PathBuf::from("o/kokkaku-summary-2.yaml"),
             ]
         );
     }

@@ -219,3 +219,101 @@ fn an_unreadable_file_fails_alone_and_keeps_its_mode() {
     assert_eq!(mode, 0, "the input's permissions are untouched");
     std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o600)).unwrap();
 }
+
+#[test]
+fn inputs_that_would_share_an_output_each_get_their_own() {
+    let s = Scratch::new("shared-name");
+    let scenes = root().join("fixtures/scenes/bva");
+    for (dir, scene) in [
+        ("d1", "kata_n15_shuffled_z-down_in.bva"),
+        ("d2", "idle_n15_shuffled_facing-away.bva"),
+    ] {
+        std::fs::create_dir_all(s.0.join(dir)).unwrap();
+        std::fs::copy(scenes.join(scene), s.0.join(dir).join("take.bva")).unwrap();
+    }
+    let out = s.0.join("out");
+    for jobs in ["1", "2"] {
+        let o = kokkaku(&[
+            "convert",
+            s.0.join("d1").to_str().unwrap(),
+            s.0.join("d2").to_str().unwrap(),
+            "--out-dir",
+            out.to_str().unwrap(),
+            "--to",
+            "yaml",
+            "--force",
+            "--jobs",
+            jobs,
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let y: serde_yaml::Value = serde_yaml::from_str(
+            &std::fs::read_to_string(out.join("kokkaku-summary.yaml")).unwrap(),
+        )
+        .unwrap();
+        let entries = y["inputs"].as_sequence().unwrap();
+        assert_eq!(entries.len(), 2);
+        let outputs: Vec<&str> = entries.iter().map(|e| field(e, "output")).collect();
+        assert_ne!(outputs[0], outputs[1], "two inputs, two outputs");
+        // Each output is its own input's report.
+        for e in entries {
+            let report: serde_yaml::Value =
+                serde_yaml::from_str(&std::fs::read_to_string(field(e, "output")).unwrap())
+                    .unwrap();
+            assert_eq!(field(&report, "source"), field(e, "input"));
+        }
+    }
+}
+
+#[test]
+fn an_output_never_replaces_an_input() {
+    let s = Scratch::new("in-place");
+    let a = s.0.join("archive");
+    std::fs::create_dir_all(&a).unwrap();
+    let table = a.join("a.csv");
+    std::fs::copy(
+        root().join("fixtures/scenes/table/kata_n15_shuffled_z-down_in.csv"),
+        &table,
+    )
+    .unwrap();
+    let before = std::fs::read(&table).unwrap();
+    // The file's own folder as the output folder, to its own kind: the output is the input.
+    for force in [false, true] {
+        let mut args = vec![
+            "convert",
+            table.to_str().unwrap(),
+            "--out-dir",
+            a.to_str().unwrap(),
+            "--to",
+            "csv",
+        ];
+        if force {
+            args.push("--force");
+        }
+        let o = kokkaku(&args);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert_eq!(
+            std::fs::read(&table).unwrap(),
+            before,
+            "the input is untouched"
+        );
+        let y: serde_yaml::Value =
+            serde_yaml::from_str(&std::fs::read_to_string(a.join("kokkaku-summary.yaml")).unwrap())
+                .unwrap();
+        let e = &y["inputs"][0];
+        assert_eq!(field(e, "outcome"), "failed", "{e:?}");
+        assert!(
+            field(e, "reason").contains("would replace the input"),
+            "{e:?}"
+        );
+    }
+    // The input folder as the output folder: a command-line error, nothing written.
+    let o = kokkaku(&[
+        "convert",
+        a.to_str().unwrap(),
+        "--out-dir",
+        a.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("is the input folder"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&table).unwrap(), before);
+}
