@@ -7,10 +7,12 @@
 //! renamed into place (the flush and rename by the committer threads, [`commit`], so that the
 //! disk's latency does not hold up the next conversion), so an interrupted run leaves no half
 //! file (leftover temporaries are removed by the next run); an existing output is skipped
-//! unless `--force`, so a rerun converts only what is missing. A file that fails is reported
+//! unless `--force`, so a rerun converts only what is missing, and its summary keeps what the
+//! earlier runs found for the outputs it skips ([`earlier`]). A file that fails is reported
 //! and the rest go on.
 
 mod commit;
+mod earlier;
 mod progress;
 mod summary;
 mod walk;
@@ -96,6 +98,8 @@ pub(crate) fn run(
     let progress = progress::Progress::new(jobs.len() as u64, opts.quiet, opts.verbose);
     let committer = commit::Committer::start()
         .map_err(|e| miette::miette!("cannot start the output thread: {e}"))?;
+    let earlier = earlier::Earliers::load(opts.out_dir, SUMMARY_FILE);
+    let journal = earlier::Journal::open(opts.out_dir);
     let mut entries: Vec<Entry> = pool.install(|| {
         jobs.par_iter()
             .zip(outputs.par_iter())
@@ -105,6 +109,18 @@ pub(crate) fn run(
                 let entry = match &job.note {
                     Some(note) => noted_entry(job, note, &jobs, &outputs),
                     None => convert_job(job, out, opts, convert, &committer, index),
+                };
+                let entry = match entry.outcome {
+                    Outcome::Converted => {
+                        journal.record(&entry);
+                        entry
+                    }
+                    Outcome::Skipped if job.note.is_none() => {
+                        let mut entry = entry;
+                        earlier.fill(&mut entry);
+                        entry
+                    }
+                    _ => entry,
                 };
                 progress.finish(&entry);
                 entry
@@ -130,6 +146,7 @@ pub(crate) fn run(
             )
         },
     )?;
+    journal.remove();
     Ok(summary)
 }
 

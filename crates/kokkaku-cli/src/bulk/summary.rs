@@ -1,10 +1,10 @@
 //! `DIR/kokkaku-summary.yaml`: every input with its outcome, and totals. Inputs are listed in
 //! the walk's order, so the same collection gives the same summary whatever `--jobs`.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// What happened to one input.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub(crate) enum Outcome {
     /// Read, labelled and written.

@@ -317,3 +317,128 @@ fn an_output_never_replaces_an_input() {
     assert!(stderr(&o).contains("is the input folder"), "{}", stderr(&o));
     assert_eq!(std::fs::read(&table).unwrap(), before);
 }
+
+/// The summary's entries with their details but not their outcome and reason (which say
+/// converted or skipped), and output paths as given.
+fn details(out: &Path) -> Vec<String> {
+    let y: serde_yaml::Value =
+        serde_yaml::from_str(&std::fs::read_to_string(out.join("kokkaku-summary.yaml")).unwrap())
+            .unwrap();
+    y["inputs"]
+        .as_sequence()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            let mut e = e.clone();
+            let m = e.as_mapping_mut().unwrap();
+            m.remove("outcome");
+            m.remove("reason");
+            serde_yaml::to_string(&e).unwrap()
+        })
+        .collect()
+}
+
+#[test]
+fn a_rerun_summary_keeps_what_earlier_runs_found() {
+    let s = Scratch::new("rerun-details");
+    let a = s.0.join("archive");
+    let scenes = root().join("fixtures/scenes");
+    let mut n = 0;
+    for (i, scene) in crate::support::scenes().iter().enumerate() {
+        let target = a.join(format!("d{}", i % 3)).join(format!("{i}_{}", {
+            Path::new(scene).file_name().unwrap().to_string_lossy()
+        }));
+        std::fs::create_dir_all(target.parent().unwrap()).unwrap();
+        std::fs::copy(root().join(scene), &target).unwrap();
+        n += 1;
+    }
+    assert!(scenes.is_dir() && n >= 8);
+    let reference = s.0.join("reference");
+    let o = kokkaku(&[
+        "convert",
+        a.to_str().unwrap(),
+        "--out-dir",
+        reference.to_str().unwrap(),
+        "--to",
+        "yaml",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let want = details(&reference);
+    assert!(
+        want.iter().any(|e| e.contains("review: true")),
+        "the collection has takes to review"
+    );
+
+    // A rerun over a complete set: every entry skipped, every detail kept.
+    let o = kokkaku(&[
+        "convert",
+        a.to_str().unwrap(),
+        "--out-dir",
+        reference.to_str().unwrap(),
+        "--to",
+        "yaml",
+        "--review",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(details(&reference), want);
+    assert!(stderr(&o).contains("review: "), "--review still lists them");
+    assert!(!reference.join(".kokkaku-journal.yaml").exists());
+
+    // A run killed after its first output, then resumed: the same details.
+    let out = s.0.join("out");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_kokkaku"))
+        .args([
+            "convert",
+            a.to_str().unwrap(),
+            "--out-dir",
+            out.to_str().unwrap(),
+            "--to",
+            "yaml",
+            "--jobs",
+            "1",
+            "--quiet",
+        ])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while started.elapsed() < std::time::Duration::from_secs(30) {
+        if first_output_landed(&out) {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let o = kokkaku(&[
+        "convert",
+        a.to_str().unwrap(),
+        "--out-dir",
+        out.to_str().unwrap(),
+        "--to",
+        "yaml",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let strip = |v: Vec<String>, dir: &Path| -> Vec<String> {
+        v.into_iter()
+            .map(|e| e.replace(dir.to_str().unwrap(), "OUT"))
+            .collect()
+    };
+    assert_eq!(strip(details(&out), &out), strip(want, &reference));
+}
+
+/// Whether a report has landed in a folder of `out` (not a temporary, not the journal).
+fn first_output_landed(out: &Path) -> bool {
+    let Ok(dirs) = std::fs::read_dir(out) else {
+        return false;
+    };
+    dirs.filter_map(Result::ok)
+        .filter(|d| d.path().is_dir())
+        .filter_map(|d| std::fs::read_dir(d.path()).ok())
+        .flatten()
+        .filter_map(Result::ok)
+        .any(|f| {
+            let name = f.file_name().to_string_lossy().into_owned();
+            name.ends_with(".yaml") && !name.starts_with('.')
+        })
+}

@@ -257,7 +257,10 @@ fn an_interrupted_run_leaves_no_partial_file_and_a_rerun_completes() {
     child.wait().unwrap();
     // Every output present is whole: it parses as a complete report.
     for (name, bytes) in snapshot_if_exists(&out) {
-        if name.contains(".kokkaku-tmp-") || name.starts_with("kokkaku-summary") {
+        if name.contains(".kokkaku-tmp-")
+            || name.starts_with("kokkaku-summary")
+            || name == ".kokkaku-journal.yaml"
+        {
             continue;
         }
         let text = String::from_utf8(bytes).unwrap();
