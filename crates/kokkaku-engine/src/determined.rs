@@ -135,7 +135,7 @@ pub fn undetermined_in(
     let anchored = part == Part::Head || matches!(part.limb(), Some((_, 1 | 2)));
     if j.free_axes >= 2 || (j.free_axes == 1 && !anchored) {
         return Some(format!(
-            "{part} has {} free axes: the take turns it about the others by less than the floor (±1°, or 25 times the angle noise)",
+            "{part} has {} free axes: the take leaves its joint's standard error along them over 2 cm",
             j.free_axes
         ));
     }

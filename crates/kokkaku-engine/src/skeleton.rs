@@ -25,16 +25,20 @@
 //!
 //! Where the take does not determine a joint, the plain fit would answer with its ridge's
 //! minimum-norm point, centimetres off. So the fit is re-solved without the ridge in the
-//! directions the motion determines, and the others are counted
-//! ([`SkeletonJoint::free_axes`]): a direction is free when the relative rotation about the
-//! other axes stays below a floor (±1°, or 25 times the angle noise measured from second
-//! differences). One free axis is a hinge: for elbow, wrist, knee, ankle and neck the joint
+//! directions the data pin down, the fit's standard error along them under 2 cm (the
+//! residual over the root of the frames times the motion about the other axes, less what
+//! the angle noise measured from second differences puts there); the others are left to a
+//! prior. One such direction is a hinge: for elbow, wrist, knee, ankle and neck the joint
 //! goes where the axis passes nearest the parent's proximal joint (the parent bone meets a
-//! hinge axis at right angles) when the axis runs across the child's segment; a free axis
-//! along it (a forearm that turns but hardly bends), a shoulder or hip swinging in one plane,
-//! and a pair that barely moved keep the point nearest both sensors (the body plan's prior:
-//! a joint lies between its two segments' sensors), and with two or more free axes the
-//! warnings say the centre is a guess.
+//! hinge axis at right angles) when the axis runs across the child's segment and the take
+//! determines that proximal joint; a free axis along the segment (a forearm that turns but
+//! hardly bends), a shoulder or hip swinging in one plane, a hinge below an undetermined
+//! joint and a pair that barely moved keep the point nearest both sensors (the body plan's
+//! prior: a joint lies between its two segments' sensors). What the report calls free
+//! ([`SkeletonJoint::free_axes`]) is stricter, since the standard errors of a short noisy
+//! take are optimistic: a direction is free unless the relative rotation about the other
+//! axes exceeds ±1° and 25 times the angle noise; with two or more free axes the warnings say
+//! the centre is a guess.
 //!
 //! Input: a cleaned take (validity masks, flip repair, mirror and reflection as labelling
 //! left them) and its labelling. Pure: no I/O.
@@ -128,6 +132,9 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
     // The hip joint on the hips sensor of each leg whose thigh is missing (the two-point
     // fit's proximal point), for the root.
     let mut span_hips: Vec<(Part, DVec3)> = Vec::new();
+    // Per part, whether the fit of its joint left a direction to the prior (the solving
+    // criterion, not the report's stricter `free_axes`): such a joint anchors no hinge.
+    let mut left_to_prior = [false; Part::ALL.len()];
     for part in Part::ALL {
         let Some(sensor) = labeling.sensor_of(part) else {
             continue;
@@ -194,16 +201,24 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
             let mut fit = acc.finish();
             // A hinge leaves the joint free along its axis: put it where the axis passes
             // nearest the parent's proximal joint (the bone meets its hinge axis at right
-            // angles). Parents come first, so that joint is known.
+            // angles). Parents come first, so that joint is known — but only an anchor the
+            // take determines helps: a proximal joint itself free along some axis (a
+            // shoulder in a take that barely moves) can be centimetres off, and the hinge
+            // would carry its error, where the fit's own answer along the axis (the point
+            // nearest both sensors) is a guess of the hinge's own size. (Over 80 synthetic
+            // takes of every motion at 60 and 150 frames, noise-free and with 2 mm and 0.5°
+            // of noise, anchoring at any proximal joint left the mean per-take RMS error
+            // 0.1–4 mm higher than this.)
             let prox = if hinge_anchored(part) {
                 joints
                     .iter()
-                    .find(|j: &&SkeletonJoint| j.part == parent)
+                    .find(|j: &&SkeletonJoint| j.part == parent && !left_to_prior[parent.index()])
                     .map(|j| j.child_offset)
             } else {
                 None
             };
-            let (refined, free) = refine(&mut scratch, fit);
+            let (refined, free, reported_free) = refine(&mut scratch, fit);
+            left_to_prior[part.index()] = !free.is_empty();
             fit = refined;
             // Only a single free axis is a hinge; with more, the pair barely bent and the
             // fit's minimum-norm answer (the point nearest both sensors) is as good a guess.
@@ -226,7 +241,7 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
                 child_offset: fit.child_offset,
                 rms: fit.rms,
                 frames: fit.frames,
-                free_axes: u8::try_from(free.len()).unwrap_or(3),
+                free_axes: reported_free,
                 spans_missing,
                 virtual_joint: None,
             }
@@ -329,10 +344,6 @@ pub fn skeleton_of(recording: &Recording, labeling: &Labeling) -> Result<Skeleto
     })
 }
 
-/// How many times the angle-noise floor the motion about an axis must exceed to determine
-/// a joint along the others (25: rotations of about ±5° under 0.5° noise).
-const NOISE_FACTOR: f64 = 25.0;
-
 /// Whether a hinge of this part's proximal joint is anchored by the parent's proximal joint:
 /// elbow, wrist, knee and ankle (the parent bone runs at right angles to the hinge axis), and
 /// the neck's nod. A shoulder or hip that swings in one plane only is left free along its
@@ -350,11 +361,34 @@ fn runs_across(child_offset: DVec3, axis: DVec3) -> bool {
     child_offset.normalize_or_zero().dot(axis).abs() < 0.5
 }
 
-/// Below this eigenvalue of `I − Q̄ᵀQ̄` (Q̄ the mean relative rotation), a direction of the
-/// child's frame is a hinge axis the take does not determine the joint along: rotations of
-/// about ±1° about the other axes give 2e-4, angle noise of 0.5° about 1e-4. (A nod of ±2°
-/// under 2 mm noise still leaves the neck 1–2 cm uncertain; the residual says so.)
+/// Below this eigenvalue of `I − Q̄ᵀQ̄` (Q̄ the mean relative rotation), less the angle
+/// noise's share, the fit leaves a direction of the child's frame to the prior whatever the
+/// residual: rotations of about ±0.2° about the other axes. A noise-free take pins a joint
+/// from less motion than any noisy one, but not from none (the sums would round).
+const SOLVE_FLOOR: f64 = 1e-5;
+
+/// Along a direction where the joint fit's standard error exceeds this (metres) the fit
+/// keeps the prior's answer: `rms / √(frames · λ)`, with `λ` the eigenvalue of `I − Q̄ᵀQ̄` for
+/// it less the angle noise's share. It replaced the reporting floor below for this, which
+/// left joints that a long noisy take pins to millimetres to the hinge anchors and the
+/// minimum-norm guess: over 80 synthetic takes of every motion (600 frames, 2 mm and 0.5° of
+/// noise, other seeds than the tests'), the mean per-take RMS error over every joint went
+/// from 20.5 to 10.7 mm and the takes over 2 cm from 19 to 3; 150-frame takes 21.1 → 18.2
+/// mm, noise-free 60-frame takes 14.6 → 1.7 mm. Standard errors of a short noisy take are
+/// optimistic (its residual is not white), hence 2 cm, not the 1 cm of `SPAN_LOOSE_M`: at
+/// 1 cm, 150-frame noisy takes got worse.
+const SOLVE_SE_M: f64 = 0.02;
+
+/// Below this eigenvalue of `I − Q̄ᵀQ̄`, or [`NOISE_FACTOR`] times the angle noise, a
+/// direction counts as free in the report ([`SkeletonJoint::free_axes`]): rotations of about
+/// ±1° about the other axes give 2e-4, angle noise of 0.5° about 1e-4. (A nod of ±2° under
+/// 2 mm noise still leaves the neck 1–2 cm uncertain; the residual says so.)
 const FREE_AXIS: f64 = 2e-4;
+
+/// How many times the angle-noise floor the motion about an axis must exceed for the report
+/// to call a joint determined along the others (25: rotations of about ±5° under 0.5°
+/// noise).
+const NOISE_FACTOR: f64 = 25.0;
 
 /// Buffers for [`refine`], kept across the joints of a take so that no joint allocates.
 #[derive(Default)]
@@ -392,16 +426,17 @@ fn rel_samples(parent: &Sensor, child: &Sensor, out: &mut Vec<RelSample>) {
     }
 }
 
-/// The directions along which a joint fit is undetermined (hinge axes), each in the child's
-/// frame and, turned by the mean relative rotation, in the parent's; and the fit re-solved
-/// exactly (no ridge) in the directions that are determined, keeping `fit`'s answer in the
-/// free ones. The ridge of [`fit_joint`](crate::fit_joint) keeps a rigid pair finite but
+/// The directions along which the take leaves a joint fit to the prior (hinge axes: the
+/// standard error along them over [`SOLVE_SE_M`]), each in the child's frame and, turned by
+/// the mean relative rotation, in the parent's; the fit re-solved exactly (no ridge) in the
+/// others, keeping `fit`'s answer in the free ones; and how many directions the report calls
+/// free (the stricter [`FREE_AXIS`] and [`NOISE_FACTOR`] floor). The ridge of [`fit_joint`](crate::fit_joint) keeps a rigid pair finite but
 /// biases a joint that moved only a little (a trunk that sways by ±1.5° moves by a
 /// centimetre). The pair's samples are in `scratch.samples`.
-fn refine(scratch: &mut Scratch, mut fit: JointFit) -> (JointFit, Vec<(DVec3, DVec3)>) {
+fn refine(scratch: &mut Scratch, mut fit: JointFit) -> (JointFit, Vec<(DVec3, DVec3)>, u8) {
     let samples = &scratch.samples;
     if samples.is_empty() {
-        return (fit, Vec::new());
+        return (fit, Vec::new(), 0);
     }
     let n = samples.len() as f64;
     let (mut sq, mut se, mut sqte) = (DMat3::ZERO, DVec3::ZERO, DVec3::ZERO);
@@ -417,12 +452,17 @@ fn refine(scratch: &mut Scratch, mut fit: JointFit) -> (JointFit, Vec<(DVec3, DV
     let (values, vectors) = symmetric_eigen(m);
     let noise = angle_noise(scratch);
     let samples = &scratch.samples;
-    let floor = FREE_AXIS.max(NOISE_FACTOR * noise);
+    let floor = SOLVE_FLOOR.max(noise);
+    let reported_floor = FREE_AXIS.max(NOISE_FACTOR * noise);
     let mut cc = DVec3::ZERO;
     let mut free = Vec::new();
+    let mut reported_free = 0u8;
     for k in 0..3 {
         let v = vectors[k].normalize();
-        if values[k] < floor {
+        reported_free += u8::from(values[k] < reported_floor);
+        // The angle noise adds about its own size to every eigenvalue: the motion is the rest.
+        let motion = values[k] - noise;
+        if motion < floor || fit.rms > SOLVE_SE_M * (n * motion).sqrt() {
             cc += v * v.dot(fit.child_offset);
             free.push((v, (mean * v).normalize_or_zero()));
         } else {
@@ -437,7 +477,7 @@ fn refine(scratch: &mut Scratch, mut fit: JointFit) -> (JointFit, Vec<(DVec3, DV
     fit.parent_offset = cp;
     fit.child_offset = cc;
     fit.rms = (rss / n).sqrt();
-    (fit, free)
+    (fit, free, reported_free)
 }
 
 /// The variance of the relative rotation's angle noise per axis, from second differences of
