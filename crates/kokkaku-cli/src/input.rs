@@ -67,23 +67,43 @@ pub(crate) fn read_options(args: &ReadArgs) -> miette::Result<ReadOptions> {
     Ok(opts)
 }
 
+/// A path as messages and the bulk summary name it: as it is where it is UTF-8, each byte
+/// that is not as `\xNN` (not the replacement character `Path::display` gives, which would
+/// make two names differing only there look alike and name neither file).
+pub(crate) fn shown(path: &Path) -> String {
+    #[cfg(unix)]
+    {
+        use std::fmt::Write as _;
+        use std::os::unix::ffi::OsStrExt as _;
+        let mut out = String::new();
+        for chunk in path.as_os_str().as_bytes().utf8_chunks() {
+            out.push_str(chunk.valid());
+            for b in chunk.invalid() {
+                let _ = write!(out, "\\x{b:02X}");
+            }
+        }
+        out
+    }
+    #[cfg(not(unix))]
+    {
+        path.display().to_string()
+    }
+}
+
 /// Reads a file's bytes; the file is opened read-only and never modified.
 pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, LoadError> {
-    let shown = path.display().to_string();
+    let name = shown(path);
     let meta = std::fs::metadata(path).map_err(|source| LoadError::Io {
-        path: shown.clone(),
+        path: name.clone(),
         source,
     })?;
     if meta.len() > MAX_INPUT_BYTES {
         return Err(LoadError::TooLarge {
-            path: shown,
+            path: name,
             size: meta.len(),
         });
     }
-    std::fs::read(path).map_err(|source| LoadError::Io {
-        path: shown,
-        source,
-    })
+    std::fs::read(path).map_err(|source| LoadError::Io { path: name, source })
 }
 
 /// Picks the reader (`--format` or the probe) and parses.
@@ -106,13 +126,7 @@ pub(crate) fn load_bytes(
 pub(crate) fn load(path: &Path, args: &ReadArgs) -> miette::Result<Loaded> {
     let opts = read_options(args)?;
     let bytes = read_bytes(path).map_err(Report::new)?;
-    load_bytes(
-        &bytes,
-        &path.display().to_string(),
-        args.format_id().as_deref(),
-        &opts,
-    )
-    .map_err(Report::new)
+    load_bytes(&bytes, &shown(path), args.format_id().as_deref(), &opts).map_err(Report::new)
 }
 
 /// Writes `text` to stdout, or to `path` atomically (temporary file, then rename).
@@ -126,6 +140,16 @@ pub(crate) fn emit(text: &str, path: Option<&Path>) -> miette::Result<()> {
     }
 }
 
+/// The temporary an output is written to before its rename: `.NAME.kokkaku-tmp-PID` in
+/// `dir`, NAME the output's own bytes (a lossy name would give two outputs whose names are
+/// not UTF-8 and differ only there one temporary, and one of them would be lost).
+pub(crate) fn temporary_beside(dir: &Path, out: &Path) -> std::path::PathBuf {
+    let mut name = std::ffi::OsString::from(".");
+    name.push(out.file_name().unwrap_or_default());
+    name.push(format!(".kokkaku-tmp-{}", std::process::id()));
+    dir.join(name)
+}
+
 /// Writes a file so that a crash leaves either the old file or the whole new one.
 pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write as _;
@@ -134,11 +158,7 @@ pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()>
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.kokkaku-tmp-{}", std::process::id()));
+    let tmp = temporary_beside(dir, path);
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;

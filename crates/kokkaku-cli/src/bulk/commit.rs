@@ -65,11 +65,7 @@ impl Committer {
             .filter(|d| !d.as_os_str().is_empty())
             .unwrap_or(Path::new("."));
         std::fs::create_dir_all(dir)?;
-        let name = out
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let tmp = dir.join(format!(".{name}.kokkaku-tmp-{}", std::process::id()));
+        let tmp = crate::input::temporary_beside(dir, out);
         let written = File::create(&tmp).and_then(|mut f| f.write_all(bytes).map(|()| f));
         match written {
             Ok(file) => {
@@ -117,7 +113,10 @@ fn commit_all(rx: &Mutex<Receiver<Pending>>) -> BTreeMap<usize, String> {
         let Ok(p) = next else { break };
         let (index, out) = (p.index, p.out.clone());
         if let Err(e) = commit(p) {
-            failed.insert(index, format!("{}: cannot write: {e}", out.display()));
+            failed.insert(
+                index,
+                format!("{}: cannot write: {e}", crate::input::shown(&out)),
+            );
         }
     }
     failed

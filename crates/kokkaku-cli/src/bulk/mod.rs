@@ -22,6 +22,8 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
+use crate::input::shown;
+
 pub(crate) use summary::{Entry, Outcome, Summary};
 pub(crate) use walk::Job;
 
@@ -196,8 +198,8 @@ fn keep_inputs_unwritten(jobs: &mut [Job], outputs: &[PathBuf]) {
         {
             let why = format!(
                 "its output `{}` would replace the input `{}`: not converted",
-                out.display(),
-                jobs[k].input.display()
+                shown(out),
+                shown(&jobs[k].input)
             );
             jobs[i].note = Some(walk::Note::Failed(why));
         }
@@ -228,8 +230,8 @@ fn convert_job(
     committer: &commit::Committer,
     index: usize,
 ) -> Entry {
-    let origin = job.input.display().to_string();
-    let output = Some(out.display().to_string());
+    let origin = shown(&job.input);
+    let output = Some(shown(out));
     if out.exists() && !opts.force {
         let mut e = Entry::new(origin, Outcome::Skipped);
         e.output = output;
@@ -256,7 +258,7 @@ fn convert_job(
             drop(bytes);
             if let Err(err) = committer.write(index, out, &c.bytes) {
                 e.outcome = Outcome::Failed;
-                e.reason = Some(format!("{}: cannot write: {err}", out.display()));
+                e.reason = Some(format!("{}: cannot write: {err}", shown(out)));
             } else {
                 e.output = output;
             }
@@ -278,16 +280,16 @@ fn convert_job(
 
 /// The entry of something the walk listed without a file to convert.
 fn noted_entry(job: &Job, note: &walk::Note, jobs: &[Job], outputs: &[PathBuf]) -> Entry {
-    let origin = job.input.display().to_string();
+    let origin = shown(&job.input);
     let (outcome, reason, output) = match note {
         walk::Note::Failed(why) => (Outcome::Failed, format!("{origin}: {why}"), None),
         walk::Note::NotAFile(why) => (Outcome::Unclaimed, format!("{origin}: {why}"), None),
         walk::Note::Loop(why) => (Outcome::Skipped, why.clone(), None),
         walk::Note::SameAs(first) => {
-            let output = outputs.get(*first).map(|o| o.display().to_string());
+            let output = outputs.get(*first).map(|o| shown(o));
             let first = jobs
                 .get(*first)
-                .map(|j| j.input.display().to_string())
+                .map(|j| shown(&j.input))
                 .unwrap_or_default();
             (
                 Outcome::Skipped,

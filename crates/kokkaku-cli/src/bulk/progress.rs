@@ -35,7 +35,7 @@ impl Progress {
 
     pub(crate) fn start(&self, input: &Path) {
         if let Some(bar) = &self.bar {
-            bar.set_message(input.display().to_string());
+            bar.set_message(crate::input::shown(input));
         }
     }
 

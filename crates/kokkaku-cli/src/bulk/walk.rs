@@ -14,6 +14,8 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use crate::input::shown;
+
 /// One file to convert, or one thing found that is listed without being converted.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub(crate) struct Job {
@@ -114,7 +116,7 @@ pub(crate) fn jobs(
                 out.push(job);
             }
         } else {
-            return Err(WalkError::Missing(input.display().to_string()));
+            return Err(WalkError::Missing(shown(input)));
         }
     }
     mark_duplicates(&mut out, &via_link);
@@ -173,7 +175,7 @@ fn walk(
                 Ok(m) => m,
                 Err(err) => {
                     let target = std::fs::read_link(&p)
-                        .map(|t| t.display().to_string())
+                        .map(|t| shown(&t))
                         .unwrap_or_default();
                     let why =
                         format!("a symbolic link to `{target}` that cannot be followed: {err}");
@@ -199,7 +201,7 @@ fn walk(
                     via_link: true,
                     note: Some(Note::Loop(format!(
                         "a symbolic link back to `{}`, a folder being walked: not followed",
-                        t.display()
+                        shown(&t)
                     ))),
                 });
                 continue;

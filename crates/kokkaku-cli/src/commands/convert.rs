@@ -147,7 +147,7 @@ fn convert_single(
         ));
     }
     let bytes = crate::input::read_bytes(input).map_err(miette::Report::new)?;
-    let origin = input.display().to_string();
+    let origin = crate::input::shown(input);
     match converter.convert(&bytes, &origin) {
         Ok(c) => {
             crate::input::write_atomically(output, &c.bytes).map_err(|e| {

@@ -20,7 +20,7 @@ pub(crate) fn run(args: &InspectArgs) -> miette::Result<Outcome> {
     let loaded = crate::input::load(&args.file, &args.read)?;
     let summary = loaded.recording.summary();
     let inspection = Inspection {
-        source: args.file.display().to_string(),
+        source: crate::input::shown(&args.file),
         format: loaded.reader.info().id,
         summary: &summary,
     };

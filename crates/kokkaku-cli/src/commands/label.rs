@@ -14,7 +14,7 @@ pub(crate) fn run(args: &LabelCommandArgs) -> miette::Result<Outcome> {
         )
     })?;
     let report = crate::report::LabelReport::new(
-        &args.file.display().to_string(),
+        &crate::input::shown(&args.file),
         loaded.reader.info().id,
         &loaded.recording,
         &outcome,

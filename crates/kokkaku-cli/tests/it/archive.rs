@@ -442,3 +442,40 @@ fn first_output_landed(out: &Path) -> bool {
             name.ends_with(".yaml") && !name.starts_with('.')
         })
 }
+
+/// File names that are not UTF-8 (Linux allows any bytes but `/` and NUL): each is named in
+/// the summary by its own bytes, so two that differ only there stay two names.
+#[cfg(target_os = "linux")]
+#[test]
+fn names_that_are_not_utf8_are_named_by_their_bytes() {
+    use std::os::unix::ffi::OsStrExt as _;
+    let s = Scratch::new("bytes");
+    let a = s.0.join("archive");
+    std::fs::create_dir_all(&a).unwrap();
+    for name in [
+        &b"caf\xe9.bva"[..],
+        &b"caf\xe8.bva"[..],
+        "café 骨格.bva".as_bytes(),
+    ] {
+        std::fs::write(a.join(std::ffi::OsStr::from_bytes(name)), take()).unwrap();
+    }
+    std::fs::write(
+        a.join(std::ffi::OsStr::from_bytes(b"bad\xff.bva")),
+        b"no take",
+    )
+    .unwrap();
+    let (e, o) = convert(&a, &a, &s.0.join("out"), &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    for name in ["caf\\xE9.bva", "caf\\xE8.bva", "café 骨格.bva"] {
+        assert_eq!(field(&e[name], "outcome"), "converted", "{name}: {e:?}");
+    }
+    assert!(field(&e["caf\\xE9.bva"], "output").ends_with("caf\\xE9.yaml"));
+    assert!(
+        s.0.join("out")
+            .join(std::ffi::OsStr::from_bytes(b"caf\xe9.yaml"))
+            .is_file()
+    );
+    let bad = &e["bad\\xFF.bva"];
+    assert_eq!(field(bad, "outcome"), "unclaimed", "{bad:?}");
+    assert!(field(bad, "reason").contains("bad\\xFF.bva"), "{bad:?}");
+}
