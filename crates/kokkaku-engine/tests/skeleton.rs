@@ -130,6 +130,44 @@ fn joint_centres_of_noise_free_takes_are_within_5_mm() {
     }
 }
 
+/// One second of motion (60 frames) turns some joints by well under the angle-noise floor
+/// that makes the report call them free, yet a noise-free take pins them: the fit solves
+/// every direction whose standard error is under 2 cm, and a hinge is anchored only at a
+/// proximal joint solved in full. Per take, the RMS error over every joint (undetermined
+/// ones included) against the truth: most takes exact, none off by centimetres all over.
+/// (Before that rule: 0 of the 16 within 1 mm, 6 over 1 cm, the worst 48 mm; now 14 within
+/// 1 mm, the worst 26 mm, a bon-odori and an idle take whose joints barely turn.)
+#[test]
+fn joint_centres_of_one_second_noise_free_takes_are_mostly_exact() {
+    let mut per_take = Vec::new();
+    for motion in Motion::ALL {
+        for seed in [11, 31] {
+            let mut s = spec(motion, seed, &[], 0.0);
+            s.frames = 60;
+            let (errors, _) = joint_errors(&generate(&s));
+            let sq = errors.iter().map(|e| e.rms * e.rms).sum::<f64>();
+            per_take.push((
+                format!("{motion:?} seed {seed}"),
+                (sq / errors.len() as f64).sqrt(),
+            ));
+        }
+    }
+    for (take, rms) in &per_take {
+        println!("{take}: RMS over every joint {:.2} mm", rms * 1e3);
+        assert!(
+            *rms < 0.03,
+            "{take}: RMS over every joint {:.1} mm",
+            rms * 1e3
+        );
+    }
+    let exact = per_take.iter().filter(|(_, rms)| *rms < 0.001).count();
+    assert!(
+        exact * 4 >= per_take.len() * 3,
+        "only {exact} of {} takes within 1 mm",
+        per_take.len()
+    );
+}
+
 #[test]
 fn joint_centres_of_takes_with_2_mm_noise_are_within_15_mm() {
     for motion in Motion::ALL {
