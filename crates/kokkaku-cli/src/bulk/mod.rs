@@ -372,7 +372,9 @@ fn outputs_keeping_endings(out_dir: &Path, jobs: &[Job], ext: &str) -> Vec<PathB
         .collect()
 }
 
-/// Removes temporaries an interrupted run left behind (`.name.kokkaku-tmp-PID`).
+/// Removes temporaries an interrupted run left behind (`.name.kokkaku-tmp-PID`), but not
+/// those of a run still going into the same folder (its process alive, where the system says:
+/// `/proc` on Linux), whose outputs would otherwise fail to land ("cannot write").
 fn remove_stale_temporaries(dir: &Path) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
@@ -382,10 +384,23 @@ fn remove_stale_temporaries(dir: &Path) {
         let name = e.file_name().to_string_lossy().into_owned();
         if p.is_dir() {
             remove_stale_temporaries(&p);
-        } else if name.starts_with('.') && name.contains(".kokkaku-tmp-") {
+        } else if name.starts_with('.')
+            && let Some((_, pid)) = name.rsplit_once(".kokkaku-tmp-")
+            && !another_process_alive(pid)
+        {
             let _ = std::fs::remove_file(&p);
         }
     }
+}
+
+/// Whether `pid` names a running process other than this one; false where that cannot be
+/// told (the temporary is then taken to be stale, as it almost always is).
+fn another_process_alive(pid: &str) -> bool {
+    let Ok(pid) = pid.parse::<u32>() else {
+        return false;
+    };
+    let proc = Path::new("/proc");
+    pid != std::process::id() && proc.join("self").exists() && proc.join(pid.to_string()).exists()
 }
 
 /// Prints the end-of-run summary line and, with `--review`, the takes to check.

@@ -479,3 +479,29 @@ fn names_that_are_not_utf8_are_named_by_their_bytes() {
     assert_eq!(field(bad, "outcome"), "unclaimed", "{bad:?}");
     assert!(field(bad, "reason").contains("bad\\xFF.bva"), "{bad:?}");
 }
+
+/// A run's temporaries are its own until it renames them: a second run into the same output
+/// folder removes only those whose process is gone.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_run_leaves_the_temporaries_of_a_live_run_alone() {
+    let s = Scratch::new("live-tmp");
+    let a = s.0.join("archive");
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::write(a.join("good.bva"), take()).unwrap();
+    let out = s.0.join("out");
+    std::fs::create_dir_all(out.join("sub")).unwrap();
+    // This test's process stands for a run still going; an exited child for one killed.
+    let live = out.join(format!("sub/.t.yaml.kokkaku-tmp-{}", std::process::id()));
+    let mut child = std::process::Command::new("true").spawn().unwrap();
+    let dead_pid = child.id();
+    child.wait().unwrap();
+    let dead = out.join(format!("sub/.u.yaml.kokkaku-tmp-{dead_pid}"));
+    std::fs::write(&live, b"half").unwrap();
+    std::fs::write(&dead, b"half").unwrap();
+    let (e, o) = convert(&a, &a, &out, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(field(&e["good.bva"], "outcome"), "converted");
+    assert!(live.exists(), "a live run's temporary is left alone");
+    assert!(!dead.exists(), "a dead run's temporary is removed");
+}
