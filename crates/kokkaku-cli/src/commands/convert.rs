@@ -25,6 +25,13 @@ pub(crate) struct Converter {
 impl Converter {
     /// Reads, labels and renders one input. Deterministic: the same bytes give the same output.
     pub(crate) fn convert(&self, bytes: &[u8], origin: &str) -> Result<Converted, FileFailure> {
+        // Said plainly: the probe's "it starts with \"\"" leaves an archivist to work out that a
+        // zero-byte file (a copy that never finished, a placeholder) holds nothing.
+        if bytes.is_empty() && self.format.is_none() {
+            return Err(FileFailure::Unclaimed(format!(
+                "{origin}: the file is empty (0 bytes)"
+            )));
+        }
         let loaded =
             match crate::input::load_bytes(bytes, origin, self.format.as_deref(), &self.read) {
                 Ok(l) => l,

@@ -505,3 +505,21 @@ fn a_run_leaves_the_temporaries_of_a_live_run_alone() {
     assert!(live.exists(), "a live run's temporary is left alone");
     assert!(!dead.exists(), "a dead run's temporary is removed");
 }
+
+#[test]
+fn an_empty_file_is_said_to_be_empty() {
+    let s = Scratch::new("empty");
+    let a = s.0.join("archive");
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::write(a.join("never_finished.fob"), b"").unwrap();
+    std::fs::write(a.join("good.bva"), take()).unwrap();
+    let (e, o) = convert(&a, &a, &s.0.join("out"), &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let empty = &e["never_finished.fob"];
+    assert_eq!(field(empty, "outcome"), "unclaimed", "{empty:?}");
+    assert!(
+        field(empty, "reason").ends_with("never_finished.fob: the file is empty (0 bytes)"),
+        "{empty:?}"
+    );
+    assert_eq!(field(&e["good.bva"], "outcome"), "converted");
+}
