@@ -246,7 +246,7 @@ fn convert_job(
             return e;
         }
     };
-    match convert(&bytes, &origin) {
+    match convert_caught(convert, &bytes, &origin) {
         Ok(c) => {
             let mut e = Entry::new(origin, Outcome::Converted);
             e.dialect = Some(c.dialect);
@@ -276,6 +276,30 @@ fn convert_job(
             e
         }
     }
+}
+
+/// Converts one input with a panic caught and turned into that input's failure: no input
+/// should panic a reader or the engine, but if one does (a bug), the rest of the batch goes
+/// on and the summary is still written, naming the file.
+fn convert_caught(
+    convert: &ConvertFn<'_>,
+    bytes: &[u8],
+    origin: &str,
+) -> Result<Converted, FileFailure> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| convert(bytes, origin)))
+        .unwrap_or_else(|payload| {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_owned())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            Err(FileFailure::Failed {
+                dialect: None,
+                reason: format!(
+                    "{origin}: internal error while converting (a bug in kokkaku; please report it with this file): {what}"
+                ),
+            })
+        })
 }
 
 /// The entry of something the walk listed without a file to convert.
@@ -466,6 +490,52 @@ mod tests {
                 PathBuf::from("o/b.bvh")
             ]
         );
+    }
+
+    #[test]
+    fn a_panic_while_converting_one_file_fails_that_file_only() {
+        let dir = std::env::temp_dir().join(format!("kokkaku-panic-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("in")).unwrap();
+        for name in ["a.x", "b.x", "c.x"] {
+            std::fs::write(dir.join("in").join(name), name).unwrap();
+        }
+        let out = dir.join("out");
+        let opts = BulkOptions {
+            out_dir: &out,
+            ext: "yaml",
+            jobs: Some(2),
+            force: false,
+            glob: None,
+            quiet: true,
+            verbose: false,
+        };
+        let convert = |bytes: &[u8], _origin: &str| {
+            assert_ne!(bytes, b"b.x", "a bug met on one input");
+            Ok(Converted {
+                dialect: "bva",
+                sensors: 1,
+                frames: 1,
+                confidence: 1.0,
+                unlabelled: 0,
+                warnings: Vec::new(),
+                bytes: bytes.to_vec(),
+            })
+        };
+        let summary = run(&[dir.join("in")], &opts, &convert).unwrap();
+        let outcomes: Vec<Outcome> = summary.inputs.iter().map(|e| e.outcome).collect();
+        assert_eq!(
+            outcomes,
+            [Outcome::Converted, Outcome::Failed, Outcome::Converted]
+        );
+        let reason = summary.inputs[1].reason.as_deref().unwrap_or("");
+        assert!(
+            reason.contains("b.x") && reason.contains("a bug met"),
+            "{reason}"
+        );
+        assert!(out.join(SUMMARY_FILE).is_file());
+        assert_eq!(std::fs::read(out.join("c.yaml")).unwrap(), b"c.x");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
