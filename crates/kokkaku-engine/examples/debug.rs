@@ -1,6 +1,7 @@
 //! Debug print for one fixture: `cargo run --release -p kokkaku-engine --example debug -- NAME`
 //! (`RESEED=K` or `FULL=1` for the other case sets, `SEED=S` for the take of sweep seed `S`,
-//! `POS=1` to strip the orientations first).
+//! `POS=1` to strip the orientations first; with `SEED`, `ARTEFACTS=1` for the seed's
+//! artefacts as `sweep --artefacts` draws them and `FRAMES=N` for its length, 600 unless told).
 #![allow(clippy::print_stdout, clippy::unwrap_used)]
 
 #[path = "../tests/common/mod.rs"]
@@ -13,7 +14,13 @@ use kokkaku_engine::{LabelOptions, label};
 fn main() {
     let want = std::env::args().nth(1).unwrap_or_default();
     let mut cases = if let Some(seed) = std::env::var("SEED").ok().and_then(|v| v.parse().ok()) {
-        let take = kokkaku_synth::generate(&sweep_spec::spec(seed, 600));
+        let frames = std::env::var("FRAMES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(600);
+        let s = sweep_spec::spec_with(seed, frames, std::env::var_os("ARTEFACTS").is_some());
+        println!("{}", sweep_spec::describe(&s.artefacts));
+        let take = kokkaku_synth::generate(&s);
         vec![common::Case {
             name: format!("seed {seed}"),
             recording: take.recording,

@@ -3,7 +3,10 @@
 //! frames, shuffled), labelled by the default method and scored against the truth.
 //!
 //! `cargo run --release -p kokkaku-engine --example sweep -- FIRST..END [--positions-only]
-//! [--frames N] [--verbose]` prints one line per take that is not exact and the totals. The
+//! [--frames N] [--artefacts] [--verbose]` prints one line per take that is not exact and the
+//! totals. `--artefacts` spoils each take with tracker artefacts drawn from the seed
+//! (`sweep_spec::artefacts`: noise, zero records, frozen repeats, hemisphere flips, drift),
+//! named in the take's line; without it every seed's take is the clean one. The
 //! committed catalogue uses seeds 101–115 and 9xx; sweep elsewhere (e.g. `5000..5120`).
 #![allow(clippy::print_stdout, clippy::unwrap_used)]
 
@@ -12,7 +15,7 @@ mod sweep_spec;
 
 use kokkaku_engine::{LabelOptions, label};
 use kokkaku_synth::generate;
-use sweep_spec::spec;
+use sweep_spec::{describe, spec_with};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -25,6 +28,7 @@ fn main() {
         .unwrap_or(5000..5120);
     let positions = args.iter().any(|a| a == "--positions-only");
     let verbose = args.iter().any(|a| a == "--verbose");
+    let with_artefacts = args.iter().any(|a| a == "--artefacts");
     // Development: the per-chain statistics of `debug_fits` for every take, one line a chain.
     let chains = args.iter().any(|a| a == "--chains");
     // Development: for every exact take flagged for review, its labels under the threshold.
@@ -40,7 +44,7 @@ fn main() {
     let (mut wrong_conf_max, mut wrong_over, mut unflagged, mut flagged_right) =
         (0.0f64, 0usize, 0usize, 0usize);
     for seed in range {
-        let s = spec(seed, frames);
+        let s = spec_with(seed, frames, with_artefacts);
         let mut take = generate(&s);
         if positions {
             for sensor in &mut take.recording.sensors {
@@ -97,11 +101,12 @@ fn main() {
         }
         if r != n || verbose {
             println!(
-                "seed {seed} {:?} n{n} missing {:?} rate {} heading {:.0}: {r}/{n} lowest {lowest:.2} {}",
+                "seed {seed} {:?} n{n} missing {:?} rate {} heading {:.0}{}: {r}/{n} lowest {lowest:.2} {}",
                 s.motion,
                 s.missing.iter().map(|p| p.name()).collect::<Vec<_>>(),
                 s.rate_hz,
                 s.heading_deg,
+                describe(&s.artefacts),
                 wrong.join(" ")
             );
         }

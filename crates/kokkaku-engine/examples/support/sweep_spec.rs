@@ -1,7 +1,7 @@
 //! The take of one sweep seed, shared by the `sweep` and `debug` examples.
 
 use kokkaku_model::Part;
-use kokkaku_synth::{Motion, Rng, TakeSpec};
+use kokkaku_synth::{Artefacts, Motion, Rng, TakeSpec};
 
 /// The take of one seed: every choice drawn from the seed alone, so a seed names a take.
 pub(crate) fn spec(seed: u64, frames: usize) -> TakeSpec {
@@ -30,4 +30,57 @@ pub(crate) fn spec(seed: u64, frames: usize) -> TakeSpec {
         s.missing.push(limbs[l][rng.below(2)]);
     }
     s
+}
+
+/// The tracker artefacts of one seed at realistic levels, drawn from the seed's own fork so
+/// that the take's other choices (and so every clean take) stay as they are: position noise
+/// 0–3 mm, angle noise 0–1°, 0–8 zero-record bursts, 0–6 frozen bursts, 0–4 hemisphere
+/// flips, drift 0–2 cm at 1 m.
+#[allow(
+    dead_code,
+    reason = "not every example that includes this file uses it"
+)]
+pub(crate) fn artefacts(seed: u64) -> Artefacts {
+    let mut rng = Rng::new(seed).fork("artefacts");
+    Artefacts {
+        noise_mm: rng.range(0.0, 3.0),
+        angle_noise_deg: rng.range(0.0, 1.0),
+        dropouts: rng.below(9),
+        frozen: rng.below(7),
+        flips: rng.below(5),
+        drift: rng.range(0.0, 0.02),
+    }
+}
+
+/// The take of one seed, with the seed's artefacts when `with_artefacts`.
+#[allow(
+    dead_code,
+    reason = "not every example that includes this file uses it"
+)]
+pub(crate) fn spec_with(seed: u64, frames: usize, with_artefacts: bool) -> TakeSpec {
+    let mut s = spec(seed, frames);
+    if with_artefacts {
+        s.artefacts = artefacts(seed);
+    }
+    s
+}
+
+/// One line naming the artefacts of a take (empty for a clean take).
+#[allow(
+    dead_code,
+    reason = "not every example that includes this file uses it"
+)]
+pub(crate) fn describe(a: &Artefacts) -> String {
+    if a.is_none() {
+        return String::new();
+    }
+    format!(
+        " artefacts noise {:.1}mm angle {:.2}° zero {} frozen {} flips {} drift {:.1}cm",
+        a.noise_mm,
+        a.angle_noise_deg,
+        a.dropouts,
+        a.frozen,
+        a.flips,
+        a.drift * 100.0
+    )
 }
