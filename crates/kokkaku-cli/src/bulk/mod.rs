@@ -308,7 +308,7 @@ fn noted_entry(job: &Job, note: &walk::Note, jobs: &[Job], outputs: &[PathBuf]) 
     let (outcome, reason, output) = match note {
         walk::Note::Failed(why) => (Outcome::Failed, format!("{origin}: {why}"), None),
         walk::Note::NotAFile(why) => (Outcome::Unclaimed, format!("{origin}: {why}"), None),
-        walk::Note::Loop(why) => (Outcome::Skipped, why.clone(), None),
+        walk::Note::NotWalked(why) => (Outcome::Skipped, why.clone(), None),
         walk::Note::SameAs(first) => {
             let output = outputs.get(*first).map(|o| shown(o));
             let first = jobs

@@ -10,7 +10,8 @@ pub(crate) enum Outcome {
     /// Read, labelled and written.
     Converted,
     /// Its output exists already (rerun without `--force`), or it is a file already listed
-    /// (reached again through a symbolic link), or a link looping back into the walk.
+    /// (reached again through a symbolic link), or a folder not walked (a link looping
+    /// back into the walk, an earlier run's output folder).
     Skipped,
     /// A reader claimed it but it could not be converted, or it could not be read at all
     /// (a dangling link, a folder that cannot be listed).

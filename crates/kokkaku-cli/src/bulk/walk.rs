@@ -9,11 +9,13 @@
 //! reason, a link back to a folder being walked (a loop) is listed and not followed, a
 //! FIFO, socket or device is listed and never opened (reading a FIFO would block the run),
 //! and a file reached twice (a link into the archive, an input given twice) is converted once
-//! and listed the second time with the path it was converted under.
+//! and listed the second time with the path it was converted under. A folder holding an
+//! earlier run's summary is that run's output, listed and not walked.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use super::SUMMARY_FILE;
 use crate::input::shown;
 
 /// One file to convert, or one thing found that is listed without being converted.
@@ -44,8 +46,9 @@ pub(crate) enum Note {
     Failed(String),
     /// Not a regular file (FIFO, socket, device): unclaimed, never opened.
     NotAFile(String),
-    /// A link back to a folder being walked: skipped, its files are listed under the folder.
-    Loop(String),
+    /// A folder not walked: a link back to a folder being walked (its files are listed under
+    /// the folder), or an earlier run's output folder. Skipped.
+    NotWalked(String),
     /// The same file as the job with this index (by walk order): skipped, converted once.
     SameAs(usize),
 }
@@ -199,10 +202,21 @@ fn walk(
                 found.push(Found {
                     path: p,
                     via_link: true,
-                    note: Some(Note::Loop(format!(
+                    note: Some(Note::NotWalked(format!(
                         "a symbolic link back to `{}`, a folder being walked: not followed",
                         shown(&t)
                     ))),
+                });
+                continue;
+            }
+            if is_earlier_output(&p) {
+                let why = format!(
+                    "an earlier run's output folder (it holds kokkaku's `{SUMMARY_FILE}`): not walked"
+                );
+                found.push(Found {
+                    path: p,
+                    via_link: reached_by_link,
+                    note: Some(Note::NotWalked(why)),
                 });
                 continue;
             }
@@ -219,6 +233,18 @@ fn walk(
     if canonical.is_some() {
         ancestors.pop();
     }
+}
+
+/// Whether a folder below an input is an earlier run's output folder: it holds a summary
+/// that kokkaku wrote (its first key says so). Walking it would read the earlier outputs as
+/// takes (a labelled CSV is a table to the table reader, and fails there) and list the
+/// summary as unclaimed; a folder given as an input itself is walked whatever it holds.
+fn is_earlier_output(dir: &Path) -> bool {
+    use std::io::Read as _;
+    let mut head = [0u8; 9];
+    std::fs::File::open(dir.join(SUMMARY_FILE))
+        .and_then(|mut f| f.read_exact(&mut head))
+        .is_ok_and(|()| &head == b"kokkaku: ")
 }
 
 fn failed(path: PathBuf, via_link: bool, why: &str) -> Found {

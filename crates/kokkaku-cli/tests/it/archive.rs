@@ -30,7 +30,7 @@ fn take() -> Vec<u8> {
     std::fs::read(root().join("fixtures/scenes/bva/kata_n15_shuffled_z-down_in.bva")).unwrap()
 }
 
-/// Runs `convert IN --out-dir OUT --to yaml` (plus `extra`); returns the summary's entries by
+/// Runs `convert IN --out-dir OUT` (plus `extra`, `--to yaml` unless it says); returns the summary's entries by
 /// input path relative to `base`, and the process output.
 fn convert(
     base: &Path,
@@ -46,9 +46,10 @@ fn convert(
         input.to_str().unwrap(),
         "--out-dir",
         out.to_str().unwrap(),
-        "--to",
-        "yaml",
     ];
+    if !extra.contains(&"--to") {
+        args.extend_from_slice(&["--to", "yaml"]);
+    }
     args.extend_from_slice(extra);
     let o = kokkaku(&args);
     let text = std::fs::read_to_string(out.join("kokkaku-summary.yaml"))
@@ -522,4 +523,38 @@ fn an_empty_file_is_said_to_be_empty() {
         "{empty:?}"
     );
     assert_eq!(field(&e["good.bva"], "outcome"), "converted");
+}
+
+#[test]
+fn an_earlier_runs_output_folder_is_not_read_as_takes() {
+    let s = Scratch::new("earlier-out");
+    let a = s.0.join("archive");
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::write(a.join("kata.bva"), take()).unwrap();
+    // A first run into a folder inside the archive, then one into a folder elsewhere.
+    let (_, o) = convert(&a, &a, &a.join("converted"), &["--to", "csv"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let (e, o) = convert(&a, &a, &s.0.join("elsewhere"), &["--to", "csv"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "its own outputs are no failure: {}",
+        stderr(&o)
+    );
+    assert_eq!(e.len(), 2, "{e:?}");
+    assert_eq!(field(&e["kata.bva"], "outcome"), "converted");
+    let earlier = &e["converted"];
+    assert_eq!(field(earlier, "outcome"), "skipped", "{earlier:?}");
+    assert!(
+        field(earlier, "reason").contains("output folder"),
+        "{earlier:?}"
+    );
+    // Given as an input itself, the folder is walked: the user asked for it.
+    let (e, _) = convert(
+        &a,
+        &a.join("converted"),
+        &s.0.join("again"),
+        &["--to", "yaml"],
+    );
+    assert!(e.len() >= 2, "{e:?}");
 }
