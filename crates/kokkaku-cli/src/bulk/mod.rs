@@ -13,6 +13,7 @@
 
 mod commit;
 mod earlier;
+mod lock;
 mod progress;
 mod summary;
 mod walk;
@@ -88,6 +89,7 @@ pub(crate) fn run(
         )
     })?;
     refuse_input_folder_as_output(inputs, opts.out_dir)?;
+    let _lock = lock::Lock::take(opts.out_dir)?;
     remove_stale_temporaries(opts.out_dir);
     let mut jobs = walk::jobs(inputs, opts.glob, Some(opts.out_dir))?;
     let outputs = output_paths(opts.out_dir, &jobs, opts.ext);

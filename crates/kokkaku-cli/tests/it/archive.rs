@@ -558,3 +558,41 @@ fn an_earlier_runs_output_folder_is_not_read_as_takes() {
     );
     assert!(e.len() >= 2, "{e:?}");
 }
+
+/// One run at a time into an output folder: a live run's lock refuses a second (status 2,
+/// nothing converted, its lock left alone); a dead run's lock is taken over.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_second_run_into_a_busy_output_folder_is_refused() {
+    let s = Scratch::new("lock");
+    let a = s.0.join("archive");
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::write(a.join("good.bva"), take()).unwrap();
+    let out = s.0.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let lock = out.join(".kokkaku-lock");
+    // This test's process stands for a run still going.
+    std::fs::write(&lock, format!("{}\n", std::process::id())).unwrap();
+    let o = kokkaku(&[
+        "convert",
+        a.to_str().unwrap(),
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("another kokkaku run"), "{}", stderr(&o));
+    assert!(lock.exists(), "the live run's lock is left alone");
+    assert!(
+        !out.join("kokkaku-summary.yaml").exists(),
+        "nothing written"
+    );
+    // An exited child stands for a run killed mid-way.
+    let mut child = std::process::Command::new("true").spawn().unwrap();
+    let dead_pid = child.id();
+    child.wait().unwrap();
+    std::fs::write(&lock, format!("{dead_pid}\n")).unwrap();
+    let (e, o) = convert(&a, &a, &out, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(field(&e["good.bva"], "outcome"), "converted");
+    assert!(!lock.exists(), "the lock is gone when the run ends");
+}

@@ -260,6 +260,7 @@ fn an_interrupted_run_leaves_no_partial_file_and_a_rerun_completes() {
         if name.contains(".kokkaku-tmp-")
             || name.starts_with("kokkaku-summary")
             || name == ".kokkaku-journal.yaml"
+            || name == ".kokkaku-lock"
         {
             continue;
         }
