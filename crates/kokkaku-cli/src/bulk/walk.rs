@@ -67,6 +67,9 @@ pub(crate) enum WalkError {
 /// One thing found below a folder, before the glob.
 struct Found {
     path: PathBuf,
+    /// A folder that could not be listed: kept whatever `--glob` says, since it may hold
+    /// files the pattern would take.
+    unlisted: bool,
     /// Reached through a symbolic link (the link itself or a linked folder above it).
     via_link: bool,
     note: Option<Note>,
@@ -99,7 +102,7 @@ pub(crate) fn jobs(
             found.sort_by(|a, b| a.path.cmp(&b.path));
             for f in found {
                 let relative = f.path.strip_prefix(input).unwrap_or(&f.path).to_path_buf();
-                if pattern.as_ref().is_none_or(|p| p.matches_path(&relative)) {
+                if f.unlisted || pattern.as_ref().is_none_or(|p| p.matches_path(&relative)) {
                     via_link.push(f.via_link);
                     out.push(Job {
                         input: f.path,
@@ -144,11 +147,7 @@ fn walk(
     let entries = match std::fs::read_dir(dir) {
         Ok(entries) => entries,
         Err(e) => {
-            found.push(Found {
-                path: dir.to_path_buf(),
-                via_link,
-                note: Some(Note::Failed(format!("cannot list the folder: {e}"))),
-            });
+            found.push(unlisted(dir, via_link, &e));
             return;
         }
     };
@@ -159,11 +158,7 @@ fn walk(
         let e = match e {
             Ok(e) => e,
             Err(err) => {
-                found.push(Found {
-                    path: dir.to_path_buf(),
-                    via_link,
-                    note: Some(Note::Failed(format!("cannot list the folder: {err}"))),
-                });
+                found.push(unlisted(dir, via_link, &err));
                 break;
             }
         };
@@ -200,6 +195,7 @@ fn walk(
             let target = p.canonicalize().ok();
             if link && let Some(t) = target.filter(|t| ancestors.contains(t)) {
                 found.push(Found {
+                    unlisted: false,
                     path: p,
                     via_link: true,
                     note: Some(Note::NotWalked(format!(
@@ -214,6 +210,7 @@ fn walk(
                     "an earlier run's output folder (it holds kokkaku's `{SUMMARY_FILE}`): not walked"
                 );
                 found.push(Found {
+                    unlisted: false,
                     path: p,
                     via_link: reached_by_link,
                     note: Some(Note::NotWalked(why)),
@@ -224,6 +221,7 @@ fn walk(
         } else {
             let note = (!meta.is_file()).then(|| Note::NotAFile(not_a_file(&meta)));
             found.push(Found {
+                unlisted: false,
                 path: p,
                 via_link: reached_by_link,
                 note,
@@ -247,8 +245,18 @@ fn is_earlier_output(dir: &Path) -> bool {
         .is_ok_and(|()| &head == b"kokkaku: ")
 }
 
+fn unlisted(dir: &Path, via_link: bool, e: &std::io::Error) -> Found {
+    Found {
+        unlisted: true,
+        path: dir.to_path_buf(),
+        via_link,
+        note: Some(Note::Failed(format!("cannot list the folder: {e}"))),
+    }
+}
+
 fn failed(path: PathBuf, via_link: bool, why: &str) -> Found {
     Found {
+        unlisted: false,
         path,
         via_link,
         note: Some(Note::Failed(why.to_owned())),

@@ -190,6 +190,16 @@ fn a_folder_that_cannot_be_listed_fails_alone() {
         "{:?}",
         failed[0]
     );
+    // It may hold files a glob would take: listed whatever the glob.
+    let (e, o) = convert(&a, &a, &s.0.join("out-glob"), &["--glob", "*.bva"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(
+        e.values()
+            .filter(|v| field(v, "outcome") == "failed")
+            .count(),
+        1,
+        "{e:?}"
+    );
 }
 
 #[cfg(unix)]
