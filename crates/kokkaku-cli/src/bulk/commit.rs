@@ -115,7 +115,7 @@ fn commit_all(rx: &Mutex<Receiver<Pending>>) -> BTreeMap<usize, String> {
         if let Err(e) = commit(p) {
             failed.insert(
                 index,
-                format!("{}: cannot write: {e}", crate::input::shown(&out)),
+                format!("cannot write {}: {e}", crate::input::shown(&out)),
             );
         }
     }

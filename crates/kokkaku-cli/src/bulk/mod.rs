@@ -136,7 +136,8 @@ pub(crate) fn run(
         if let Some(e) = entries.get_mut(index) {
             e.outcome = Outcome::Failed;
             e.output = None;
-            e.reason = Some(reason);
+            // Named by the input, as every other failure is: the log's and stderr's line.
+            e.reason = Some(format!("{}: {reason}", e.input));
         }
     }
     progress.done();
@@ -260,7 +261,7 @@ fn convert_job(
             drop(bytes);
             if let Err(err) = committer.write(index, out, &c.bytes) {
                 e.outcome = Outcome::Failed;
-                e.reason = Some(format!("{}: cannot write: {err}", shown(out)));
+                e.reason = Some(format!("{}: cannot write {}: {err}", e.input, shown(out)));
             } else {
                 e.output = output;
             }

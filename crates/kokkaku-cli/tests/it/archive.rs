@@ -606,3 +606,32 @@ fn a_second_run_into_a_busy_output_folder_is_refused() {
     assert_eq!(field(&e["good.bva"], "outcome"), "converted");
     assert!(!lock.exists(), "the lock is gone when the run ends");
 }
+
+#[test]
+fn an_output_that_cannot_be_written_names_its_input_and_the_rest_go_on() {
+    let s = Scratch::new("blocked");
+    let a = s.0.join("archive");
+    std::fs::create_dir_all(a.join("day2")).unwrap();
+    std::fs::write(a.join("day1.bva"), take()).unwrap();
+    std::fs::write(a.join("day2/kata.bva"), take()).unwrap();
+    let out = s.0.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    // A file where the output's folder must go: no output can be written under it.
+    std::fs::write(out.join("day2"), b"in the way").unwrap();
+    let (e, o) = convert(&a, &a, &out, &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(field(&e["day1.bva"], "outcome"), "converted", "{e:?}");
+    let blocked = &e["day2/kata.bva"];
+    assert_eq!(field(blocked, "outcome"), "failed", "{blocked:?}");
+    let reason = field(blocked, "reason");
+    assert!(
+        reason.contains("day2/kata.bva") && reason.contains("day2/kata.yaml"),
+        "the input and the output named: {reason}"
+    );
+    assert!(
+        stderr(&o).contains(&format!("failed: {reason}")),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read(out.join("day2")).unwrap(), b"in the way");
+}
