@@ -123,6 +123,9 @@ pub(crate) struct FitTable {
     pub(crate) bone: Option<Vec<BoneFit>>,
     /// Weight of the geometry share in the edge costs (see [`GEOMETRY`]).
     pub(crate) geometry: f64,
+    /// The fits' noise floor: the median over sensors of each sensor's best joint residual
+    /// (tracker noise puts about this much into every edge, right or wrong).
+    pub(crate) floor: f64,
 }
 
 impl FitTable {
@@ -218,6 +221,7 @@ impl FitTable {
             } else {
                 GEOMETRY
             },
+            floor: if floor.is_finite() { floor } else { 0.0 },
         }
     }
 

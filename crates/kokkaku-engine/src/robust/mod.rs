@@ -210,7 +210,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         &used_joint,
         &used_skip,
     ));
-    let middle_notes = resolve_middles(
+    let (middle_notes, doubtful) = resolve_middles(
         &mut best,
         &used_samples,
         &used_fits,
@@ -272,6 +272,9 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
             *c = c.min(anatomy::HEIGHTS_BROKEN);
         }
     }
+    for &i in &doubtful {
+        confidence[i] = confidence[i].min(DOUBT);
+    }
     confidence::warn_low(&parts, &confidence, take, &mut warnings);
     trace.push(step(
         "up",
@@ -295,15 +298,20 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
 /// about equally — a joint that never bends makes both fit — is decided by anatomy: the
 /// sensor nearer the hub's joint centre than the chain's end is proximal (the paper's step 8,
 /// measured from the joint rather than the hub sensor).
+///
+/// Returns the notes and the sensors of every chain whose readings fit alike relative to
+/// their whole cost and whose two cues, fit and distance, disagree: with tracker noise such a
+/// chain is a guess either way round, and its labels are capped for review ([`DOUBT`]).
 fn resolve_middles(
     plan: &mut Plan,
     s: &Samples,
     fits: &FitTable,
     joint: &[f64],
     skip: &[f64],
-) -> Vec<String> {
+) -> (Vec<String>, Vec<usize>) {
     let n = s.n;
     let mut notes = Vec::new();
+    let mut doubtful = Vec::new();
     for ci in 0..plan.chains.len() {
         let c = plan.chains[ci].clone();
         let [x, end] = c.sensors[..] else { continue };
@@ -317,6 +325,12 @@ fn resolve_middles(
         if (prox - mid).abs() > 0.2 * prox.min(mid) {
             continue;
         }
+        // Whether the fits still decide: alike relative to what the two edges cost above the
+        // noise floor. Tracker noise adds about the floor to each edge of either reading,
+        // which would otherwise make every reading of a noisy take look alike and hand it to
+        // the weaker distance cue.
+        let excess = (prox.min(mid) - 2.0 * fits.floor).max(0.0);
+        let fits_decide = (prox - mid).abs() > 0.2 * excess;
         let centre = fits.hub_point(hub, x, false);
         // The largest distances over the take: a bent elbow or knee brings the end close to
         // the middle sensor, an extended one shows the segments' lengths.
@@ -336,15 +350,27 @@ fn resolve_middles(
             continue;
         }
         let place = usize::from(to_hub > to_end);
-        if place != c.places[0] {
+        if place == c.places[0] {
+            continue;
+        }
+        doubtful.extend([x, end]);
+        if fits_decide {
+            notes.push(format!(
+                "robust: a one-middle chain's fits and distances disagree (at most {to_hub:.3} from the hub, {to_end:.3} from the end); the fits kept, for review"
+            ));
+        } else {
             plan.chains[ci].places[0] = place;
             notes.push(format!(
                 "robust: a one-middle chain's two readings fit alike; its middle sensor placed by distance (at most {to_hub:.3} from the hub, {to_end:.3} from the end)"
             ));
         }
     }
-    notes
+    (notes, doubtful)
 }
+
+/// The confidence cap of a one-middle chain whose cues disagree ([`resolve_middles`]): under
+/// the bulk review threshold (0.1).
+const DOUBT: f64 = 0.05;
 
 /// Whether two sensors keep their relative rotation within about 6° over the sampled frames
 /// (a joint between them that never bends; noise of a degree or two stays well inside).

@@ -1,0 +1,61 @@
+//! Unseen 6-DOF takes with tracker artefacts (the sweep example's `--artefacts`: noise,
+//! zero records, frozen repeats, hemisphere flips, drift drawn from the seed): decisions the
+//! noise makes close are still taken by the fits where they separate, and flagged for
+//! review where the cues disagree.
+//!
+//! The whole sweep: `cargo run --release -p kokkaku-engine --example sweep -- 60000..62000
+//! --artefacts`.
+#![allow(clippy::unwrap_used)]
+
+#[path = "../examples/support/sweep_spec.rs"]
+mod sweep_spec;
+
+use kokkaku_engine::{LabelOptions, label};
+
+/// Labels of the seed's take with artefacts against the truth: (labels, confidences, truth).
+fn labelled(seed: u64) -> Vec<(Option<kokkaku_model::Part>, f64, kokkaku_model::Part)> {
+    let take = kokkaku_synth::generate(&sweep_spec::spec_with(seed, 600, true));
+    let out = label(&take.recording, &LabelOptions::default()).unwrap();
+    out.labeling
+        .sensors
+        .iter()
+        .zip(&take.truth.parts)
+        .map(|(l, t)| (l.part, l.confidence, *t))
+        .collect()
+}
+
+/// Arms folded behind the back with a missing upper arm, 2–3 mm of noise: the two readings of
+/// the arm chain (the forearm sensor as forearm or as upper arm) both cost the noise floor on
+/// each edge, so they look alike against their whole cost, yet the fits still separate them
+/// above the floor; the distance cue, which folded arms mislead, used to decide them.
+#[test]
+fn noisy_one_middle_chains_are_decided_by_the_fits_above_the_noise_floor() {
+    for seed in [60239, 60375, 60903] {
+        let wrong: Vec<String> = labelled(seed)
+            .iter()
+            .filter(|(p, _, t)| *p != Some(*t))
+            .map(|(p, c, t)| format!("{t} as {p:?} ({c:.2})"))
+            .collect();
+        assert!(wrong.is_empty(), "seed {seed}: {wrong:?}");
+    }
+}
+
+/// Where the fits and the distance cue disagree on a one-middle chain, whichever is taken is
+/// a guess: the chain's labels are capped under the bulk review threshold (0.1).
+#[test]
+fn one_middle_chains_whose_cues_disagree_are_flagged_for_review() {
+    let mut wrong = 0;
+    for seed in [60837, 61101, 61583, 61693] {
+        for (p, c, t) in labelled(seed) {
+            if p != Some(t) {
+                wrong += 1;
+                assert!(c < 0.1, "seed {seed}: {t} as {p:?} at confidence {c:.2}");
+            }
+        }
+    }
+    // The seeds must exercise the property: some labels are wrong.
+    assert!(
+        wrong > 0,
+        "every label right: the seeds no longer test the cap"
+    );
+}
