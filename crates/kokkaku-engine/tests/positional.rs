@@ -97,3 +97,72 @@ fn positions_only_two_sensor_chains_end_in_the_hand_on_arms_behind_takes() {
     }
     assert!(misplaced.is_empty(), "chain ends misplaced: {misplaced:#?}");
 }
+
+#[path = "../examples/support/cmu_spec.rs"]
+mod cmu_spec;
+
+/// Where an arm or leg lacks a segment, its middle sensor is the upper arm (thigh) or the
+/// forearm (shin). Reach alone (a forearm reaches farther from the chest than from the hand)
+/// needs a limb that stretches: on the CMU clips (seeds 7000..7100 of the `cmu_sweep`
+/// example) and on arms-behind takes (sweep seeds 40000..40400) it put 17 of their 212 middle
+/// sensors in the wrong place. With the rigidity across the wrist (ankle) and the arm's
+/// length against the trunk's, at most one in twenty-five is misplaced (5),
+/// and every one that is stays under the bulk review threshold (0.1).
+#[test]
+fn positions_only_middle_sensors_of_short_limbs_are_placed_on_folded_and_real_motion() {
+    let sources =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/sources/cmu");
+    let clips: Vec<String> = cmu_spec::CLIPS
+        .iter()
+        .map(|c| std::fs::read_to_string(sources.join(format!("{c}.bvh"))).unwrap())
+        .collect();
+    let mut takes: Vec<(String, kokkaku_model::Recording, Vec<kokkaku_model::Part>)> = Vec::new();
+    for seed in 7000..7100 {
+        let (clip, spec) = cmu_spec::spec(seed);
+        if let Ok(t) = kokkaku_synth::cmu::generate(&clips[clip], &spec) {
+            takes.push((format!("cmu {seed}"), t.recording, t.truth.parts));
+        }
+    }
+    for seed in 40000..40400 {
+        let spec = sweep_spec::spec(seed, 600);
+        if spec.motion == kokkaku_synth::Motion::ArmsBehind && !spec.missing.is_empty() {
+            let t = kokkaku_synth::generate(&spec);
+            takes.push((format!("sweep {seed}"), t.recording, t.truth.parts));
+        }
+    }
+    let (mut middles, mut misplaced, mut over) = (0usize, Vec::new(), Vec::new());
+    for (name, rec, truth) in &takes {
+        let rec = common::positions_only(rec);
+        let out = kokkaku_engine::label(&rec, &kokkaku_engine::LabelOptions::default()).unwrap();
+        for (l, &t) in out.labeling.sensors.iter().zip(truth) {
+            // A middle sensor: its limb lacks the other of upper arm and forearm (thigh, shin).
+            let Some((side, limb, place)) = t.side().zip(t.limb()).map(|(s, (l, p))| (s, l, p))
+            else {
+                continue;
+            };
+            let other = kokkaku_model::Part::limb_part(side, limb, 1 - place.min(1));
+            if place == 2 || other.is_some_and(|o| truth.contains(&o)) {
+                continue;
+            }
+            middles += 1;
+            if l.part != Some(t)
+                && l.part.and_then(kokkaku_model::Part::limb) == Some((limb, 1 - place))
+            {
+                misplaced.push(format!("{name}: {t} as {:?} ({:.2})", l.part, l.confidence));
+                if l.confidence >= 0.1 {
+                    over.push(misplaced[misplaced.len() - 1].clone());
+                }
+            }
+        }
+    }
+    assert!(middles > 100, "too few middle sensors checked: {middles}");
+    assert!(
+        misplaced.len() * 25 <= middles,
+        "{} of {middles} middle sensors misplaced: {misplaced:#?}",
+        misplaced.len()
+    );
+    assert!(
+        over.is_empty(),
+        "misplaced above the review threshold: {over:#?}"
+    );
+}

@@ -8,7 +8,9 @@
 //! up axis for every rival), the end of a two-sensor chain the sensor farther out along the
 //! limb by reach, rigidity to the hub and spread in the trunk's frame together, the middle
 //! sensor of a one-middle chain placed by reach (an upper arm reaches less far from the chest
-//! than from the hand, a forearm the other way: the paper's step 8 at full stretch), left and
+//! than from the hand, a forearm the other way: the paper's step 8 at full stretch), by the
+//! rigidity across the wrist or ankle, and for arms by the pair's length against the trunk's
+//! (an arm held folded never stretches), left and
 //! right by a per-frame vote of the paper's step 7 in the performer's facing frame (forward:
 //! where the hands and feet are, on average, from the hips in that frame; the arms by their
 //! proximal sensors). Confidence: per label the nearest rival plan giving it another role (a
@@ -126,7 +128,6 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
     let mut place_margin = [f64::INFINITY; 4];
     for ci in 0..best.chains.len() {
         let hub = if ci < 2 { best.chest } else { best.hips };
-        let reach = |a: usize, b: usize| dist[a * n + b].hi;
         // A two-sensor chain's end is the hand or foot: the one farther out along the limb.
         if let [x, k] = best.chains[ci].sensors[..] {
             let out = outwardness(take, &best, &dist, hub, x, k, &frames);
@@ -135,13 +136,12 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
             }
             order_margin[ci] = out.abs();
         }
-        // The middle sensor of a one-middle chain: an upper arm (thigh) when it reaches less
-        // far from the hub than from the hand (foot), a forearm (shin) otherwise (the paper's
-        // step 8, measured at full stretch). Rigidity misleads here: a shoulder that swings
-        // moves an upper-arm sensor against the chest more than a still elbow against the hand.
+        // The middle sensor of a one-middle chain: a forearm (shin) when `middle_cue` says
+        // it sits nearer the hand (foot) than the hub does, an upper arm (thigh) otherwise.
         if let [x, k] = best.chains[ci].sensors[..] {
-            best.chains[ci].places[0] = usize::from(reach(hub, x) > reach(x, k));
-            place_margin[ci] = (reach(hub, x).max(1e-9) / reach(x, k).max(1e-9)).ln().abs();
+            let m = middle_cue(&dist, n, &best, hub, x, k);
+            best.chains[ci].places[0] = usize::from(m > 0.0);
+            place_margin[ci] = m.abs();
         }
     }
     let mut parts = vec![None; n];
@@ -188,7 +188,8 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         for (k, &s) in c.sensors.iter().enumerate() {
             conf[s] = conf[s].min(margin_confidence(order_margin[ci], ORDER_NOISE));
             if k == 0 {
-                conf[s] = conf[s].min(margin_confidence(place_margin[ci], PLACE_NOISE));
+                let noise = [PLACE_NOISE_ARM, PLACE_NOISE_LEG][ci / 2];
+                conf[s] = conf[s].min(margin_confidence(place_margin[ci], noise));
             }
         }
     }
@@ -282,9 +283,14 @@ type HeightKey = (bool, usize);
 /// Summed log ratio of the chain-order cues ([`outwardness`]) at or below which the three
 /// could be noise (a ratio of about 1.3 all told, or the cues disagreeing).
 const ORDER_NOISE: f64 = 0.25;
-/// Log ratio of the middle sensor's reach from the hub and from the end at or below which
-/// the two are alike (a limb that never stretched).
-const PLACE_NOISE: f64 = 0.1;
+/// Margins of [`middle_cue`] at or below which an arm's middle sensor could be either: arms
+/// fold and stay folded (behind the back, a guard held), and over the seed sweeps
+/// (40000..41000, 70000..71000, the CMU sweep) arm cues were wrong by up to 0.55, so a
+/// label that close passes the bulk review threshold (0.1) only above that.
+const PLACE_NOISE_ARM: f64 = 0.5;
+/// The same for a leg's middle sensor: legs stand straight at some time in a take, the reach
+/// shows, and the cue was never wrong in those sweeps (smallest margins about 0.1).
+const PLACE_NOISE_LEG: f64 = 0.1;
 /// The confidence of a label the height cues alone decided against a rival that rigidity
 /// ranks alike or better: under the bulk review threshold (0.1). A height score is a count of
 /// cues broken in upright frames, blind to how clearly; over the seed sweeps, rivals it
@@ -458,6 +464,44 @@ fn upright_choice(
         .map(|(p, k)| ((*p).clone(), *k))
         .collect();
     (chosen, rivals, key)
+}
+
+/// Weight of the rigidity term in [`middle_cue`], against the reach term's 1: a small share,
+/// a tie-breaker where the reaches are alike, since a swinging shoulder (hip) moves a
+/// proximal sensor against the hub by as much as a bending elbow (knee) moves it against the end.
+const MIDDLE_RIGID_WEIGHT: f64 = 0.1;
+/// Ratio of the middle-to-end distance range to the hub-to-middle range at which the rigidity
+/// term of [`middle_cue`] is neutral: a forearm (shin) sensor keeps its distance to the hand
+/// (foot) to within a few millimetres (one short lever across the wrist or ankle), a fifth or
+/// less of what the missing segment's two joints let its distance to the hub vary.
+const MIDDLE_RIGID_RATIO: f64 = 0.2;
+/// An upper-arm-to-hand distance at full stretch spans half an upper arm and the forearm, a
+/// forearm-to-hand one half a forearm and the hand: this share of the trunk sensors' span
+/// (hips to chest to head, the body's own scale) lies between the two at any elbow angle.
+const ARM_SPAN: f64 = 0.45;
+
+/// Which of the two places the middle sensor `x` of a one-middle chain from `hub` to the end
+/// `k` holds, as a sum of log ratios: positive for the forearm (shin), negative for the upper
+/// arm (thigh); its size is the margin. The terms:
+/// - reach (the paper's step 8, measured at full stretch): a forearm reaches farther from the
+///   hub than from the hand, an upper arm the other way;
+/// - rigidity ([`MIDDLE_RIGID_RATIO`]): only the wrist (ankle) lies between a forearm (shin)
+///   and the end, the elbow (knee) and the wrist between an upper arm (thigh) and the end;
+/// - arms only, the pair's length against the body's scale ([`ARM_SPAN`]): an arm that
+///   never stretches (folded behind the back, a guard held) shows no reach, but its upper
+///   arm stays a forearm's length from the hand. Legs stand straight in some frames in
+///   every take, and reach alone decides them.
+fn middle_cue(dist: &[Dist], n: usize, plan: &Plan, hub: usize, x: usize, k: usize) -> f64 {
+    let ratio = |a: f64, b: f64| (a.max(1e-9) / b.max(1e-9)).ln();
+    let range = |a: usize, b: usize| dist[a * n + b].hi - dist[a * n + b].lo;
+    let reach = |a: usize, b: usize| dist[a * n + b].hi;
+    let mut m = ratio(reach(hub, x), reach(x, k))
+        + MIDDLE_RIGID_WEIGHT * ratio(MIDDLE_RIGID_RATIO * range(hub, x), range(x, k));
+    if hub == plan.chest {
+        let span = reach(plan.hips, plan.chest) + reach(plan.chest, plan.head);
+        m += ratio(ARM_SPAN * span, reach(x, k));
+    }
+    m
 }
 
 /// How much farther out along its limb sensor `k` sits than sensor `x` (both of one chain
@@ -676,9 +720,10 @@ fn debug_chains(take: &CleanTake<'_>, truth: &[Part], dist: &[Dist], out: &mut S
                 .collect();
             if let [(_, x), (_, k)] = ids[..] {
                 line.push(format!(
-                    "pair reach {:.3} range {:.4}",
+                    "pair reach {:.3} range {:.4} trunk {:.3}",
                     dist[x * n + k].hi,
-                    range(x, k)
+                    range(x, k),
+                    dist[h * n + c].hi + dist[c * n + e].hi
                 ));
             }
             let _ = writeln!(
