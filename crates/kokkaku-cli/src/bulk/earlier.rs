@@ -53,15 +53,23 @@ struct Record<'a> {
     complete: bool,
 }
 
-/// Earlier runs' converted entries by (input, output), the journal's over the summary's.
-pub(crate) struct Earliers(BTreeMap<(String, String), Earlier>);
+/// Earlier runs' converted entries by (input, output), the journal's over the summary's,
+/// and the input each output was written for.
+pub(crate) struct Earliers {
+    details: BTreeMap<(String, String), Earlier>,
+    owners: BTreeMap<String, String>,
+}
 
 impl Earliers {
     /// Reads the last summary and the journal in `out_dir`; missing or damaged ones give
     /// nothing (the rerun then lists those takes as skipped without details, as before).
     pub(crate) fn load(out_dir: &Path, summary_file: &str) -> Self {
         let mut found = BTreeMap::new();
+        let mut owners = BTreeMap::new();
         let mut keep = |e: Earlier| {
+            if let Some(out) = &e.output {
+                owners.insert(out.clone(), e.input.clone());
+            }
             let converted = matches!(e.outcome, Some(Outcome::Converted | Outcome::Skipped));
             if converted
                 && e.dialect.is_some()
@@ -84,13 +92,21 @@ impl Earliers {
                 }
             }
         }
-        Earliers(found)
+        Earliers {
+            details: found,
+            owners,
+        }
+    }
+
+    /// The input an earlier run wrote this output for, if a record says.
+    pub(crate) fn owner(&self, output: &str) -> Option<&str> {
+        self.owners.get(output).map(String::as_str)
     }
 
     /// Gives a skipped entry the details an earlier run found for the same input and output.
     pub(crate) fn fill(&self, e: &mut Entry) {
         let Some(out) = &e.output else { return };
-        let Some(prev) = self.0.get(&(e.input.clone(), out.clone())) else {
+        let Some(prev) = self.details.get(&(e.input.clone(), out.clone())) else {
             return;
         };
         // Only the registry's own ids: the summary names a dialect by a `&'static str`.

@@ -112,7 +112,7 @@ pub(crate) fn run(
                 progress.start(&job.input);
                 let entry = match &job.note {
                     Some(note) => noted_entry(job, note, &jobs, &outputs),
-                    None => convert_job(job, out, opts, convert, &committer, index),
+                    None => convert_job(job, out, opts, convert, &committer, index, &earlier),
                 };
                 let entry = match entry.outcome {
                     Outcome::Converted => {
@@ -232,10 +232,17 @@ fn convert_job(
     convert: &ConvertFn<'_>,
     committer: &commit::Committer,
     index: usize,
+    earlier: &earlier::Earliers,
 ) -> Entry {
     let origin = shown(&job.input);
     let output = Some(shown(out));
-    if out.exists() && !opts.force {
+    // An output an earlier run wrote for another input (the numbers of shared names moved
+    // when an input was added before it) is not this input's: replaced, not skipped.
+    let someone_elses = output
+        .as_deref()
+        .and_then(|o| earlier.owner(o))
+        .is_some_and(|owner| owner != origin);
+    if out.exists() && !opts.force && !someone_elses {
         let mut e = Entry::new(origin, Outcome::Skipped);
         e.output = output;
         e.reason = Some("the output exists (use --force to convert again)".into());

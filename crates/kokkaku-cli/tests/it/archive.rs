@@ -635,3 +635,43 @@ fn an_output_that_cannot_be_written_names_its_input_and_the_rest_go_on() {
     );
     assert_eq!(std::fs::read(out.join("day2")).unwrap(), b"in the way");
 }
+
+/// Shared names are numbered in walk order, so an input added before the others moves the
+/// numbers: an existing output written for another input is replaced, never taken as this
+/// input's.
+#[test]
+fn an_output_written_for_another_input_is_not_skipped_as_its_own() {
+    let s = Scratch::new("moved-numbers");
+    let scenes = root().join("fixtures/scenes/bva");
+    for (dir, scene) in [
+        ("d0", "arms-behind_n15_shuffled.bva"),
+        ("d1", "kata_n15_shuffled_z-down_in.bva"),
+        ("d2", "idle_n15_shuffled_facing-away.bva"),
+    ] {
+        std::fs::create_dir_all(s.0.join(dir)).unwrap();
+        std::fs::copy(scenes.join(scene), s.0.join(dir).join("take.bva")).unwrap();
+    }
+    let out = s.0.join("out");
+    let run = |dirs: &[&str]| {
+        let mut args = vec!["convert".to_owned()];
+        args.extend(dirs.iter().map(|d| s.0.join(d).display().to_string()));
+        args.extend(["--out-dir", out.to_str().unwrap(), "--to", "yaml"].map(String::from));
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = kokkaku(&args);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    };
+    run(&["d1", "d2"]);
+    run(&["d0", "d1", "d2"]);
+    let y: serde_yaml::Value =
+        serde_yaml::from_str(&std::fs::read_to_string(out.join("kokkaku-summary.yaml")).unwrap())
+            .unwrap();
+    for e in y["inputs"].as_sequence().unwrap() {
+        let report: serde_yaml::Value =
+            serde_yaml::from_str(&std::fs::read_to_string(field(e, "output")).unwrap()).unwrap();
+        assert_eq!(
+            field(&report, "source"),
+            field(e, "input"),
+            "each output is its own input's: {e:?}"
+        );
+    }
+}
