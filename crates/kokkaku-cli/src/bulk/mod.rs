@@ -104,6 +104,11 @@ pub(crate) fn run(
         .map_err(|e| miette::miette!("cannot start the output thread: {e}"))?;
     let earlier = earlier::Earliers::load(opts.out_dir, SUMMARY_FILE);
     let journal = earlier::Journal::open(opts.out_dir);
+    let sinks = Sinks {
+        committer: &committer,
+        journal: &journal,
+        earlier: &earlier,
+    };
     let mut entries: Vec<Entry> = pool.install(|| {
         jobs.par_iter()
             .zip(outputs.par_iter())
@@ -112,13 +117,9 @@ pub(crate) fn run(
                 progress.start(&job.input);
                 let entry = match &job.note {
                     Some(note) => noted_entry(job, note, &jobs, &outputs),
-                    None => convert_job(job, out, opts, convert, &committer, index, &earlier),
+                    None => convert_job(job, out, opts, convert, &sinks, index),
                 };
                 let entry = match entry.outcome {
-                    Outcome::Converted => {
-                        journal.record(&entry);
-                        entry
-                    }
                     Outcome::Skipped if job.note.is_none() => {
                         let mut entry = entry;
                         earlier.fill(&mut entry);
@@ -225,15 +226,28 @@ fn keep_freed_memory() {
     drop(std::hint::black_box(block));
 }
 
+/// Where a converted take goes: the committers (its output), the journal (its entry), and
+/// what earlier runs recorded (whose output an existing file is).
+#[derive(Clone, Copy)]
+struct Sinks<'a> {
+    committer: &'a commit::Committer,
+    journal: &'a earlier::Journal,
+    earlier: &'a earlier::Earliers,
+}
+
 fn convert_job(
     job: &Job,
     out: &Path,
     opts: &BulkOptions<'_>,
     convert: &ConvertFn<'_>,
-    committer: &commit::Committer,
+    sinks: &Sinks<'_>,
     index: usize,
-    earlier: &earlier::Earliers,
 ) -> Entry {
+    let Sinks {
+        committer,
+        journal,
+        earlier,
+    } = *sinks;
     let origin = shown(&job.input);
     let output = Some(shown(out));
     // An output an earlier run wrote for another input (the numbers of shared names moved
@@ -266,11 +280,16 @@ fn convert_job(
             e.review = c.confidence < REVIEW_BELOW || c.unlabelled > 0;
             e.warnings = c.warnings;
             drop(bytes);
+            // Journalled before the output is queued: a committer may rename it at once, and
+            // a kill between the rename and a later record would leave an output that a
+            // rerun skips without its details. A record whose output never lands is unused
+            // (a rerun converts that input again).
+            e.output = output;
+            journal.record(&e);
             if let Err(err) = committer.write(index, out, &c.bytes) {
                 e.outcome = Outcome::Failed;
+                e.output = None;
                 e.reason = Some(format!("{}: cannot write {}: {err}", e.input, shown(out)));
-            } else {
-                e.output = output;
             }
             e
         }
