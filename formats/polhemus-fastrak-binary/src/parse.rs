@@ -346,6 +346,46 @@ pub(crate) fn leading_bodies(input: &[u8], period: usize) -> Vec<&[u8]> {
         .collect()
 }
 
+/// The layout found past damage: [`period_candidates`] and [`leading_bodies`] look only at
+/// the records from the first byte, so a damaged stretch among the first sixteen (or a
+/// front cut mid-record) hides the layout. Here, at eight anchors spread through the file,
+/// the first offset where four records chain at a period gives up to sixteen sample bodies;
+/// the shortest period one of whose samples gives a layout that parses most of every
+/// anchor's sampled bodies wins (a damaged record whose header survived spoils its own
+/// sample, not the others). `None` when no period does.
+pub(crate) fn detect_past_damage(input: &[u8]) -> Option<Layout> {
+    const ANCHORS: usize = 8;
+    const CHAIN: usize = 4;
+    for period in 3 + 12..=MAX_PERIOD {
+        let mut samples: Vec<Vec<&[u8]>> = Vec::new();
+        for i in 0..ANCHORS {
+            let from = input.len() * i / ANCHORS;
+            // Two records' worth of offsets: past the anchor's own damage, not through the file.
+            let to = (from + 2 * MAX_PERIOD).min(input.len());
+            let start = (from..to)
+                .find(|&s| (0..CHAIN).all(|k| starts_record(input, s + k * period, period)));
+            if let Some(s) = start {
+                samples.push(leading_bodies(&input[s..], period));
+            }
+        }
+        let total: usize = samples.iter().map(Vec::len).sum();
+        for sample in &samples {
+            let Some(layout) = detect_layout(sample) else {
+                continue;
+            };
+            let parsed = samples
+                .iter()
+                .flatten()
+                .filter(|b| layout.body(b).is_ok())
+                .count();
+            if 2 * parsed > total {
+                return Some(layout);
+            }
+        }
+    }
+    None
+}
+
 /// A float read from 4 bytes.
 fn f32_at(b: &[u8], at: usize) -> Option<f32> {
     let w = b.get(at..at + 4)?;

@@ -82,6 +82,11 @@ pub(crate) fn layout(
             return Ok((l, true));
         }
     }
+    // Damage among the first records hides the layout from the scan above; the undamaged
+    // rest of the stream still shows it.
+    if let Some(l) = crate::parse::detect_past_damage(input) {
+        return Ok((l, true));
+    }
     let Some(&period) = candidates.first() else {
         let (kind, message, at) = match header(input).finish() {
             Err(e) => (
@@ -121,6 +126,31 @@ pub(crate) fn layout(
     Err(ReadError::binary(kind, ID, origin, 3, message).with_help(help))
 }
 
+/// Most skipped stretches a note names one by one; the rest are counted.
+const NAMED_STRETCHES: usize = 8;
+
+/// The resync note: how often and how much, every skipped stretch by its byte offsets (the
+/// first [`NAMED_STRETCHES`], then how many more), and where the first fault was.
+pub(crate) fn damage_note(
+    resyncs: usize,
+    skipped: usize,
+    stretches: &[(usize, usize)],
+    first: &str,
+) -> String {
+    let mut named: Vec<String> = stretches
+        .iter()
+        .take(NAMED_STRETCHES)
+        .map(|(a, b)| format!("{a}..{b}"))
+        .collect();
+    if stretches.len() > NAMED_STRETCHES {
+        named.push(format!("{} more", stretches.len() - NAMED_STRETCHES));
+    }
+    format!(
+        "resynchronised {resyncs} time(s) on the record header, skipping {skipped} bytes (bytes {}); the first fault at {first}",
+        named.join(", ")
+    )
+}
+
 /// A few bytes in hex.
 pub(crate) fn found(rest: &[u8]) -> String {
     if rest.is_empty() {
@@ -148,6 +178,8 @@ struct Pass {
     flagged: usize,
     resyncs: usize,
     skipped: usize,
+    /// The skipped stretches, `(first byte, the byte reading went on at)`.
+    stretches: Vec<(usize, usize)>,
     first_damage: Option<ReadError>,
     notes: Vec<String>,
 }
@@ -170,6 +202,7 @@ fn general(
     let mut first_damage: Option<ReadError> = None;
     let mut resyncs = 0usize;
     let mut skipped = 0usize;
+    let mut stretches: Vec<(usize, usize)> = Vec::new();
     let mut flagged = 0usize;
     let mut records = 0usize;
     let mut at = 0;
@@ -231,10 +264,12 @@ fn general(
                 resyncs += 1;
                 if let Some(next) = resync(input, at + 1, period) {
                     skipped += next - at;
+                    stretches.push((at, next));
                     at = next;
                     continue;
                 }
                 skipped += input.len() - at;
+                stretches.push((at, input.len()));
                 break;
             }
         };
@@ -275,6 +310,7 @@ fn general(
         flagged,
         resyncs,
         skipped,
+        stretches,
         first_damage,
         notes,
     })
@@ -312,6 +348,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
             sensors: Sensors::Done(c.sensors, scale.is_some()),
             resyncs: 0,
             skipped: 0,
+            stretches: Vec::new(),
             first_damage: None,
             notes: Vec::new(),
         },
@@ -323,6 +360,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         flagged,
         resyncs,
         skipped,
+        stretches,
         first_damage,
         notes,
     } = pass;
@@ -344,8 +382,8 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         let first = first_damage
             .map(|e| e.location.to_string())
             .unwrap_or_default();
-        front.push(format!(
-            "resynchronised {resyncs} time(s) on the record header, skipping {skipped} bytes; the first fault at {first}"
+        front.push(crate::reader::damage_note(
+            resyncs, skipped, &stretches, &first,
         ));
     }
     if flagged > 0 {

@@ -51,6 +51,7 @@ pub(crate) fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Rec
     let mut first_damage: Option<ReadError> = None;
     let mut resyncs = 0usize;
     let mut skipped = 0usize;
+    let mut stretches: Vec<(usize, usize)> = Vec::new();
     let mut flagged = 0usize;
     let mut records = 0usize;
     let mut at = 0;
@@ -112,10 +113,12 @@ pub(crate) fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Rec
                 resyncs += 1;
                 if let Some(next) = resync(input, at + 1, period) {
                     skipped += next - at;
+                    stretches.push((at, next));
                     at = next;
                     continue;
                 }
                 skipped += input.len() - at;
+                stretches.push((at, input.len()));
                 break;
             }
         };
@@ -168,8 +171,8 @@ pub(crate) fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Rec
         let first = first_damage
             .map(|e| e.location.to_string())
             .unwrap_or_default();
-        front.push(format!(
-            "resynchronised {resyncs} time(s) on the record header, skipping {skipped} bytes; the first fault at {first}"
+        front.push(crate::reader::damage_note(
+            resyncs, skipped, &stretches, &first,
         ));
     }
     if flagged > 0 {

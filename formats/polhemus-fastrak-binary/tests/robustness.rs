@@ -82,3 +82,64 @@ proptest! {
         }
     }
 }
+
+/// A scene take damaged as an archive damages it: a zeroed stretch at the start, among the
+/// first records, in the middle, at the end, or deleted (the stream shifts). Read without
+/// the list: the layout is found from the undamaged records, the take keeps every frame but
+/// the damaged ones' samples, and the note names the skipped bytes; strict mode fails with
+/// the byte offset of the first fault.
+#[test]
+fn damage_anywhere_costs_only_the_damaged_records() {
+    let scene = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/scenes/polhemus-fastrak-binary/kata_n15_shuffled_z-down_in.bin"
+    ))
+    .unwrap();
+    let clean = PolhemusFastrakBinaryReader
+        .read(&scene, "clean", &ReadOptions::default())
+        .unwrap();
+    let samples = |r: &Recording| -> usize {
+        r.sensors
+            .iter()
+            .map(|s| s.valid.iter().filter(|v| **v).count())
+            .sum()
+    };
+    let n = scene.len();
+    for (what, from, to, delete) in [
+        ("front", 0, 40, false),
+        ("first records", 100, 140, false),
+        ("middle", n / 2, n / 2 + 40, false),
+        ("end", n - 60, n - 20, false),
+        ("deleted", 100, 140, true),
+    ] {
+        let mut bytes = scene.clone();
+        if delete {
+            bytes.drain(from..to);
+        } else {
+            bytes[from..to].fill(0);
+        }
+        let rec = PolhemusFastrakBinaryReader
+            .read(&bytes, what, &ReadOptions::default())
+            .unwrap_or_else(|e| panic!("{what}: {e}"));
+        assert_eq!(rec.sensors.len(), clean.sensors.len(), "{what}");
+        assert_eq!(rec.frame_count(), clean.frame_count(), "{what}");
+        // 40 bytes touch at most three 29-byte records.
+        let lost = samples(&clean) - samples(&rec);
+        assert!((1..=3).contains(&lost), "{what}: {lost} samples lost");
+        let note = rec
+            .reader_notes
+            .iter()
+            .find(|n| n.starts_with("resynchronised"))
+            .unwrap_or_else(|| panic!("{what}: no resync note in {:?}", rec.reader_notes));
+        assert!(note.contains("(bytes "), "{what}: {note}");
+        let strict = ReadOptions {
+            strict: true,
+            ..ReadOptions::default()
+        };
+        let err = PolhemusFastrakBinaryReader
+            .read(&bytes, what, &strict)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("byte "), "{what}: {err}");
+    }
+}
