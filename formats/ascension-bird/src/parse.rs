@@ -566,6 +566,10 @@ pub(crate) struct Stream {
     pub(crate) resyncs: usize,
     /// Bytes of a last record cut short by the end of the file.
     pub(crate) truncated_tail: usize,
+    /// Where that last record starts.
+    pub(crate) truncated_at: usize,
+    /// Where the first skipped stretch starts, for the note.
+    pub(crate) first_skip: Option<usize>,
 }
 
 /// A record-stream failure in strict mode (or with nothing readable).
@@ -602,6 +606,7 @@ pub(crate) fn stream(input: &[u8], layout: Layout, strict: bool) -> Result<Strea
         }
         out.skipped += pos;
         out.resyncs += 1;
+        out.first_skip = Some(0);
     }
     while pos < input.len() {
         // Fast path for the common case, a whole record with its phasing right; anything else
@@ -636,6 +641,7 @@ pub(crate) fn stream(input: &[u8], layout: Layout, strict: bool) -> Result<Strea
                         });
                     }
                     out.truncated_tail = rest.len();
+                    out.truncated_at = pos;
                     break;
                 }
                 if strict {
@@ -652,6 +658,7 @@ pub(crate) fn stream(input: &[u8], layout: Layout, strict: bool) -> Result<Strea
                     .map_or(rest.len(), |i| i + 1);
                 out.skipped += next;
                 out.resyncs += 1;
+                out.first_skip.get_or_insert(pos);
                 pos += next;
             }
             Err(nom::Err::Incomplete(_)) => break,

@@ -171,6 +171,7 @@ fn read_with(
     if let Some((mut recording, tail)) = read_clean(input, &det, &p, opts).filter(|_| fast) {
         let stream = parse::Stream {
             truncated_tail: tail,
+            truncated_at: input.len() - tail,
             ..parse::Stream::default()
         };
         notes(&mut recording, &det, &stream, &p);
@@ -972,19 +973,20 @@ fn notes(recording: &mut Recording, det: &parse::Detection, stream: &parse::Stre
     recording.reader_notes.push(line);
     if stream.resyncs > 0 {
         recording.reader_notes.push(format!(
-            "resynchronised {} on the phasing bit, skipping {} bytes",
+            "resynchronised {} on the phasing bit, skipping {} bytes, the first at byte {}",
             if stream.resyncs == 1 {
                 "once".to_owned()
             } else {
                 format!("{} times", stream.resyncs)
             },
-            stream.skipped
+            stream.skipped,
+            stream.first_skip.unwrap_or(0)
         ));
     }
     if stream.truncated_tail > 0 {
         recording.reader_notes.push(format!(
-            "the last record is cut short: {} bytes dropped",
-            stream.truncated_tail
+            "the last record is cut short at byte {}: {} bytes dropped",
+            stream.truncated_at, stream.truncated_tail
         ));
     }
 }
