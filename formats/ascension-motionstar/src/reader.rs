@@ -68,6 +68,10 @@ struct Scan {
     skipped: usize,
     resyncs: usize,
     truncated_tail: usize,
+    /// Where the cut last packet starts.
+    truncated_at: usize,
+    /// Where the first skipped stretch starts, for the note.
+    first_skip: Option<usize>,
 }
 
 struct Params {
@@ -156,6 +160,7 @@ fn scan(input: &[u8], origin: &str, strict: bool) -> Result<Scan, ReadError> {
                         ));
                     }
                     s.truncated_tail = input.len() - pos;
+                    s.truncated_at = pos;
                     break;
                 }
                 if strict {
@@ -175,6 +180,7 @@ fn scan(input: &[u8], origin: &str, strict: bool) -> Result<Scan, ReadError> {
                 let next = resync(input, pos).unwrap_or(input.len());
                 s.skipped += next - pos;
                 s.resyncs += 1;
+                s.first_skip.get_or_insert(pos);
                 pos = next;
             }
         }
@@ -289,15 +295,16 @@ fn read_general(
 fn notes(recording: &mut Recording, s: &Scan) {
     if s.resyncs > 0 {
         recording.reader_notes.push(format!(
-            "resynchronised {} on a packet header, skipping {} bytes",
+            "resynchronised {} on a packet header, skipping {} bytes, the first at byte {}",
             times(s.resyncs),
-            s.skipped
+            s.skipped,
+            s.first_skip.unwrap_or(0)
         ));
     }
     if s.truncated_tail > 0 {
         recording.reader_notes.push(format!(
-            "the last packet is cut short: {} bytes dropped",
-            s.truncated_tail
+            "the last packet is cut short at byte {}: {} bytes dropped",
+            s.truncated_at, s.truncated_tail
         ));
     }
     if s.other_packets > 0 {
@@ -792,6 +799,7 @@ fn read_clean(input: &[u8], p: &Params, opts: &ReadOptions) -> Option<(Recording
     let scan = Scan {
         frames,
         truncated_tail: tail,
+        truncated_at: input.len() - tail,
         ..Scan::default()
     };
     Some((recording, scan))
