@@ -107,6 +107,10 @@ struct Scan {
     skipped: usize,
     resyncs: usize,
     tail: usize,
+    /// Where the cut last record starts.
+    tail_at: usize,
+    /// Where the first skipped stretch starts, for the note.
+    first_skip: Option<usize>,
     /// The largest coordinate magnitude of any record, for the unit.
     reach: f64,
 }
@@ -133,6 +137,8 @@ fn scan(input: &[u8], stride: usize, origin: &str, strict: bool) -> Result<Scan,
         skipped: 0,
         resyncs: 0,
         tail: 0,
+        tail_at: 0,
+        first_skip: None,
         reach: 0.0,
     };
     let mut reach = 0.0f64;
@@ -167,6 +173,7 @@ fn scan(input: &[u8], stride: usize, origin: &str, strict: bool) -> Result<Scan,
                         .unwrap_or(input.len());
                     s.skipped += next - pos;
                     s.resyncs += 1;
+                    s.first_skip.get_or_insert(pos);
                     after_resync = true;
                     pos = next;
                     continue;
@@ -199,6 +206,7 @@ fn scan(input: &[u8], stride: usize, origin: &str, strict: bool) -> Result<Scan,
             ));
         }
         s.tail = input.len() - pos;
+        s.tail_at = pos;
     }
     Ok(s)
 }
@@ -440,19 +448,20 @@ fn notes(
     }
     if s.resyncs > 0 {
         notes.push(format!(
-            "resynchronised {} on a plausible record, skipping {} bytes",
+            "resynchronised {} on a plausible record, skipping {} bytes, the first at byte {}",
             if s.resyncs == 1 {
                 "once".to_owned()
             } else {
                 format!("{} times", s.resyncs)
             },
-            s.skipped
+            s.skipped,
+            s.first_skip.unwrap_or(0)
         ));
     }
     if s.tail > 0 {
         notes.push(format!(
-            "the last record is cut short: {} bytes dropped",
-            s.tail
+            "the last record is cut short at byte {}: {} bytes dropped",
+            s.tail_at, s.tail
         ));
     }
 }
