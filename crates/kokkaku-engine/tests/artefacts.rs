@@ -1,7 +1,8 @@
 //! Unseen 6-DOF takes with tracker artefacts (the sweep example's `--artefacts`: noise,
 //! zero records, frozen repeats, hemisphere flips, drift drawn from the seed): decisions the
 //! noise makes close are still taken by the fits where they separate, and flagged for
-//! review where the cues disagree.
+//! review where the cues disagree; so are short clean takes' chains the fits order by their
+//! geometry share alone.
 //!
 //! The whole sweep: `cargo run --release -p kokkaku-engine --example sweep -- 60000..62000
 //! --artefacts`.
@@ -54,6 +55,34 @@ fn one_middle_chains_whose_cues_disagree_are_flagged_for_review() {
         }
     }
     // The seeds must exercise the property: some labels are wrong.
+    assert!(
+        wrong > 0,
+        "every label right: the seeds no longer test the cap"
+    );
+}
+
+/// Short takes (150 frames) of arms folded behind the back with the upper arms missing: the
+/// [forearm, hand] chain's two orders differ only in the fits' geometry share, which a hand
+/// folded towards the trunk misleads; where the hub-frame movement disagrees, the chain is
+/// flagged for review.
+#[test]
+fn short_chains_ordered_by_geometry_alone_are_flagged_when_movement_disagrees() {
+    let mut wrong = 0;
+    for seed in [63143, 63527, 63719] {
+        let take = kokkaku_synth::generate(&sweep_spec::spec_with(seed, 150, false));
+        let out = label(&take.recording, &LabelOptions::default()).unwrap();
+        for (l, t) in out.labeling.sensors.iter().zip(&take.truth.parts) {
+            if l.part != Some(*t) {
+                wrong += 1;
+                assert!(
+                    l.confidence < 0.1,
+                    "seed {seed}: {t} as {:?} at confidence {:.2}",
+                    l.part,
+                    l.confidence
+                );
+            }
+        }
+    }
     assert!(
         wrong > 0,
         "every label right: the seeds no longer test the cap"

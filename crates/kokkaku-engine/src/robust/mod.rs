@@ -204,13 +204,15 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
             heights_broken = true;
         }
     }
-    warnings.extend(order_short_chains(
+    let (short_notes, mut doubtful) = order_short_chains(
         &mut best,
         &used_samples,
+        &used_fits,
         &used_joint,
         &used_skip,
-    ));
-    let (middle_notes, doubtful) = resolve_middles(
+    );
+    warnings.extend(short_notes);
+    let (middle_notes, middle_doubtful) = resolve_middles(
         &mut best,
         &used_samples,
         &used_fits,
@@ -218,6 +220,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         &used_skip,
     );
     warnings.extend(middle_notes);
+    doubtful.extend(middle_doubtful);
     let roles_note = format!("best plan cost {:.4} (fit quality {plain_q:.3})", best.cost);
     let mut parts = vec![None; n];
     parts[best.hips] = Some(Part::Hips);
@@ -368,8 +371,8 @@ fn resolve_middles(
     (notes, doubtful)
 }
 
-/// The confidence cap of a one-middle chain whose cues disagree ([`resolve_middles`]): under
-/// the bulk review threshold (0.1).
+/// The confidence cap of a chain whose cues disagree ([`resolve_middles`],
+/// [`order_short_chains`]): under the bulk review threshold (0.1).
 const DOUBT: f64 = 0.05;
 
 /// Whether two sensors keep their relative rotation within about 6° over the sampled frames
@@ -391,9 +394,29 @@ fn rigid(s: &Samples, a: usize, b: usize) -> bool {
 /// A two-sensor chain whose sensors are rigid together (a wrist or ankle that never bends)
 /// fits about equally either way round; then the sensor that stays nearer the hub (largest
 /// distance over the take, the limb's extended reach) is the middle one, the other the end.
-fn order_short_chains(plan: &mut Plan, s: &Samples, joint: &[f64], skip: &[f64]) -> Vec<String> {
+///
+/// Where the two orders' fit residuals differ by less than their geometry shares do, the
+/// order is the geometry's tie-break alone, and a limb folded back towards the trunk (hands
+/// behind the back) brings its end nearer the hub than its middle; such a chain is kept as
+/// the fits order it, but returned among the doubtful sensors (capped for review, [`DOUBT`])
+/// when the hub-frame movement disagrees with it.
+fn order_short_chains(
+    plan: &mut Plan,
+    s: &Samples,
+    fits: &FitTable,
+    joint: &[f64],
+    skip: &[f64],
+) -> (Vec<String>, Vec<usize>) {
     let n = s.n;
     let mut notes = Vec::new();
+    let mut doubtful = Vec::new();
+    // An edge's fit residual without the geometry share: the joint fit's, or for a skip
+    // edge the bone fit's where that is what its cost took.
+    let raw_joint = |i: usize| fits.joint[i].rms;
+    let raw_skip = |i: usize| match &fits.bone {
+        Some(b) if skip[i] < joint[i] => b[i].rms,
+        _ => fits.joint[i].rms,
+    };
     for c in &mut plan.chains {
         let [x, k] = c.sensors[..] else { continue };
         let hub = if c.limb == kokkaku_model::Limb::Arm {
@@ -401,11 +424,28 @@ fn order_short_chains(plan: &mut Plan, s: &Samples, joint: &[f64], skip: &[f64])
         } else {
             plan.hips
         };
+        // (cost, residual) of the cheaper reading of the chain in this order.
         let reading = |a: usize, b: usize| {
-            (joint[hub * n + a] + skip[a * n + b]).min(skip[hub * n + a] + joint[a * n + b])
+            let prox = joint[hub * n + a] + skip[a * n + b];
+            let mid = skip[hub * n + a] + joint[a * n + b];
+            if prox <= mid {
+                (prox, raw_joint(hub * n + a) + raw_skip(a * n + b))
+            } else {
+                (mid, raw_skip(hub * n + a) + raw_joint(a * n + b))
+            }
         };
-        let (here, there) = (reading(x, k), reading(k, x));
+        let ((here, here_raw), (there, there_raw)) = (reading(x, k), reading(k, x));
         if (here - there).abs() > 0.15 * here.max(there) && !rigid(s, x, k) {
+            let geometry_only =
+                (here_raw - there_raw).abs() < ((here - here_raw) - (there - there_raw)).abs();
+            if geometry_only && spread_in_hub(s, hub, k) < spread_in_hub(s, hub, x) {
+                doubtful.extend([x, k]);
+                notes.push(format!(
+                    "robust: a two-sensor chain is ordered by the fits' geometry alone and its middle moves more in the hub's frame ({:.3} against {:.3}); kept, for review",
+                    spread_in_hub(s, hub, x),
+                    spread_in_hub(s, hub, k)
+                ));
+            }
             continue;
         }
         if spread_in_hub(s, hub, k) < spread_in_hub(s, hub, x) {
@@ -417,7 +457,7 @@ fn order_short_chains(plan: &mut Plan, s: &Samples, joint: &[f64], skip: &[f64])
             ));
         }
     }
-    notes
+    (notes, doubtful)
 }
 
 /// How far sensor `i` moves in the hub sensor's frame: the root-mean-square distance of its
