@@ -88,3 +88,24 @@ fn short_chains_ordered_by_geometry_alone_are_flagged_when_movement_disagrees() 
         "every label right: the seeds no longer test the cap"
     );
 }
+
+/// Lying down with both shins missing, noisy: the straight, still legs fit a bone from each
+/// thigh to the other leg's foot as well as to its own, and the plan pairs them crosswise.
+/// Each chain then crosses the body (its thigh on one side, its foot on the other), which
+/// caps the legs' labels for review.
+#[test]
+fn legs_whose_chains_cross_the_body_are_flagged_for_review() {
+    let mut wrong = 0;
+    for seed in [60046, 60502, 61822] {
+        for (p, c, t) in labelled(seed) {
+            if p != Some(t) {
+                wrong += 1;
+                assert!(c < 0.1, "seed {seed}: {t} as {p:?} at confidence {c:.2}");
+            }
+        }
+    }
+    assert!(
+        wrong > 0,
+        "every label right: the seeds no longer test the cap"
+    );
+}

@@ -16,6 +16,8 @@
 //! (shoulder and elbow flex the same way; for a leg only the knee shortens it, which the
 //! correlation picks up). Where the hinges hardly bend (idle standing), the feet's forward
 //! reach gives forward frame by frame instead, and left = up × forward decides by vote.
+//! Legs whose upper sensors and feet disagree on which is left (each chain crossing the
+//! body: a thigh paired with the other leg's foot) have their margin capped for review.
 
 use glam::{DMat3, DQuat, DVec3};
 use kokkaku_model::Limb;
@@ -257,6 +259,44 @@ fn mean_in_hub(s: &Samples, hub: usize, i: usize) -> DVec3 {
     if c == 0 { DVec3::ZERO } else { sum / c as f64 }
 }
 
+/// Whether the legs' upper sensors (thighs with thighs, shins with shins) and their feet
+/// disagree on which leg is further along the left axis `left` (hips' frame): each chain
+/// crosses from one side of the body to the other, which legs that keep to their sides
+/// never do on average. The plan has then probably paired each upper sensor with the other
+/// leg's foot (a still, straight leg fits a noisy bone either way), and every leg label is a
+/// guess.
+fn legs_cross(s: &Samples, plan: &Plan, left: DVec3, pos_sign: f64) -> bool {
+    let (ca, cb) = (&plan.chains[2], &plan.chains[3]);
+    if ca.places[0] != cb.places[0] {
+        return false;
+    }
+    let lateral = |i: usize| (mean_in_hub(s, plan.hips, i) * pos_sign).dot(left);
+    let end = |c: &Chain| *c.sensors.last().unwrap_or(&plan.hips);
+    let upper = lateral(ca.sensors[0]) - lateral(cb.sensors[0]);
+    let feet = lateral(end(ca)) - lateral(end(cb));
+    upper * feet < 0.0
+}
+
+/// Caps the legs' side margin at [`CONTESTED`] where [`legs_cross`], once the sides are
+/// taken (so that it never changes which is taken); returns the note.
+fn cap_crossed_legs(
+    s: &Samples,
+    plan: &Plan,
+    left: DVec3,
+    pos_sign: f64,
+    out: &mut [SideDecision],
+) -> Option<String> {
+    let legs = out.get_mut(1)?;
+    if !legs_cross(s, plan, left, pos_sign) {
+        return None;
+    }
+    legs.margin = legs.margin.min(CONTESTED);
+    Some(
+        "the legs' upper sensors and feet disagree on which leg is left (each chain crosses the body); confidence capped"
+            .into(),
+    )
+}
+
 /// Decides left and right for the arms and the legs of a plan.
 pub(crate) fn decide(
     s: &Samples,
@@ -369,5 +409,6 @@ pub(crate) fn decide(
             }
         }
     }
+    notes.extend(cap_crossed_legs(s, plan, left_h, pos_sign, &mut out));
     (out, left_h, notes)
 }
