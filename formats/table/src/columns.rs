@@ -74,6 +74,19 @@ pub(crate) fn clean(raw: &str) -> (&str, Option<&str>) {
             }
         }
     }
+    // `x_m`, `y_mm`: a position channel with its unit after a separator, as kokkaku's own
+    // labelled CSV (`x_m,y_m,z_m`) names them. Only for the bare `x`, `y`, `z` words, so
+    // `x_1` (sensor 1's x) stays a sensor key; a sensor named by a unit word needs the
+    // `S…` or `loc…` forms.
+    if let Some(i) = t.rfind(SEPARATORS)
+        && matches!(
+            channel_word(&t[..i]),
+            Some(Channel::X | Channel::Y | Channel::Z)
+        )
+        && crate::dialect::unit(&t[i + 1..]).is_some()
+    {
+        return (&t[..i], Some(&t[i + 1..]));
+    }
     (t, None)
 }
 
@@ -183,6 +196,8 @@ fn special(name: &str, hint: Option<&str>) -> Option<Column<'static>> {
             "subject_id",
             "trial",
             "distortion",
+            // kokkaku's own labelled CSV: the body part a sensor was labelled with.
+            "part",
         ],
     ) {
         return Some(Column::Ignored);
@@ -372,6 +387,11 @@ mod tests {
     fn unit_hints() {
         assert_eq!(clean("x (mm)"), ("x", Some("mm")));
         assert_eq!(clean("S1_y [cm]"), ("S1_y", Some("cm")));
+        assert_eq!(clean("x_m"), ("x", Some("m")));
+        assert_eq!(clean("z_mm"), ("z", Some("mm")));
+        assert_eq!(classify("y_m"), value("", Role::Plain, Channel::Y));
+        assert_eq!(classify("x_3"), value("3", Role::Plain, Channel::X));
+        assert_eq!(classify("part"), Column::Ignored);
         assert_eq!(clean("x"), ("x", None));
     }
 }

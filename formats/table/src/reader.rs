@@ -532,7 +532,7 @@ fn layout(
     }
     for cols in &l.sensors {
         let shown = if cols.name.is_empty() {
-            "the long table's".to_owned()
+            "the long table".to_owned()
         } else {
             format!("sensor `{}`", cols.name)
         };
