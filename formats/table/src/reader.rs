@@ -703,6 +703,8 @@ struct RowStats {
     damaged: usize,
     first_damage: Option<usize>,
     padded_last: bool,
+    /// Where the short last row starts, for the note.
+    padded_last_at: usize,
     repeated_headers: usize,
     first_time: Option<f64>,
     last_time: Option<f64>,
@@ -1138,6 +1140,7 @@ fn rows(
                 ));
             }
             stats.padded_last = true;
+            stats.padded_last_at = line.offset;
         }
         stats.rows += 1;
         if let Some((t, unit)) = layout.time
@@ -1464,7 +1467,10 @@ fn finish(
         ));
     }
     if stats.padded_last {
-        notes.push("the last row is short: its missing cells are marked invalid".into());
+        notes.push(format!(
+            "the last row is short (line {}): its missing cells are marked invalid",
+            line_of(text, stats.padded_last_at)
+        ));
     }
     if !layout.ignored.is_empty() {
         notes.push(format!(
@@ -1500,6 +1506,14 @@ fn finish(
     }
     recording.reader_notes = notes;
     recording
+}
+
+/// The line number of a byte offset (from 1), for notes.
+fn line_of(text: &str, offset: usize) -> String {
+    match Location::in_text(text, offset) {
+        Location::Line { line, .. } => format!("{line}, byte {offset}"),
+        other => other.to_string(),
+    }
 }
 
 #[cfg(test)]
