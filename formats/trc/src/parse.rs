@@ -200,6 +200,8 @@ pub(crate) struct Body {
     pub(crate) first_damage: Option<(usize, usize)>,
     /// `true` when the last row was short and padded with missing cells (lenient mode).
     pub(crate) padded_last: bool,
+    /// Where the short last row starts, for the note.
+    pub(crate) padded_last_at: usize,
     /// Rows before the last that were short and padded with missing cells (lenient mode).
     pub(crate) short_rows: usize,
     /// Byte offset of the first data row.
@@ -580,6 +582,7 @@ pub(crate) fn body(
             }
             if last {
                 body.padded_last = true;
+                body.padded_last_at = line.offset;
             } else {
                 body.short_rows += 1;
             }

@@ -316,7 +316,14 @@ fn to_recording(
         ));
     }
     if body.padded_last {
-        notes.push("the last row is short: its missing cells are marked invalid".into());
+        notes.push(format!(
+            "the last row is short (line {}): its missing cells are marked invalid",
+            match kokkaku_model::Location::in_text(text, body.padded_last_at) {
+                kokkaku_model::Location::Line { line, offset, .. } =>
+                    format!("{line}, byte {offset}"),
+                other => other.to_string(),
+            }
+        ));
     }
     if body.frames == 0 {
         notes.push("the file has no data rows".into());
