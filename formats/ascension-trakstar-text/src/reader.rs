@@ -153,6 +153,17 @@ fn delimiter_help(e: ReadError, header: &str) -> ReadError {
     }
 }
 
+/// The note on malformed rows skipped: how many, and the first one's line and byte offset.
+fn skipped_note(skipped: usize, text: &str, first: usize) -> String {
+    let at = match kokkaku_model::Location::in_text(text, first) {
+        kokkaku_model::Location::Line { line, offset, .. } => format!("{line}, byte {offset}"),
+        other => other.to_string(),
+    };
+    format!(
+        "{skipped} malformed rows skipped (wrong cell count or text where a number belongs), the first at line {at}"
+    )
+}
+
 fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, ReadError> {
     if input.is_empty() {
         return Err(file(
@@ -203,6 +214,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
     let mut rows: Vec<Row> = Vec::with_capacity((bytes.len() - pos) / first_row.max(8) + 16);
     let mut skipped = 0;
     let mut last_bad = None;
+    let mut first_bad = None;
     while pos < bytes.len() {
         if let Some((r, used)) = parse::fast_row(&text[pos..], &layout) {
             rows.push(r);
@@ -234,6 +246,7 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
                 }
                 skipped += 1;
                 last_bad = Some(off);
+                first_bad.get_or_insert(off);
             }
         }
     }
@@ -249,10 +262,10 @@ fn read(input: &[u8], origin: &str, opts: &ReadOptions) -> Result<Recording, Rea
         ));
     }
     let mut recording = assemble(&rows, &layout, &p, &comments, origin, opts)?;
-    if skipped > 0 {
-        recording.reader_notes.push(format!(
-            "{skipped} malformed rows skipped (wrong cell count or text where a number belongs)"
-        ));
+    if let Some(first) = first_bad {
+        recording
+            .reader_notes
+            .push(skipped_note(skipped, text, first));
     }
     Ok(recording)
 }
