@@ -109,3 +109,28 @@ fn legs_whose_chains_cross_the_body_are_flagged_for_review() {
         "every label right: the seeds no longer test the cap"
     );
 }
+
+/// A short idle take whose hinges hardly bend, so that the feet's forward direction decides
+/// the sides: its thighs paired crosswise with the feet cross the body in most frames, and
+/// the legs' labels are capped for review on that path too.
+#[test]
+fn crossed_legs_are_flagged_when_the_feet_decide_the_sides() {
+    let take = kokkaku_synth::generate(&sweep_spec::spec_with(62997, 150, true));
+    let out = label(&take.recording, &LabelOptions::default()).unwrap();
+    let mut wrong = 0;
+    for (l, t) in out.labeling.sensors.iter().zip(&take.truth.parts) {
+        if l.part != Some(*t) {
+            wrong += 1;
+            assert!(
+                l.confidence < 0.1,
+                "{t} as {:?} at {:.2}",
+                l.part,
+                l.confidence
+            );
+        }
+    }
+    assert!(
+        wrong > 0,
+        "every label right: the take no longer tests the cap"
+    );
+}

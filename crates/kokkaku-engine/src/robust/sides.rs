@@ -192,10 +192,15 @@ const CONTESTED: f64 = 0.05;
 /// thigh's axis is as large as the foot's reach), so per frame forward is the horizontal mean
 /// of the feet's reach, left = up × forward, and
 /// each pair of chains votes by its first sensors (arms) or the mean of its sensors (legs).
-fn by_feet(s: &Samples, plan: &Plan, sign: f64, up: DVec3) -> Option<Vec<SideDecision>> {
+///
+/// Also says whether, in most frames, the legs' upper sensors (thighs with thighs, shins
+/// with shins) and feet disagree on which leg is left ([`legs_cross`], frame by frame).
+fn by_feet(s: &Samples, plan: &Plan, sign: f64, up: DVec3) -> Option<(Vec<SideDecision>, bool)> {
     let flat = |v: DVec3| v - up * v.dot(up);
     let legs = [&plan.chains[2], &plan.chains[3]];
     let mut votes = [[0usize; 2]; 2];
+    let same = legs[0].places[0] == legs[1].places[0];
+    let (mut crossing, mut counted) = (0usize, 0usize);
     for k in 0..s.len() {
         let all_ok = plan
             .chains
@@ -214,6 +219,13 @@ fn by_feet(s: &Samples, plan: &Plan, sign: f64, up: DVec3) -> Option<Vec<SideDec
         let left = up.cross(fwd);
         if left.length_squared() == 0.0 {
             continue;
+        }
+        if same {
+            let across = |i: usize, j: usize| (s.p(k, i) - s.p(k, j)).dot(left) * sign;
+            let end = |c: &Chain| c.sensors[c.sensors.len() - 1];
+            let upper = across(legs[0].sensors[0], legs[1].sensors[0]);
+            crossing += usize::from(upper * across(end(legs[0]), end(legs[1])) < 0.0);
+            counted += 1;
         }
         for (pair, (a, b)) in [(0usize, 1usize), (2, 3)].into_iter().enumerate() {
             let point = |c: usize| {
@@ -244,7 +256,7 @@ fn by_feet(s: &Samples, plan: &Plan, sign: f64, up: DVec3) -> Option<Vec<SideDec
             margin: 0.8 * va.abs_diff(vb) as f64 / total as f64,
         });
     }
-    Some(out)
+    Some((out, 2 * crossing > counted))
 }
 
 /// The mean position of sensor `i` in the hub's frame.
@@ -291,11 +303,11 @@ fn cap_crossed_legs(
         return None;
     }
     legs.margin = legs.margin.min(CONTESTED);
-    Some(
-        "the legs' upper sensors and feet disagree on which leg is left (each chain crosses the body); confidence capped"
-            .into(),
-    )
+    Some(CROSSED.into())
 }
+
+/// The note of legs whose chains cross the body.
+const CROSSED: &str = "the legs' upper sensors and feet disagree on which leg is left (each chain crosses the body); confidence capped";
 
 /// Decides left and right for the arms and the legs of a plan.
 pub(crate) fn decide(
@@ -347,10 +359,14 @@ pub(crate) fn decide(
     let strength = (wsum.min(1.0) * agree).clamp(0.0, 1.0);
     if strength < WEAK_HINGES {
         // The joints hardly bend (idle standing): the feet point forward instead.
-        if let Some(v) = by_feet(s, plan, pos_sign, up) {
+        if let Some((mut v, crossed)) = by_feet(s, plan, pos_sign, up) {
             notes.push(format!(
                 "the hinges hardly bend (strength {strength:.2}): left and right from the feet's forward direction, frame by frame"
             ));
+            if crossed {
+                v[1].margin = v[1].margin.min(CONTESTED);
+                notes.push(CROSSED.into());
+            }
             return (v, left_h, notes);
         }
     }
@@ -395,7 +411,7 @@ pub(crate) fn decide(
     // two independent cues disagree: the one with the clearer margin answers, and the
     // answer is marked a guess.
     if strength < DOUBT_HINGES
-        && let Some(feet) = by_feet(s, plan, pos_sign, up)
+        && let Some((feet, _)) = by_feet(s, plan, pos_sign, up)
     {
         for (o, f) in out.iter_mut().zip(&feet) {
             if o.left != f.left && f.margin > 0.0 {
