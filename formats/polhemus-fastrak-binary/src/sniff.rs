@@ -11,6 +11,19 @@ use crate::parse::{MAX_PERIOD, header};
 /// byte that is not text: very likely (the ASCII records share the header, never the binary
 /// bytes). One record filling a short file: possible.
 pub(crate) fn sniff(head: &[u8]) -> Option<Confidence> {
+    if let Some(c) = sniff_from_start(head) {
+        return Some(c);
+    }
+    // A damaged stretch at the very start (zeroed, or a capture begun mid-record): records
+    // chaining at a period from an offset within two records' length, with binary floats of
+    // plausible size, are still this dialect, though less surely than from the first byte.
+    (1..(2 * MAX_PERIOD).min(head.len()))
+        .any(|from| sniff_from_start(&head[from..]) == Some(Confidence(200)))
+        .then_some(Confidence(120))
+}
+
+/// [`sniff`] for records starting at the first byte of `head`.
+fn sniff_from_start(head: &[u8]) -> Option<Confidence> {
     header(head).ok()?;
     let mut best = None;
     for period in 3 + 12..=MAX_PERIOD.min(head.len()) {
@@ -70,6 +83,20 @@ mod tests {
         two[30] = b'2';
         assert_eq!(sniff(&two), Some(Confidence(200)));
         assert_eq!(sniff(&SPEC), Some(Confidence::POSSIBLE));
+    }
+
+    #[test]
+    fn claims_records_past_a_damaged_start() {
+        let mut log = Vec::new();
+        for k in 0..4u8 {
+            log.extend_from_slice(&SPEC);
+            log[usize::from(k) * 29 + 1] = b'1' + k;
+        }
+        log[..10].fill(0);
+        assert_eq!(sniff(&log), Some(Confidence(120)));
+        // Only one whole record after the damage: not enough to tell.
+        log.truncate(29 * 2 + 5);
+        assert_eq!(sniff(&log), None);
     }
 
     #[test]
