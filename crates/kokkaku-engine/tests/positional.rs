@@ -166,3 +166,44 @@ fn positions_only_middle_sensors_of_short_limbs_are_placed_on_folded_and_real_mo
         "misplaced above the review threshold: {over:#?}"
     );
 }
+
+/// Lying down and arms folded behind the back with a segment missing in one arm and one leg
+/// (13 sensors) are where distance rigidity ranks a wrong plan a few per cent cheaper than the
+/// true one, and the height cues pass both: a spine read one segment along (a thigh as the
+/// hips, the hips as the chest), a leg's sensors shifted. On those takes of sweep seeds
+/// 40000..41000 (two had wrong labels at 0.12 and 0.17 while the rivals' cost gaps were
+/// scored against the tie band), every wrong label stays under the bulk review threshold.
+#[test]
+fn positions_only_spine_and_limb_shifts_stay_under_review_threshold() {
+    let mut over = Vec::new();
+    let mut wrong = 0;
+    for seed in 40000..41000 {
+        let spec = sweep_spec::spec(seed, 600);
+        let hard = matches!(
+            spec.motion,
+            kokkaku_synth::Motion::LieDown | kokkaku_synth::Motion::ArmsBehind
+        );
+        if !hard || spec.missing.len() != 2 {
+            continue;
+        }
+        let take = kokkaku_synth::generate(&spec);
+        let rec = common::positions_only(&take.recording);
+        let out = kokkaku_engine::label(&rec, &kokkaku_engine::LabelOptions::default()).unwrap();
+        for (l, t) in out.labeling.sensors.iter().zip(&take.truth.parts) {
+            if l.part != Some(*t) {
+                wrong += 1;
+                if l.confidence >= 0.1 {
+                    over.push(format!(
+                        "seed {seed}: {t} as {:?} ({:.2})",
+                        l.part, l.confidence
+                    ));
+                }
+            }
+        }
+    }
+    assert!(wrong > 0, "no misses left in the block: pick a harder one");
+    assert!(
+        over.is_empty(),
+        "wrong labels above the review threshold: {over:#?}"
+    );
+}

@@ -275,6 +275,12 @@ const POS_PLANS: usize = 192;
 const HEIGHTS_BROKEN: f64 = 0.05;
 /// Plans whose cost is within this factor of the best compete on heights.
 const POS_TIE: f64 = 1.25;
+/// Relative rigidity cost gap at which a rival plan leaves a label confidence one half: twice
+/// the tie band, since distance rigidity alone ranks the true plan a few per cent dearer than
+/// a wrong one at times (a spine read one segment along, a limb's sensors shifted, where the
+/// heights pass both). Over the seed sweeps (40000..41000, 70000..71000) wrong labels reached
+/// 0.17 on the band's own scale, a gap of 5 %.
+const RIVAL_GAP: f64 = 0.5;
 
 /// A plan's height score: read upside down (point-reflected), and how many height cues it
 /// breaks in its upright frames. Lower is better.
@@ -333,11 +339,11 @@ fn coarse_roles(plan: &Plan, n: usize) -> Vec<CoarseRole> {
 }
 
 /// Per sensor, the confidence of its role in `best` against the plans that give it another:
-/// a rival the height cues scored level is measured by its rigidity cost gap against the tie
-/// band (only rigidity decided, and the band keeps plans it ranks alike); a rival they scored
-/// worse was rejected by heights, worth [`HEIGHTS_DECIDED`] unless rigidity also ranks it
-/// clearly dearer; a plan beyond the band by its gap on the same scale (at least one half).
-/// Limb labels are capped by their pair's side margin.
+/// a rival the height cues scored level is measured by its rigidity cost gap against
+/// [`RIVAL_GAP`] (only rigidity decided); a rival they scored worse was rejected by heights,
+/// worth [`HEIGHTS_DECIDED`] unless rigidity also ranks it clearly dearer; a plan beyond the
+/// band by its gap on the same scale (at least a third). Limb labels are capped by their
+/// pair's side margin.
 fn confidence_of(
     n: usize,
     best: &Plan,
@@ -347,10 +353,9 @@ fn confidence_of(
     side: [f64; 2],
 ) -> Vec<f64> {
     let roles = coarse_roles(best, n);
-    let band = POS_TIE - 1.0;
     let by_gap = |cost: f64| {
         let g = ((cost - best.cost) / best.cost.max(1e-12)).max(0.0);
-        g / (g + band)
+        g / (g + RIVAL_GAP)
     };
     let mut conf = vec![1.0f64; n];
     let band_cost = all.first().map_or(best.cost, |p| p.cost) * POS_TIE;
