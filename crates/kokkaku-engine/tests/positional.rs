@@ -172,12 +172,13 @@ fn positions_only_middle_sensors_of_short_limbs_are_placed_on_folded_and_real_mo
 /// true one, and the height cues pass both: a spine read one segment along (a thigh as the
 /// hips, the hips as the chest), a leg's sensors shifted. On those takes of sweep seeds
 /// 40000..41000 (two had wrong labels at 0.12 and 0.17 while the rivals' cost gaps were
-/// scored against the tie band), every wrong label stays under the bulk review threshold.
+/// scored against the tie band) and 90000..91000 (one at 0.10 with the gaps against twice the
+/// band), every wrong label stays under the bulk review threshold.
 #[test]
 fn positions_only_spine_and_limb_shifts_stay_under_review_threshold() {
     let mut over = Vec::new();
     let mut wrong = 0;
-    for seed in 40000..41000 {
+    for seed in (40000..41000).chain(90000..91000) {
         let spec = sweep_spec::spec(seed, 600);
         let hard = matches!(
             spec.motion,

@@ -275,12 +275,15 @@ const POS_PLANS: usize = 192;
 const HEIGHTS_BROKEN: f64 = 0.05;
 /// Plans whose cost is within this factor of the best compete on heights.
 const POS_TIE: f64 = 1.25;
-/// Relative rigidity cost gap at which a rival plan leaves a label confidence one half: twice
-/// the tie band, since distance rigidity alone ranks the true plan a few per cent dearer than
-/// a wrong one at times (a spine read one segment along, a limb's sensors shifted, where the
-/// heights pass both). Over the seed sweeps (40000..41000, 70000..71000) wrong labels reached
-/// 0.17 on the band's own scale, a gap of 5 %.
-const RIVAL_GAP: f64 = 0.5;
+/// Relative rigidity cost gap at which a rival plan that reads the trunk otherwise (another
+/// hips, chest or head) leaves a label confidence one half: over twice the tie band, since
+/// distance rigidity alone ranks the true trunk a few per cent dearer than a wrong one at times
+/// (a spine read one segment along, a thigh as the hips, where the heights pass both, and the
+/// limbs then hang from the wrong hubs). Over the seed sweeps (40000..41000, 70000..71000,
+/// 90000..91000) such true trunks were up to 5.6 % dearer; a gap of 6.6 % still leaves the
+/// labels under the review threshold (0.1). A rival with the same trunk is scored against
+/// the band.
+const RIVAL_GAP: f64 = 0.6;
 
 /// A plan's height score: read upside down (point-reflected), and how many height cues it
 /// breaks in its upright frames. Lower is better.
@@ -340,9 +343,10 @@ fn coarse_roles(plan: &Plan, n: usize) -> Vec<CoarseRole> {
 
 /// Per sensor, the confidence of its role in `best` against the plans that give it another:
 /// a rival the height cues scored level is measured by its rigidity cost gap against
-/// [`RIVAL_GAP`] (only rigidity decided); a rival they scored worse was rejected by heights,
+/// [`RIVAL_GAP`] if it reads the trunk otherwise, else against the tie band (only rigidity
+/// decided); a rival they scored worse was rejected by heights,
 /// worth [`HEIGHTS_DECIDED`] unless rigidity also ranks it clearly dearer; a plan beyond the
-/// band by its gap on the same scale (at least a third). Limb labels are capped by their
+/// band by its gap on the same scales (at least a third). Limb labels are capped by their
 /// pair's side margin.
 fn confidence_of(
     n: usize,
@@ -353,9 +357,15 @@ fn confidence_of(
     side: [f64; 2],
 ) -> Vec<f64> {
     let roles = coarse_roles(best, n);
-    let by_gap = |cost: f64| {
-        let g = ((cost - best.cost) / best.cost.max(1e-12)).max(0.0);
-        g / (g + RIVAL_GAP)
+    let trunk = |p: &Plan| [p.hips, p.chest, p.head];
+    let by_gap = |p: &Plan| {
+        let g = ((p.cost - best.cost) / best.cost.max(1e-12)).max(0.0);
+        let scale = if trunk(p) == trunk(best) {
+            POS_TIE - 1.0
+        } else {
+            RIVAL_GAP
+        };
+        g / (g + scale)
     };
     let mut conf = vec![1.0f64; n];
     let band_cost = all.first().map_or(best.cost, |p| p.cost) * POS_TIE;
@@ -364,13 +374,13 @@ fn confidence_of(
         .iter()
         .map(|(p, k)| {
             let c = if *k == key {
-                by_gap(p.cost)
+                by_gap(p)
             } else {
-                HEIGHTS_DECIDED.max(by_gap(p.cost))
+                HEIGHTS_DECIDED.max(by_gap(p))
             };
             (c, coarse_roles(p, n))
         })
-        .chain(outside.map(|p| (by_gap(p.cost), coarse_roles(p, n))))
+        .chain(outside.map(|p| (by_gap(p), coarse_roles(p, n))))
         .collect();
     for (s, c) in conf.iter_mut().enumerate() {
         for (rc, r) in &rival_roles {
