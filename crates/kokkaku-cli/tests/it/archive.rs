@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::support::{kokkaku, root, stderr};
+use crate::support::{convert_killed_when, kokkaku, root, stderr};
 
 /// A scratch folder removed when dropped.
 struct Scratch(PathBuf);
@@ -397,30 +397,7 @@ fn a_rerun_summary_keeps_what_earlier_runs_found() {
 
     // A run killed after its first output, then resumed: the same details.
     let out = s.0.join("out");
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_kokkaku"))
-        .args([
-            "convert",
-            a.to_str().unwrap(),
-            "--out-dir",
-            out.to_str().unwrap(),
-            "--to",
-            "yaml",
-            "--jobs",
-            "1",
-            "--quiet",
-        ])
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let started = std::time::Instant::now();
-    while started.elapsed() < std::time::Duration::from_secs(30) {
-        if first_output_landed(&out) {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(2));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
+    convert_killed_when(&a, &out, first_output_landed);
     let o = kokkaku(&[
         "convert",
         a.to_str().unwrap(),

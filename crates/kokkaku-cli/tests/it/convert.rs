@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::support::{kokkaku, root, scenes, stderr};
+use crate::support::{convert_killed_when, kokkaku, root, scenes, stderr};
 
 /// A scratch folder removed when dropped.
 struct Scratch(PathBuf);
@@ -227,34 +227,10 @@ fn an_interrupted_run_leaves_no_partial_file_and_a_rerun_completes() {
     let input = s.0.join("archive");
     let good = collection(&input);
     let out = s.0.join("out");
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_kokkaku"))
-        .args([
-            "convert",
-            input.to_str().unwrap(),
-            "--out-dir",
-            out.to_str().unwrap(),
-            "--to",
-            "yaml",
-            "--jobs",
-            "1",
-            "--quiet",
-        ])
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    // Kill it as soon as the first output lands (or after a while).
-    let started = std::time::Instant::now();
-    while started.elapsed() < std::time::Duration::from_secs(30) {
-        if snapshot_if_exists(&out)
-            .keys()
-            .any(|k| k.ends_with(".yaml"))
-        {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
+    // Killed as soon as the first output lands (or after a while).
+    convert_killed_when(&input, &out, |out| {
+        snapshot_if_exists(out).keys().any(|k| k.ends_with(".yaml"))
+    });
     // Every output present is whole: it parses as a complete report.
     for (name, bytes) in snapshot_if_exists(&out) {
         if name.contains(".kokkaku-tmp-")

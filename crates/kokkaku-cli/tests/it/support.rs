@@ -21,6 +21,32 @@ pub(crate) fn kokkaku(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// Runs `kokkaku convert INPUT --out-dir OUT --to yaml --jobs 1 --quiet` and kills it as soon
+/// as `landed(OUT)` says so (looked at every 2 ms, for at most 30 s): a run interrupted half-way.
+pub(crate) fn convert_killed_when(input: &Path, out: &Path, landed: impl Fn(&Path) -> bool) {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_kokkaku"))
+        .args([
+            "convert",
+            input.to_str().unwrap(),
+            "--out-dir",
+            out.to_str().unwrap(),
+            "--to",
+            "yaml",
+            "--jobs",
+            "1",
+            "--quiet",
+        ])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while started.elapsed() < std::time::Duration::from_secs(30) && !landed(out) {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
+
 pub(crate) fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
