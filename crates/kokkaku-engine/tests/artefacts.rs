@@ -13,9 +13,14 @@ mod sweep_spec;
 
 use kokkaku_engine::{LabelOptions, label};
 
-/// Labels of the seed's take with artefacts against the truth: (labels, confidences, truth).
-fn labelled(seed: u64) -> Vec<(Option<kokkaku_model::Part>, f64, kokkaku_model::Part)> {
-    let take = kokkaku_synth::generate(&sweep_spec::spec_with(seed, 600, true));
+/// Labels of the seed's take (`frames` long, with the seed's artefacts or clean) against the
+/// truth: (labels, confidences, truth).
+fn labelled_as(
+    seed: u64,
+    frames: usize,
+    artefacts: bool,
+) -> Vec<(Option<kokkaku_model::Part>, f64, kokkaku_model::Part)> {
+    let take = kokkaku_synth::generate(&sweep_spec::spec_with(seed, frames, artefacts));
     let out = label(&take.recording, &LabelOptions::default()).unwrap();
     out.labeling
         .sensors
@@ -23,6 +28,29 @@ fn labelled(seed: u64) -> Vec<(Option<kokkaku_model::Part>, f64, kokkaku_model::
         .zip(&take.truth.parts)
         .map(|(l, t)| (l.part, l.confidence, *t))
         .collect()
+}
+
+/// [`labelled_as`] for the seed's 600-frame take with artefacts.
+fn labelled(seed: u64) -> Vec<(Option<kokkaku_model::Part>, f64, kokkaku_model::Part)> {
+    labelled_as(seed, 600, true)
+}
+
+/// Every wrong label of the seeds' takes is under the bulk review threshold (0.1), and some
+/// label is wrong (else the seeds no longer exercise the cap).
+fn wrong_labels_are_flagged(seeds: &[u64], frames: usize, artefacts: bool) {
+    let mut wrong = 0;
+    for &seed in seeds {
+        for (p, c, t) in labelled_as(seed, frames, artefacts) {
+            if p != Some(t) {
+                wrong += 1;
+                assert!(c < 0.1, "seed {seed}: {t} as {p:?} at confidence {c:.2}");
+            }
+        }
+    }
+    assert!(
+        wrong > 0,
+        "every label right: the seeds no longer test the cap"
+    );
 }
 
 /// Arms folded behind the back with a missing upper arm, 2–3 mm of noise: the two readings of
@@ -45,20 +73,7 @@ fn noisy_one_middle_chains_are_decided_by_the_fits_above_the_noise_floor() {
 /// a guess: the chain's labels are capped under the bulk review threshold (0.1).
 #[test]
 fn one_middle_chains_whose_cues_disagree_are_flagged_for_review() {
-    let mut wrong = 0;
-    for seed in [60837, 61101, 61583, 61693] {
-        for (p, c, t) in labelled(seed) {
-            if p != Some(t) {
-                wrong += 1;
-                assert!(c < 0.1, "seed {seed}: {t} as {p:?} at confidence {c:.2}");
-            }
-        }
-    }
-    // The seeds must exercise the property: some labels are wrong.
-    assert!(
-        wrong > 0,
-        "every label right: the seeds no longer test the cap"
-    );
+    wrong_labels_are_flagged(&[60837, 61101, 61583, 61693], 600, true);
 }
 
 /// Short takes (150 frames) of arms folded behind the back with the upper arms missing: the
@@ -67,26 +82,7 @@ fn one_middle_chains_whose_cues_disagree_are_flagged_for_review() {
 /// flagged for review.
 #[test]
 fn short_chains_ordered_by_geometry_alone_are_flagged_when_movement_disagrees() {
-    let mut wrong = 0;
-    for seed in [63143, 63527, 63719] {
-        let take = kokkaku_synth::generate(&sweep_spec::spec_with(seed, 150, false));
-        let out = label(&take.recording, &LabelOptions::default()).unwrap();
-        for (l, t) in out.labeling.sensors.iter().zip(&take.truth.parts) {
-            if l.part != Some(*t) {
-                wrong += 1;
-                assert!(
-                    l.confidence < 0.1,
-                    "seed {seed}: {t} as {:?} at confidence {:.2}",
-                    l.part,
-                    l.confidence
-                );
-            }
-        }
-    }
-    assert!(
-        wrong > 0,
-        "every label right: the seeds no longer test the cap"
-    );
+    wrong_labels_are_flagged(&[63143, 63527, 63719], 150, false);
 }
 
 /// Lying down with both shins missing, noisy: the straight, still legs fit a bone from each
@@ -95,19 +91,7 @@ fn short_chains_ordered_by_geometry_alone_are_flagged_when_movement_disagrees() 
 /// caps the legs' labels for review.
 #[test]
 fn legs_whose_chains_cross_the_body_are_flagged_for_review() {
-    let mut wrong = 0;
-    for seed in [60046, 60502, 61822] {
-        for (p, c, t) in labelled(seed) {
-            if p != Some(t) {
-                wrong += 1;
-                assert!(c < 0.1, "seed {seed}: {t} as {p:?} at confidence {c:.2}");
-            }
-        }
-    }
-    assert!(
-        wrong > 0,
-        "every label right: the seeds no longer test the cap"
-    );
+    wrong_labels_are_flagged(&[60046, 60502, 61822], 600, true);
 }
 
 /// A short idle take whose hinges hardly bend, so that the feet's forward direction decides
@@ -115,22 +99,5 @@ fn legs_whose_chains_cross_the_body_are_flagged_for_review() {
 /// the legs' labels are capped for review on that path too.
 #[test]
 fn crossed_legs_are_flagged_when_the_feet_decide_the_sides() {
-    let take = kokkaku_synth::generate(&sweep_spec::spec_with(62997, 150, true));
-    let out = label(&take.recording, &LabelOptions::default()).unwrap();
-    let mut wrong = 0;
-    for (l, t) in out.labeling.sensors.iter().zip(&take.truth.parts) {
-        if l.part != Some(*t) {
-            wrong += 1;
-            assert!(
-                l.confidence < 0.1,
-                "{t} as {:?} at {:.2}",
-                l.part,
-                l.confidence
-            );
-        }
-    }
-    assert!(
-        wrong > 0,
-        "every label right: the take no longer tests the cap"
-    );
+    wrong_labels_are_flagged(&[62997], 150, true);
 }
