@@ -5,25 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::support::{convert_killed_when, kokkaku, root, stderr};
-
-/// A scratch folder removed when dropped.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(name: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("kokkaku-it-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        Scratch(dir)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+use crate::support::{Scratch, convert_killed_when, kokkaku, root, stderr};
 
 /// A committed take small enough to convert quickly.
 fn take() -> Vec<u8> {

@@ -11,6 +11,24 @@ pub(crate) fn root() -> PathBuf {
         .unwrap()
 }
 
+/// A scratch folder removed when dropped.
+pub(crate) struct Scratch(pub(crate) PathBuf);
+
+impl Scratch {
+    pub(crate) fn new(name: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("kokkaku-it-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Scratch(dir)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
 /// Runs `kokkaku ARGS` in the workspace root.
 pub(crate) fn kokkaku(args: &[&str]) -> Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_kokkaku"))
