@@ -28,6 +28,49 @@ fn positions_only_catalogue_is_labelled_exactly() {
 #[path = "../examples/support/sweep_spec.rs"]
 mod sweep_spec;
 
+/// Wrong labels over a block of takes, and those of them at or above the bulk review
+/// threshold (0.1).
+#[derive(Default)]
+struct Misses {
+    wrong: usize,
+    over: Vec<String>,
+}
+
+impl Misses {
+    fn count(
+        &mut self,
+        seed: u64,
+        out: &kokkaku_engine::LabelOutcome,
+        truth: &[kokkaku_model::Part],
+    ) {
+        for (l, t) in out.labeling.sensors.iter().zip(truth) {
+            if l.part != Some(*t) {
+                self.wrong += 1;
+                if l.confidence >= 0.1 {
+                    self.over.push(format!(
+                        "seed {seed}: {t} as {:?} ({:.2})",
+                        l.part, l.confidence
+                    ));
+                }
+            }
+        }
+    }
+
+    /// Every wrong label is under the threshold, and the block has some (else it no longer
+    /// exercises the property).
+    fn assert_flagged(&self) {
+        assert!(
+            self.wrong > 0,
+            "no misses left in the block: pick a harder one"
+        );
+        assert!(
+            self.over.is_empty(),
+            "wrong labels above the review threshold: {:#?}",
+            self.over
+        );
+    }
+}
+
 /// Unseen takes (sweep seeds, outside the catalogue) stripped of orientations: where the
 /// positional fallback gets a label wrong, the label's confidence is under the bulk review
 /// threshold (0.1), so `kokkaku convert --review` lists the take. Seeds 9000..9040 hold idle,
@@ -36,33 +79,14 @@ mod sweep_spec;
 /// `9000..9120 --positions-only`.
 #[test]
 fn positions_only_misses_on_unseen_takes_stay_under_review_threshold() {
-    let mut over = Vec::new();
-    let mut wrong = 0;
+    let mut misses = Misses::default();
     for seed in 9000..9040 {
-        let mut take = kokkaku_synth::generate(&sweep_spec::spec(seed, 600));
-        for s in &mut take.recording.sensors {
-            s.orientations = None;
-        }
-        let out = kokkaku_engine::label(&take.recording, &kokkaku_engine::LabelOptions::default())
-            .unwrap();
-        for (l, t) in out.labeling.sensors.iter().zip(&take.truth.parts) {
-            if l.part != Some(*t) {
-                wrong += 1;
-                if l.confidence >= 0.1 {
-                    over.push(format!(
-                        "seed {seed}: {t} as {:?} ({:.2})",
-                        l.part, l.confidence
-                    ));
-                }
-            }
-        }
+        let take = kokkaku_synth::generate(&sweep_spec::spec(seed, 600));
+        let rec = common::positions_only(&take.recording);
+        let out = kokkaku_engine::label(&rec, &kokkaku_engine::LabelOptions::default()).unwrap();
+        misses.count(seed, &out, &take.truth.parts);
     }
-    // The block must exercise the property: some labels are wrong.
-    assert!(wrong > 0, "no misses left in the block: pick a harder one");
-    assert!(
-        over.is_empty(),
-        "wrong labels above the review threshold: {over:#?}"
-    );
+    misses.assert_flagged();
 }
 
 /// Arms folded behind the back never stretch, so the end of a two-sensor arm chain does not
@@ -176,8 +200,7 @@ fn positions_only_middle_sensors_of_short_limbs_are_placed_on_folded_and_real_mo
 /// band), every wrong label stays under the bulk review threshold.
 #[test]
 fn positions_only_spine_and_limb_shifts_stay_under_review_threshold() {
-    let mut over = Vec::new();
-    let mut wrong = 0;
+    let mut misses = Misses::default();
     for seed in (40000..41000).chain(90000..91000) {
         let spec = sweep_spec::spec(seed, 600);
         let hard = matches!(
@@ -190,21 +213,7 @@ fn positions_only_spine_and_limb_shifts_stay_under_review_threshold() {
         let take = kokkaku_synth::generate(&spec);
         let rec = common::positions_only(&take.recording);
         let out = kokkaku_engine::label(&rec, &kokkaku_engine::LabelOptions::default()).unwrap();
-        for (l, t) in out.labeling.sensors.iter().zip(&take.truth.parts) {
-            if l.part != Some(*t) {
-                wrong += 1;
-                if l.confidence >= 0.1 {
-                    over.push(format!(
-                        "seed {seed}: {t} as {:?} ({:.2})",
-                        l.part, l.confidence
-                    ));
-                }
-            }
-        }
+        misses.count(seed, &out, &take.truth.parts);
     }
-    assert!(wrong > 0, "no misses left in the block: pick a harder one");
-    assert!(
-        over.is_empty(),
-        "wrong labels above the review threshold: {over:#?}"
-    );
+    misses.assert_flagged();
 }
