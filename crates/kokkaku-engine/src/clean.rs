@@ -926,11 +926,13 @@ fn body_scale(rec: &Recording, start: usize, len: usize) -> f64 {
         for k in 0..3 {
             buf.clear();
             buf.extend(pts.iter().map(|p| total_key(p[k])));
-            med[k] = median_of_keys(&mut buf);
+            med[k] = small_median_of_keys(&mut buf);
         }
-        dists.extend(pts.iter().map(|p| total_key(p.distance(med))));
+        // Squared: the root is monotonic, so the median's root is the median distance (the
+        // very value `distance` gives it), and one root is taken instead of one a sample.
+        dists.extend(pts.iter().map(|p| total_key(p.distance_squared(med))));
     }
-    let s = median_of_keys(&mut dists);
+    let s = median_of_keys(&mut dists).sqrt();
     if s.is_finite() && s > 0.0 { s } else { 1.0 }
 }
 
@@ -970,6 +972,16 @@ pub(crate) fn median_of_keys(v: &mut [i64]) -> f64 {
     key_value(*m)
 }
 
+/// [`median_of_keys`] of a few keys (a frame's sensors): sorted, which for so few is cheaper
+/// than selecting; the median of a total order is one value either way.
+fn small_median_of_keys(v: &mut [i64]) -> f64 {
+    if v.len() > 32 {
+        return median_of_keys(v);
+    }
+    v.sort_unstable();
+    v.get(v.len() / 2).map_or(f64::NAN, |&k| key_value(k))
+}
+
 /// Puts every sensor in the hemisphere of the body as a whole: a sensor that started in the
 /// other hemisphere (and so was repaired to the wrong one) is nearer the others negated.
 /// Returns, per sensor, whether it was turned.
@@ -991,6 +1003,11 @@ fn align_hemispheres(take: &mut CleanTake<'_>) -> Vec<bool> {
     for (i, turned) in turned.iter_mut().enumerate() {
         let (mut keep, mut flip) = (0usize, 0usize);
         for k in 0..m {
+            // The votes left cannot change the outcome (`flip > keep`): it is decided.
+            let left = m - k;
+            if flip + left <= keep || flip > keep + left {
+                break;
+            }
             let row = k * n..(k + 1) * n;
             if !ok[row.start + i] {
                 continue;
@@ -1288,10 +1305,19 @@ mod tests {
                 }
             }
             let mut keys: Vec<i64> = v.iter().map(|&x| total_key(x)).collect();
+            let mut few = keys.clone();
             let mut plain = v.clone();
+            let m = median(&mut plain).to_bits();
+            assert_eq!(median_of_keys(&mut keys).to_bits(), m, "{v:?}");
+            assert_eq!(small_median_of_keys(&mut few).to_bits(), m, "{v:?}");
+            // The body scale's root of the median squared distance is the median of the
+            // distances (each the root of its square): the root is monotonic.
+            let squared: Vec<f64> = v.iter().map(|x| x * x).collect();
+            let mut keys: Vec<i64> = squared.iter().map(|&d2| total_key(d2)).collect();
+            let mut dist: Vec<f64> = squared.iter().map(|d2| d2.sqrt()).collect();
             assert_eq!(
-                median_of_keys(&mut keys).to_bits(),
-                median(&mut plain).to_bits(),
+                median_of_keys(&mut keys).sqrt().to_bits(),
+                median(&mut dist).to_bits(),
                 "{v:?}"
             );
         }
