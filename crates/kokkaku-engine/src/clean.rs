@@ -321,6 +321,39 @@ pub fn clean(
     frames: Option<Range<usize>>,
     handedness: Handedness,
 ) -> CleanTake<'_> {
+    clean_using(recording, frames, handedness, Kernel::detect())
+}
+
+/// How the sweep's loop is compiled: for the baseline instruction set, or for AVX2 where the
+/// processor has it (the same operations on wider registers, so the same bits: the tests
+/// hold the two to it). The sweep is most of cleaning's time, and cleaning most of a long
+/// take's labelling.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Kernel {
+    Baseline,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+}
+
+impl Kernel {
+    /// The widest this processor runs.
+    pub(crate) fn detect() -> Kernel {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return Kernel::Avx2;
+        }
+        Kernel::Baseline
+    }
+}
+
+/// [`clean`] with the sweep compiled as `kernel` says (which must be one [`Kernel::detect`]
+/// allows).
+pub(crate) fn clean_using(
+    recording: &Recording,
+    frames: Option<Range<usize>>,
+    handedness: Handedness,
+    kernel: Kernel,
+) -> CleanTake<'_> {
     let total = recording.frame_count();
     let range = frames.map_or(0..total, |r| r.start.min(total)..r.end.min(total));
     let (start, len) = (range.start, range.end.saturating_sub(range.start));
@@ -346,6 +379,7 @@ pub fn clean(
     for i in 0..n {
         let (counts, unsound) = sweep(
             &mut take,
+            kernel,
             i,
             None,
             &mut repeats[i],
@@ -373,6 +407,7 @@ pub fn clean(
             spikes[i].clear();
             take.counts[i] = sweep(
                 &mut take,
+                kernel,
                 i,
                 Some(&at_once),
                 &mut again,
@@ -480,6 +515,7 @@ fn spike_cos_min() -> f64 {
 /// frame; `None`: not known yet, so none is spared) says three or more sensors repeat there.
 fn sweep(
     take: &mut CleanTake<'_>,
+    kernel: Kernel,
     i: usize,
     at_once: Option<&[u8]>,
     repeats: &mut Vec<usize>,
@@ -498,18 +534,50 @@ fn sweep(
         scale,
         at_once,
     };
-    match &sensor.orientations {
-        Some(o) => sweep_rows::<true>(
-            &rows,
-            &o[start..start + len],
-            valid,
-            negate,
-            repeats,
-            spikes,
-            scratch,
-        ),
-        None => sweep_rows::<false>(&rows, &[], valid, negate, repeats, spikes, scratch),
+    let ori = sensor.orientations.as_ref().map(|o| &o[start..start + len]);
+    match kernel {
+        Kernel::Baseline => sweep_any(&rows, ori, valid, negate, repeats, spikes, scratch),
+        #[cfg(target_arch = "x86_64")]
+        #[allow(unsafe_code)]
+        // SAFETY: `sweep_avx2` needs AVX2, and `Kernel::Avx2` is only ever what
+        // `Kernel::detect` found the processor to have.
+        Kernel::Avx2 => unsafe { sweep_avx2(&rows, ori, valid, negate, repeats, spikes, scratch) },
     }
+}
+
+/// [`sweep_rows`] for a sensor with or without orientations.
+// Always inlined: into `sweep_avx2` too, which compiles it for AVX2.
+#[allow(clippy::inline_always)]
+#[inline(always)]
+fn sweep_any(
+    rows: &Rows<'_>,
+    ori: Option<&[DQuat]>,
+    valid: &mut [bool],
+    negate: &mut [bool],
+    repeats: &mut Vec<usize>,
+    spikes: &mut Vec<usize>,
+    scratch: &mut Scratch,
+) -> (CleaningCounts, bool) {
+    match ori {
+        Some(o) => sweep_rows::<true>(rows, o, valid, negate, repeats, spikes, scratch),
+        None => sweep_rows::<false>(rows, &[], valid, negate, repeats, spikes, scratch),
+    }
+}
+
+/// [`sweep_any`] compiled for AVX2: every function of the sweep's loop is inlined into it
+/// (`inline(always)`), so that all of it is.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn sweep_avx2(
+    rows: &Rows<'_>,
+    ori: Option<&[DQuat]>,
+    valid: &mut [bool],
+    negate: &mut [bool],
+    repeats: &mut Vec<usize>,
+    spikes: &mut Vec<usize>,
+    scratch: &mut Scratch,
+) -> (CleaningCounts, bool) {
+    sweep_any(rows, ori, valid, negate, repeats, spikes, scratch)
 }
 
 /// One sensor's read-only inputs to [`sweep_rows`].
@@ -575,7 +643,9 @@ impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
     }
 
     /// One sample, every rule in full.
-    #[inline]
+    // Always inlined: into `sweep_avx2` too, which compiles it for AVX2.
+    #[allow(clippy::inline_always)]
+    #[inline(always)]
     fn sample(&mut self, t: usize) {
         let p = self.raw[t];
         if !self.read_ok[t] {
@@ -665,7 +735,9 @@ impl<const ORIENTED: bool> Sweeper<'_, ORIENTED> {
     /// marks the take unsound.
     // `&` on booleans on purpose: every test is evaluated, so the loop has no branch.
     #[allow(clippy::needless_bitwise_bool)]
-    #[inline]
+    // Always inlined: into `sweep_avx2` too, which compiles it for AVX2.
+    #[allow(clippy::inline_always)]
+    #[inline(always)]
     fn block(&mut self, t0: usize) -> bool {
         let t1 = t0 + BLOCK;
         if self.count == 0 || self.b + 1 != t0 || t1 > self.raw.len() {
@@ -783,6 +855,9 @@ fn finite_sum<const ORIENTED: bool>(p: DVec3, q: DQuat) -> f64 {
 /// empty when it has not), so the per-sample loop carries no test of that. Blocks of plain,
 /// calm samples (the bulk of any take) go through [`Sweeper::block`]; a block with anything
 /// in it to decide is done sample by sample.
+// Always inlined: into `sweep_avx2` too, which compiles it for AVX2.
+#[allow(clippy::inline_always)]
+#[inline(always)]
 fn sweep_rows<const ORIENTED: bool>(
     rows: &Rows<'_>,
     ori: &[DQuat],
@@ -1386,6 +1461,73 @@ mod tests {
         assert!((c.position(1, 410) - r.sensors[1].positions[410]).length() > 1.0);
         for i in [0, 2, 3] {
             assert_eq!(c.counts[i].valid, 800);
+        }
+    }
+
+    /// What a cleaning decided, to compare two of them.
+    fn decisions(c: &CleanTake<'_>) -> (Vec<bool>, Vec<bool>, String, bool, u64) {
+        (
+            c.valid.clone(),
+            c.negate.clone(),
+            format!("{:?} {:?}", c.counts, c.warnings),
+            c.samples_sound,
+            c.scale.to_bits(),
+        )
+    }
+
+    #[test]
+    fn the_wide_kernel_cleans_as_the_baseline_does() {
+        use kokkaku_synth::{Artefacts, Motion, TakeSpec, generate};
+        // Takes full of what the sweep decides (dropouts, repeats, flips, noise), and one with
+        // every kind of sample broken by hand; with and without orientations. On a processor
+        // without AVX2 both sides are the baseline.
+        let mut takes = Vec::new();
+        for (seed, motion) in [
+            (11, Motion::Kata),
+            (12, Motion::WalkCircle),
+            (13, Motion::BonOdori),
+        ] {
+            let mut spec = TakeSpec::new(motion, seed);
+            spec.frames = 700;
+            spec.artefacts = Artefacts {
+                noise_mm: 2.0,
+                angle_noise_deg: 0.5,
+                dropouts: 8,
+                frozen: 6,
+                flips: 4,
+                drift: 0.0,
+            };
+            takes.push(generate(&spec).recording);
+        }
+        let mut r = rec(800);
+        let s = &mut r.sensors[2];
+        s.orientations.as_mut().unwrap()[100].z = f64::INFINITY;
+        s.orientations.as_mut().unwrap()[130] *= 1.5;
+        s.positions[150].y = f64::NAN;
+        s.positions[200] = DVec3::ZERO;
+        s.valid[250] = false;
+        s.positions[300] += DVec3::new(0.5, 0.0, 0.0);
+        for t in 400..420 {
+            s.positions[t] = -s.positions[t];
+        }
+        takes.push(r);
+        let stripped: Vec<Recording> = takes
+            .iter()
+            .map(|r| {
+                let mut r = r.clone();
+                for s in &mut r.sensors {
+                    s.orientations = None;
+                }
+                r
+            })
+            .collect();
+        for r in takes.iter().chain(&stripped) {
+            for hand in [Handedness::Right, Handedness::Left] {
+                let plain = clean_using(r, None, hand, Kernel::Baseline);
+                let wide = clean_using(r, None, hand, Kernel::detect());
+                assert_eq!(decisions(&plain), decisions(&wide));
+                assert!(plain.counts.iter().map(|c| c.valid).sum::<usize>() > 0);
+            }
         }
     }
 
