@@ -1,10 +1,11 @@
 //! Labelling a 15-sensor, 4,576-frame take (the paper's largest data set's shape): the target
 //! is under 1 ms on one core. `cargo bench -p kokkaku-engine --bench label`.
 //!
-//! Before criterion runs, a best-of-N in-process timing is printed for the whole call and for
-//! its two halves (cleaning, then labelling the cleaned take): the best of many runs is the
-//! number least disturbed by the other processes of a shared machine. Under `--profile-time`
-//! (e.g. `perf record … --bench --profile-time 8 "label robust"`) it is skipped. Three takes
+//! Before criterion runs, a best-of-N and median in-process timing is printed for the whole
+//! call and for its two halves (cleaning, then labelling the cleaned take): the best of many
+//! runs is the number least disturbed by the other processes of a shared machine. Under
+//! `--profile-time` (e.g. `perf record … --bench --profile-time 8 "label robust"`) it is
+//! skipped. Three takes
 //! of the bulk collection (`cargo xtask bench bulk`: 15, 13 and 11 sensors, missing segments,
 //! 3,000–4,600 frames) are timed beside it, as their labelling costs more than the bench
 //! take's.
@@ -34,16 +35,22 @@ fn take() -> kokkaku_model::Recording {
     generate(&s).recording
 }
 
-/// Best wall time of `runs` calls of `f`.
-fn best_of(runs: usize, mut f: impl FnMut()) -> Duration {
-    (0..runs)
+/// Best and median wall time of `runs` calls of `f`: the best is the run least disturbed by
+/// the machine's other work, the median what a run typically takes (criterion's mean lies
+/// between them and above, with the slow outliers in it).
+fn best_of(runs: usize, mut f: impl FnMut()) -> (Duration, Duration) {
+    let mut times: Vec<Duration> = (0..runs)
         .map(|_| {
             let t = Instant::now();
             f();
             t.elapsed()
         })
-        .min()
-        .unwrap_or_default()
+        .collect();
+    times.sort_unstable();
+    (
+        times.first().copied().unwrap_or_default(),
+        times.get(runs / 2).copied().unwrap_or_default(),
+    )
 }
 
 fn in_process(rec: &kokkaku_model::Recording, opts: &LabelOptions) {
@@ -54,9 +61,14 @@ fn in_process(rec: &kokkaku_model::Recording, opts: &LabelOptions) {
     let cleaning = best_of(RUNS, || {
         black_box(clean(black_box(rec), None, Handedness::Right));
     });
-    let mut take = clean(rec, None, Handedness::Right);
+    // A fresh copy of the cleaned take each run, made beforehand: labelling keeps what it
+    // computed of it (the floor spreads), which a second labelling of one copy would not
+    // pay for.
+    let take = clean(rec, None, Handedness::Right);
+    let mut copies: Vec<_> = (0..RUNS).map(|_| take.clone()).collect();
     let labelling = best_of(RUNS, || {
-        black_box(label_clean(black_box(&mut take), opts));
+        let mut copy = copies.pop().unwrap();
+        black_box(label_clean(black_box(&mut copy), opts));
     });
     // `label` tests the samples' invariants as cleaning reads them; the check on its own is
     // what a caller of `clean` alone pays for it.
@@ -65,12 +77,15 @@ fn in_process(rec: &kokkaku_model::Recording, opts: &LabelOptions) {
     });
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     println!(
-        "label {} 15x4576, best of {RUNS}: total {:.3} ms (clean {:.3} ms, label_clean {:.3} ms; check_invariants alone {:.3} ms, in clean within label)",
+        "label {} 15x4576, best / median of {RUNS}: total {:.3} / {:.3} ms (clean {:.3} / {:.3} ms, label_clean {:.3} / {:.3} ms; check_invariants alone {:.3} ms, in clean within label)",
         opts.method.name(),
-        ms(total),
-        ms(cleaning),
-        ms(labelling),
-        ms(checking),
+        ms(total.0),
+        ms(total.1),
+        ms(cleaning.0),
+        ms(cleaning.1),
+        ms(labelling.0),
+        ms(labelling.1),
+        ms(checking.0),
     );
 }
 
@@ -79,7 +94,7 @@ fn in_process_bulk(opts: &LabelOptions) {
     const RUNS: usize = 50;
     for i in 0..3 {
         let rec = bulk_take(i);
-        let total = best_of(RUNS, || {
+        let (total, _) = best_of(RUNS, || {
             black_box(label(black_box(&rec), opts).unwrap());
         });
         println!(
