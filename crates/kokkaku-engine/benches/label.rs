@@ -5,10 +5,9 @@
 //! call and for its two halves (cleaning, then labelling the cleaned take): the best of many
 //! runs is the number least disturbed by the other processes of a shared machine. Under
 //! `--profile-time` (e.g. `perf record … --bench --profile-time 8 "label robust"`) it is
-//! skipped. Three takes
-//! of the bulk collection (`cargo xtask bench bulk`: 15, 13 and 11 sensors, missing segments,
-//! 3,000–4,600 frames) are timed beside it, as their labelling costs more than the bench
-//! take's.
+//! skipped. Three takes of the bulk collection (`cargo xtask bench bulk`: 15, 13 and 11
+//! sensors, missing segments, 3,000–4,600 frames) are timed beside it, as their labelling
+//! costs more than the bench take's.
 //!
 //! `KOKKAKU_LABEL_ONCE=bench` (or `bulk0`, `bulk1`, `bulk2`) labels that one take once and
 //! exits, for instruction counts that other processes cannot disturb:
