@@ -531,17 +531,24 @@ fn sweep(
     let rows = Rows {
         raw,
         read_ok,
+        ori: sensor.orientations.as_ref().map(|o| &o[start..start + len]),
         scale,
         at_once,
     };
-    let ori = sensor.orientations.as_ref().map(|o| &o[start..start + len]);
+    let out = SweepOut {
+        valid,
+        negate,
+        repeats,
+        spikes,
+        scratch,
+    };
     match kernel {
-        Kernel::Baseline => sweep_any(&rows, ori, valid, negate, repeats, spikes, scratch),
+        Kernel::Baseline => sweep_any(&rows, out),
         #[cfg(target_arch = "x86_64")]
         #[allow(unsafe_code)]
         // SAFETY: `sweep_avx2` needs AVX2, and `Kernel::Avx2` is only ever what
         // `Kernel::detect` found the processor to have.
-        Kernel::Avx2 => unsafe { sweep_avx2(&rows, ori, valid, negate, repeats, spikes, scratch) },
+        Kernel::Avx2 => unsafe { sweep_avx2(&rows, out) },
     }
 }
 
@@ -549,18 +556,10 @@ fn sweep(
 // Always inlined: into `sweep_avx2` too, which compiles it for AVX2.
 #[allow(clippy::inline_always)]
 #[inline(always)]
-fn sweep_any(
-    rows: &Rows<'_>,
-    ori: Option<&[DQuat]>,
-    valid: &mut [bool],
-    negate: &mut [bool],
-    repeats: &mut Vec<usize>,
-    spikes: &mut Vec<usize>,
-    scratch: &mut Scratch,
-) -> (CleaningCounts, bool) {
-    match ori {
-        Some(o) => sweep_rows::<true>(rows, o, valid, negate, repeats, spikes, scratch),
-        None => sweep_rows::<false>(rows, &[], valid, negate, repeats, spikes, scratch),
+fn sweep_any(rows: &Rows<'_>, out: SweepOut<'_>) -> (CleaningCounts, bool) {
+    match rows.ori {
+        Some(o) => sweep_rows::<true>(rows, o, out),
+        None => sweep_rows::<false>(rows, &[], out),
     }
 }
 
@@ -568,22 +567,25 @@ fn sweep_any(
 /// (`inline(always)`), so that all of it is.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn sweep_avx2(
-    rows: &Rows<'_>,
-    ori: Option<&[DQuat]>,
-    valid: &mut [bool],
-    negate: &mut [bool],
-    repeats: &mut Vec<usize>,
-    spikes: &mut Vec<usize>,
-    scratch: &mut Scratch,
-) -> (CleaningCounts, bool) {
-    sweep_any(rows, ori, valid, negate, repeats, spikes, scratch)
+fn sweep_avx2(rows: &Rows<'_>, out: SweepOut<'_>) -> (CleaningCounts, bool) {
+    sweep_any(rows, out)
+}
+
+/// One sensor's outputs of [`sweep_rows`]: its masks, the repeats and spikes it lists, and
+/// the buffers it reuses.
+struct SweepOut<'o> {
+    valid: &'o mut [bool],
+    negate: &'o mut [bool],
+    repeats: &'o mut Vec<usize>,
+    spikes: &'o mut Vec<usize>,
+    scratch: &'o mut Scratch,
 }
 
 /// One sensor's read-only inputs to [`sweep_rows`].
 struct Rows<'r> {
     raw: &'r [DVec3],
     read_ok: &'r [bool],
+    ori: Option<&'r [DQuat]>,
     scale: f64,
     at_once: Option<&'r [u8]>,
 }
@@ -861,12 +863,15 @@ fn finite_sum<const ORIENTED: bool>(p: DVec3, q: DQuat) -> f64 {
 fn sweep_rows<const ORIENTED: bool>(
     rows: &Rows<'_>,
     ori: &[DQuat],
-    valid: &mut [bool],
-    negate: &mut [bool],
-    repeats: &mut Vec<usize>,
-    spikes: &mut Vec<usize>,
-    scratch: &mut Scratch,
+    out: SweepOut<'_>,
 ) -> (CleaningCounts, bool) {
+    let SweepOut {
+        valid,
+        negate,
+        repeats,
+        spikes,
+        scratch,
+    } = out;
     let (raw, len) = (rows.raw, rows.raw.len());
     debug_assert!(!ORIENTED || ori.len() == len);
     scratch.steps.clear();
