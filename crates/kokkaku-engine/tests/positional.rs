@@ -25,6 +25,46 @@ fn positions_only_catalogue_is_labelled_exactly() {
     );
 }
 
+/// The catalogue's upright takes with orientations stripped: the plans rigidity ranks near
+/// the true one but the height cues reject by far (the legs read as arms, hands for feet and
+/// the chest and hips swapped; the chest read as the head) no longer hold every label under
+/// the bulk review threshold (0.1), so a good share of the exact takes pass the review
+/// unseen. Before the graded heights none of them did: every rival the heights rejected left
+/// its labels at 0.09, however clearly.
+#[test]
+fn positions_only_exact_takes_pass_review_where_heights_reject_the_rivals_clearly() {
+    let (mut exact, mut passed) = (0, Vec::new());
+    for c in common::cases() {
+        let rec = common::positions_only(&c.recording);
+        let out = kokkaku_engine::label(&rec, &kokkaku_engine::LabelOptions::default()).unwrap();
+        let right = out
+            .labeling
+            .sensors
+            .iter()
+            .zip(&c.truth)
+            .all(|(l, t)| l.part == Some(*t));
+        if !right {
+            continue;
+        }
+        exact += 1;
+        let lowest = out
+            .labeling
+            .sensors
+            .iter()
+            .map(|l| l.confidence)
+            .fold(1.0f64, f64::min);
+        if lowest >= 0.1 {
+            passed.push(c.name.clone());
+        }
+    }
+    assert!(exact > 0, "no exact positions-only take in the catalogue");
+    assert!(
+        4 * passed.len() >= exact,
+        "only {} of {exact} exact takes pass the review: {passed:?}",
+        passed.len()
+    );
+}
+
 #[path = "../examples/support/sweep_spec.rs"]
 mod sweep_spec;
 

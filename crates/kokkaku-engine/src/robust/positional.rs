@@ -14,9 +14,10 @@
 //! right by a per-frame vote of the paper's step 7 in the performer's facing frame (forward:
 //! where the hands and feet are, on average, from the hips in that frame; the arms by their
 //! proximal sensors). Confidence: per label the nearest rival plan giving it another role (a
-//! rival the heights scored level by its rigidity gap, one only the heights rejected under
-//! the review threshold), the margins of the chain order and middle, the side vote. All
-//! weaker than the joint fits; the caller warns.
+//! rival the heights scored level by its rigidity gap; one the heights rejected by how far
+//! its mean heights break their cues, graded by the body's height span: under the review
+//! threshold where they reject it narrowly), the margins of the chain order and middle, the
+//! side vote. All weaker than the joint fits; the caller warns.
 
 use glam::DVec3;
 use kokkaku_model::{Axis, Part, SignedAxis};
@@ -121,7 +122,9 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         UpChoice::Axis(a) => Some(a),
     };
     let frames = spread_range(take.frames(), 600);
-    let (mut best, rivals, key) = upright_choice(take, &result.plans, first.cost, &frames, forced);
+    let (mut best, rivals, score) =
+        upright_choice(take, &result.plans, first.cost, &frames, forced);
+    let key = score.0;
     // How clearly each chain's order and middle showed (log ratios; infinite where the plan
     // itself decided: a chain of three).
     let mut order_margin = [f64::INFINITY; 4];
@@ -183,7 +186,7 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         best.edges(),
         format!("margins {margins:?}"),
     ));
-    let mut conf = confidence_of(n, &best, &rivals, key, &result.plans, margins);
+    let mut conf = confidence_of(n, &best, &rivals, score, &result.plans, margins);
     for (ci, c) in best.chains.iter().enumerate() {
         for (k, &s) in c.sensors.iter().enumerate() {
             conf[s] = conf[s].min(margin_confidence(order_margin[ci], ORDER_NOISE));
@@ -289,6 +292,26 @@ const RIVAL_GAP: f64 = 0.6;
 /// breaks in its upright frames. Lower is better.
 type HeightKey = (bool, usize);
 
+/// How far a plan's mean heights in its upright frames break the height cues, in shares of
+/// the body's height span there (the highest sensor's mean height less the lowest's): the
+/// graded form of [`HeightKey`]'s count, to weigh how clearly the heights reject a rival.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct HeightBreaks {
+    /// Sensors outside the arms above the head, the hips above the chest, and along a leg of
+    /// three sensors one above the sensor before it (a shin above its thigh, a foot above its
+    /// shin): heights no upright body shows on average (a leg or the trunk above the head,
+    /// the trunk upside down, a leg read foot first). Hands and arms reach above the head
+    /// (arms raised), so they are left out.
+    trunk: f64,
+    /// Sensors below either foot (the other foot aside): a foot raised in a kick, kneeling or
+    /// a leg drawn up lifts it above a shin or a hand at times, so this weighs less.
+    feet: f64,
+}
+
+/// A plan's height score for choosing ([`HeightKey`]) and its graded breaks (`None` where no
+/// frame is upright: nothing to weigh).
+type HeightScore = (HeightKey, Option<HeightBreaks>);
+
 /// Summed log ratio of the chain-order cues ([`outwardness`]) at or below which the three
 /// could be noise (a ratio of about 1.3 all told, or the cues disagreeing).
 const ORDER_NOISE: f64 = 0.25;
@@ -301,10 +324,26 @@ const PLACE_NOISE_ARM: f64 = 0.5;
 /// shows, and the cue was never wrong in those sweeps (smallest margins about 0.1).
 const PLACE_NOISE_LEG: f64 = 0.1;
 /// The confidence of a label the height cues alone decided against a rival that rigidity
-/// ranks alike or better: under the bulk review threshold (0.1). A height score is a count of
-/// cues broken in upright frames, blind to how clearly; over the seed sweeps, rivals it
-/// rejected by one cue or by several were both, at times, the true plan.
+/// ranks alike or better, where the heights reject it only narrowly ([`heights_margin`]):
+/// under the bulk review threshold (0.1). A height score is a count of cues broken in upright
+/// frames, blind to how clearly; over the seed sweeps, rivals it rejected by one cue or by
+/// several were both, at times, the true plan.
 const HEIGHTS_DECIDED: f64 = 0.09;
+
+/// Graded height break, in shares of the body's height span, at which a rival plan the
+/// height cues rejected leaves a label confidence one half ([`HeightBreaks`], the chosen
+/// plan's breaks subtracted). A leg read as an arm (hands for feet, chest and hips swapped)
+/// breaks them by one to six spans, the chest read as the head (and the head as the chest) by
+/// about a tenth; a break of 0.056 span (about 10 cm: a chest sensor that far above the head
+/// on average over the upright frames) reaches the bulk review threshold (0.1). No true plan
+/// broke the trunk's cues at all over the seed sweeps (40000..41000, 70000..71000, the CMU
+/// sweep 7400..7800).
+const HEIGHTS_HALF: f64 = 0.5;
+/// Weight of the feet's breaks against the trunk's in that grading: over the same sweeps the
+/// one true plan the height cues rejected (a lying-down take, its foot above other sensors
+/// while the body knelt upright) broke the feet's cue by 0.52 span and the trunk's not at
+/// all; at this weight its labels stay under the review threshold (0.1, here 0.094).
+const FEET_WEIGHT: f64 = 0.1;
 
 /// Confidence of a decision from its margin `m` over the noise floor `noise`: zero at or
 /// under the floor, one half a floor above it.
@@ -344,18 +383,19 @@ fn coarse_roles(plan: &Plan, n: usize) -> Vec<CoarseRole> {
 /// Per sensor, the confidence of its role in `best` against the plans that give it another:
 /// a rival the height cues scored level is measured by its rigidity cost gap against
 /// [`RIVAL_GAP`] if it reads the trunk otherwise, else against the tie band (only rigidity
-/// decided); a rival they scored worse was rejected by heights,
-/// worth [`HEIGHTS_DECIDED`] unless rigidity also ranks it clearly dearer; a plan beyond the
-/// band by its gap on the same scales (at least a third). Limb labels are capped by their
-/// pair's side margin.
+/// decided); a rival they scored worse was rejected by heights, worth [`HEIGHTS_DECIDED`]
+/// unless rigidity ranks it clearly dearer or the heights reject it clearly
+/// ([`heights_margin`]); a plan beyond the band by its gap on the same scales (at least a
+/// third). Limb labels are capped by their pair's side margin.
 fn confidence_of(
     n: usize,
     best: &Plan,
-    rivals: &[(Plan, HeightKey)],
-    key: HeightKey,
+    rivals: &[(Plan, HeightScore)],
+    score: HeightScore,
     all: &[Plan],
     side: [f64; 2],
 ) -> Vec<f64> {
+    let key = score.0;
     let roles = coarse_roles(best, n);
     let trunk = |p: &Plan| [p.hips, p.chest, p.head];
     let by_gap = |p: &Plan| {
@@ -372,11 +412,13 @@ fn confidence_of(
     let outside = all.iter().filter(|p| p.cost > band_cost);
     let rival_roles: Vec<(f64, Vec<CoarseRole>)> = rivals
         .iter()
-        .map(|(p, k)| {
+        .map(|(p, (k, breaks))| {
             let c = if *k == key {
                 by_gap(p)
             } else {
-                HEIGHTS_DECIDED.max(by_gap(p))
+                HEIGHTS_DECIDED
+                    .max(by_gap(p))
+                    .max(heights_margin(score.1, *breaks))
             };
             (c, coarse_roles(p, n))
         })
@@ -397,6 +439,20 @@ fn confidence_of(
     conf
 }
 
+/// Confidence that the heights reject a rival with graded breaks `rival` for the chosen plan's
+/// `chosen`: the rival's excess breaks (the feet's at [`FEET_WEIGHT`]) against
+/// [`HEIGHTS_HALF`]; nothing where either plan has no upright frame to weigh.
+fn heights_margin(chosen: Option<HeightBreaks>, rival: Option<HeightBreaks>) -> f64 {
+    let (Some(c), Some(r)) = (chosen, rival) else {
+        return 0.0;
+    };
+    let excess = ((r.trunk - c.trunk) + FEET_WEIGHT * (r.feet - c.feet)).max(0.0);
+    if !excess.is_finite() {
+        return 0.0;
+    }
+    excess / (excess + HEIGHTS_HALF)
+}
+
 /// Among the plans that fit rigidity alike, the one whose head is highest and feet lowest in
 /// its own upright frames (the paper's height cues, steps 2 and 6, from upright frames only),
 /// upright readings before point-reflected ones; cost breaks ties.
@@ -406,7 +462,7 @@ fn upright_choice(
     best_cost: f64,
     frames: &[usize],
     forced: Option<SignedAxis>,
-) -> (Plan, Vec<(Plan, HeightKey)>, HeightKey) {
+) -> (Plan, Vec<(Plan, HeightScore)>, HeightScore) {
     let n = take.sensors();
     let feet_of = |p: &Plan| {
         [
@@ -446,7 +502,7 @@ fn upright_choice(
         let feet = feet_of(p);
         let up = decide_up(take, p.head, feet, frames, common);
         if up.upright.is_empty() {
-            return (true, usize::MAX);
+            return ((true, usize::MAX), None);
         }
         let h = mean_heights(
             take,
@@ -460,17 +516,23 @@ fn upright_choice(
         // offers such plans in plenty: an upright reading among the ties is the likelier one
         // (as for 6-DOF takes).
         (
-            up.reflect,
-            above(p.head) + below(feet[0]) + below(feet[1]) + usize::from(h[p.chest] < h[p.hips]),
+            (
+                up.reflect,
+                above(p.head)
+                    + below(feet[0])
+                    + below(feet[1])
+                    + usize::from(h[p.chest] < h[p.hips]),
+            ),
+            Some(height_breaks(&h, p, feet)),
         )
     };
-    let scored: Vec<(&Plan, HeightKey)> = tied.iter().map(|&p| (p, score(p))).collect();
-    let Some((chosen, key)) = scored
+    let scored: Vec<(&Plan, HeightScore)> = tied.iter().map(|&p| (p, score(p))).collect();
+    let Some((chosen, chosen_score)) = scored
         .iter()
-        .min_by(|a, b| a.1.cmp(&b.1).then(a.0.cost.total_cmp(&b.0.cost)))
+        .min_by(|a, b| a.1.0.cmp(&b.1.0).then(a.0.cost.total_cmp(&b.0.cost)))
         .map(|(p, k)| ((*p).clone(), *k))
     else {
-        return (plans[0].clone(), Vec::new(), (true, usize::MAX));
+        return (plans[0].clone(), Vec::new(), ((true, usize::MAX), None));
     };
     // Every other plan of the band, with its height score: the rivals of the chosen plan.
     let rivals = scored
@@ -478,7 +540,46 @@ fn upright_choice(
         .filter(|(p, _)| **p != chosen)
         .map(|(p, k)| ((*p).clone(), *k))
         .collect();
-    (chosen, rivals, key)
+    (chosen, rivals, chosen_score)
+}
+
+/// [`HeightBreaks`] of plan `p` (feet `feet`) from mean heights `h` in its upright frames:
+/// per cue the summed amounts by which sensors stand where its count would score a break.
+/// Sensors without a valid height are left out.
+fn height_breaks(h: &[f64], p: &Plan, feet: [usize; 2]) -> HeightBreaks {
+    let valid = || h.iter().copied().enumerate().filter(|(_, x)| x.is_finite());
+    let (lo, hi) = valid().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (_, x)| {
+        (lo.min(x), hi.max(x))
+    });
+    let span = hi - lo;
+    if span.is_nan() || span <= 1e-9 {
+        return HeightBreaks::default();
+    }
+    // A missing height breaks nothing: NaN compares false.
+    let over = |a: f64, b: f64| if a > b { a - b } else { 0.0 };
+    // Hands and arms reach above the head (arms raised), legs and the trunk do not.
+    let arm = |s: usize| p.chains[..2].iter().any(|c| c.sensors.contains(&s));
+    let mut trunk = over(h[p.hips], h[p.chest]);
+    let mut low = 0.0;
+    for (o, x) in valid() {
+        if !arm(o) {
+            trunk += over(x, h[p.head]);
+        }
+        if !feet.contains(&o) {
+            low += over(h[feet[0]], x) + over(h[feet[1]], x);
+        }
+    }
+    // A two-sensor leg's order is decided later, by reach (`outwardness`): only a leg of
+    // three has its order in the plan.
+    for c in &p.chains[2..] {
+        if let [thigh, shin, foot] = c.sensors[..] {
+            trunk += over(h[shin], h[thigh]) + over(h[foot], h[shin]);
+        }
+    }
+    HeightBreaks {
+        trunk: trunk / span,
+        feet: low / span,
+    }
 }
 
 /// Weight of the rigidity term in [`middle_cue`], against the reach term's 1: a small share,
@@ -748,5 +849,87 @@ fn debug_chains(take: &CleanTake<'_>, truth: &[Part], dist: &[Dist], out: &mut S
                 line.join(" | ")
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kokkaku_model::Limb;
+
+    /// A plan of 11 sensors from its trunk and its chains (two arms, then two legs).
+    fn plan(trunk: [usize; 3], chains: [&[usize]; 4]) -> Plan {
+        Plan {
+            cost: 1.0,
+            hips: trunk[0],
+            chest: trunk[1],
+            head: trunk[2],
+            chains: chains
+                .iter()
+                .enumerate()
+                .map(|(i, s)| plan::Chain {
+                    limb: if i < 2 { Limb::Arm } else { Limb::Leg },
+                    sensors: s.to_vec(),
+                    places: (0..s.len()).collect(),
+                })
+                .collect(),
+        }
+    }
+
+    /// Mean heights (metres) of an upright body: hips, chest, head, two arms of upper arm and
+    /// hand, two legs of thigh and foot.
+    const UPRIGHT: [f64; 11] = [
+        1.0, 1.35, 1.65, 1.3, 0.85, 1.3, 0.85, 0.75, 0.05, 0.75, 0.05,
+    ];
+
+    fn breaks(p: &Plan) -> HeightBreaks {
+        let feet = [
+            *p.chains[2].sensors.last().unwrap(),
+            *p.chains[3].sensors.last().unwrap(),
+        ];
+        height_breaks(&UPRIGHT, p, feet)
+    }
+
+    /// The graded heights tell a rival they reject clearly (the legs read as arms, the chest
+    /// as the head) from one they reject narrowly: the first no longer holds a label under the
+    /// bulk review threshold (0.1), the second still does, and a rival without upright frames
+    /// is not weighed at all.
+    #[test]
+    fn graded_heights_weigh_how_clearly_a_rival_breaks_the_cues() {
+        let truth = plan([0, 1, 2], [&[3, 4], &[5, 6], &[7, 8], &[9, 10]]);
+        let t = breaks(&truth);
+        assert_eq!(
+            t,
+            HeightBreaks::default(),
+            "the upright truth breaks nothing"
+        );
+        // Legs as arms, hands as feet, the chest and hips swapped.
+        let limbs = plan([1, 0, 2], [&[7, 8], &[9, 10], &[3, 4], &[5, 6]]);
+        let l = breaks(&limbs);
+        assert!(l.trunk > 0.0 && l.feet > 0.0, "{l:?}");
+        assert!(heights_margin(Some(t), Some(l)) >= 0.1, "{l:?}");
+        // The chest read as the head: the head stands 0.3 m above it.
+        let neck = plan([0, 2, 1], [&[3, 4], &[5, 6], &[7, 8], &[9, 10]]);
+        let k = breaks(&neck);
+        assert!(heights_margin(Some(t), Some(k)) >= 0.1, "{k:?}");
+        // Neither is weighed against the plan itself, nor the truth against them.
+        assert!(heights_margin(Some(l), Some(l)).abs() < 1e-12);
+        assert!(heights_margin(Some(l), Some(t)).abs() < 1e-12);
+        // A rival that breaks only the feet's cue by half the span (a foot lifted while
+        // kneeling) is rejected narrowly: its labels stay for review.
+        let feet_only = HeightBreaks {
+            trunk: 0.0,
+            feet: 0.52,
+        };
+        let m = heights_margin(Some(t), Some(feet_only));
+        assert!(m > 0.0 && m < 0.1, "{m}");
+        // A hand above the head breaks nothing: arms are raised at times.
+        let mut raised = UPRIGHT;
+        raised[4] = 1.9;
+        let feet = [8, 10];
+        assert!(height_breaks(&raised, &truth, feet).trunk.abs() < 1e-12);
+        // Nothing to weigh without upright frames.
+        assert!(heights_margin(Some(t), None).abs() < 1e-12);
+        assert!(heights_margin(None, Some(l)).abs() < 1e-12);
     }
 }
