@@ -257,3 +257,38 @@ fn positions_only_spine_and_limb_shifts_stay_under_review_threshold() {
     }
     misses.assert_flagged();
 }
+
+/// Positions-only takes with their sensors permuted get the permuted labels and the same
+/// confidences, to the bit (the graded height breaks are summed in order of size, not of
+/// sensor index): the report's bytes do not depend on the file's sensor order.
+#[test]
+fn positions_only_sensor_order_changes_no_label_or_confidence() {
+    for seed in 9000..9006 {
+        let take = kokkaku_synth::generate(&sweep_spec::spec(seed, 600));
+        let rec = common::positions_only(&take.recording);
+        let n = rec.sensors.len();
+        // Reversed, then rotated by the seed: every sensor moves.
+        let perm: Vec<usize> = (0..n)
+            .rev()
+            .cycle()
+            .skip(seed as usize % n)
+            .take(n)
+            .collect();
+        let mut shuffled = rec.clone();
+        shuffled.sensors = perm.iter().map(|&i| rec.sensors[i].clone()).collect();
+        let opts = kokkaku_engine::LabelOptions::default();
+        let base = kokkaku_engine::label(&rec, &opts).unwrap();
+        let got = kokkaku_engine::label(&shuffled, &opts).unwrap();
+        for (k, &i) in perm.iter().enumerate() {
+            let (a, b) = (&got.labeling.sensors[k], &base.labeling.sensors[i]);
+            assert_eq!(a.part, b.part, "seed {seed}: sensor {i}");
+            assert_eq!(
+                a.confidence.to_bits(),
+                b.confidence.to_bits(),
+                "seed {seed}: sensor {i}: {} against {}",
+                a.confidence,
+                b.confidence
+            );
+        }
+    }
+}

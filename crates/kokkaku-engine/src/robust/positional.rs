@@ -288,6 +288,9 @@ const POS_TIE: f64 = 1.25;
 /// the band.
 const RIVAL_GAP: f64 = 0.6;
 
+/// Inverse of the step a relative cost gap is rounded to before it scores a label.
+const GAP_QUANTUM: f64 = 1e9;
+
 /// A plan's height score: read upside down (point-reflected), and how many height cues it
 /// breaks in its upright frames. Lower is better.
 type HeightKey = (bool, usize);
@@ -400,6 +403,10 @@ fn confidence_of(
     let trunk = |p: &Plan| [p.hips, p.chest, p.head];
     let by_gap = |p: &Plan| {
         let g = ((p.cost - best.cost) / best.cost.max(1e-12)).max(0.0);
+        // A plan's cost sums its edges in the order the search met them, which follows the
+        // sensors' order in the file: the last bits of a gap are noise. Rounded to a step of
+        // 1e-9, the confidence has the same bits whatever that order.
+        let g = (g * GAP_QUANTUM).round() / GAP_QUANTUM;
         let scale = if trunk(p) == trunk(best) {
             POS_TIE - 1.0
         } else {
@@ -559,26 +566,32 @@ fn height_breaks(h: &[f64], p: &Plan, feet: [usize; 2]) -> HeightBreaks {
     let over = |a: f64, b: f64| if a > b { a - b } else { 0.0 };
     // Hands and arms reach above the head (arms raised), legs and the trunk do not.
     let arm = |s: usize| p.chains[..2].iter().any(|c| c.sensors.contains(&s));
-    let mut trunk = over(h[p.hips], h[p.chest]);
-    let mut low = 0.0;
+    let mut trunk = vec![over(h[p.hips], h[p.chest])];
+    let mut low = Vec::new();
     for (o, x) in valid() {
         if !arm(o) {
-            trunk += over(x, h[p.head]);
+            trunk.push(over(x, h[p.head]));
         }
         if !feet.contains(&o) {
-            low += over(h[feet[0]], x) + over(h[feet[1]], x);
+            low.extend([over(h[feet[0]], x), over(h[feet[1]], x)]);
         }
     }
     // A two-sensor leg's order is decided later, by reach (`outwardness`): only a leg of
     // three has its order in the plan.
     for c in &p.chains[2..] {
         if let [thigh, shin, foot] = c.sensors[..] {
-            trunk += over(h[shin], h[thigh]) + over(h[foot], h[shin]);
+            trunk.extend([over(h[shin], h[thigh]), over(h[foot], h[shin])]);
         }
     }
+    // Summed in order of size, not of sensor index or limb: the same bits whatever the
+    // sensors' order in the file.
+    let sum = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.into_iter().sum::<f64>()
+    };
     HeightBreaks {
-        trunk: trunk / span,
-        feet: low / span,
+        trunk: sum(trunk) / span,
+        feet: sum(low) / span,
     }
 }
 
