@@ -101,3 +101,14 @@ fn legs_whose_chains_cross_the_body_are_flagged_for_review() {
 fn crossed_legs_are_flagged_when_the_feet_decide_the_sides() {
     wrong_labels_are_flagged(&[62997], 150, true);
 }
+
+/// Short takes with artefacts (100 and 150 frames) whose two-sensor chain fits both ways
+/// round and whose two sensors move about as much in the hub's frame: the movement cue, which
+/// orders such a chain, says nothing there, and the order taken is a guess; its labels are
+/// capped under the bulk review threshold (0.1). Without the cap, one of these was wrong at
+/// 0.52 (seed 60929), one at 0.20 (62873).
+#[test]
+fn two_sensor_chains_whose_sensors_move_alike_are_flagged_for_review() {
+    wrong_labels_are_flagged(&[60929, 60401], 100, true);
+    wrong_labels_are_flagged(&[62873], 150, true);
+}

@@ -448,17 +448,33 @@ fn order_short_chains(
             }
             continue;
         }
-        if spread_in_hub(s, hub, k) < spread_in_hub(s, hub, x) {
+        let (sx, sk) = (spread_in_hub(s, hub, x), spread_in_hub(s, hub, k));
+        if sk < sx {
             c.sensors.swap(0, 1);
             notes.push(format!(
-                "robust: a two-sensor chain fits both ways round; its end is the sensor moving more in the hub's frame ({:.3} against {:.3})",
-                spread_in_hub(s, hub, x),
-                spread_in_hub(s, hub, k)
+                "robust: a two-sensor chain fits both ways round; its end is the sensor moving more in the hub's frame ({sx:.3} against {sk:.3})"
+            ));
+        }
+        if sx.max(sk) < SPREAD_TIE * sx.min(sk) {
+            doubtful.extend([x, k]);
+            notes.push(format!(
+                "robust: a two-sensor chain fits both ways round and its sensors move alike in the hub's frame ({:.3} against {:.3}): its order is a guess, kept for review",
+                sx.max(sk),
+                sx.min(sk)
             ));
         }
     }
     (notes, doubtful)
 }
+
+/// How much more the end of a two-sensor chain must move in the hub's frame than its middle
+/// for the movement alone to order the chain ([`order_short_chains`]). A hand or foot sits
+/// about half as far again from the limb's root joint as a forearm or shin sensor, and turns
+/// at one more joint; two sensors within a fifth of each other say nothing. Over the sweeps'
+/// chains ordered this way (30000..31000, 60000..61000 with artefacts at 100 and 600 frames,
+/// 62000..63000 with artefacts and 63000..64000, 150 frames: 1,100 chains), every wrong order
+/// moved less than 17 % apart, against 5 % of the right ones.
+const SPREAD_TIE: f64 = 1.2;
 
 /// How far sensor `i` moves in the hub sensor's frame: the root-mean-square distance of its
 /// position there from its mean. Every joint between the hub and a sensor adds to it, and a
