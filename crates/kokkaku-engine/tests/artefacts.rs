@@ -112,3 +112,12 @@ fn two_sensor_chains_whose_sensors_move_alike_are_flagged_for_review() {
     wrong_labels_are_flagged(&[60929, 60401], 100, true);
     wrong_labels_are_flagged(&[62873], 150, true);
 }
+
+/// Short takes with artefacts (100 frames) whose three-sensor arm or leg fits about as well
+/// with its middle and end swapped, the end moving no more than the middle in the hub's
+/// frame: no cue orders the chain, and its middle and end are capped under the bulk review
+/// threshold (0.1). Without the cap these were wrong at 0.36 (seed 60913) and 0.19 (64039).
+#[test]
+fn three_sensor_chains_whose_ends_no_cue_orders_are_flagged_for_review() {
+    wrong_labels_are_flagged(&[60913, 64039], 100, true);
+}

@@ -251,6 +251,9 @@ pub(crate) fn run(take: &CleanTake<'_>, opts: &LabelOptions) -> MethodResult {
         let heights: Vec<f64> = ups.heights(&upright).iter().map(|h| h * pos_sign).collect();
         warnings.extend(order_rigid_chains(&mut best, &used_joint, &heights));
     }
+    let (end_notes, end_doubtful) = doubt_three_chain_ends(&best, &used_samples, &used_joint);
+    warnings.extend(end_notes);
+    doubtful.extend(end_doubtful);
     let (sides, _left, notes) =
         sides::decide(&used_samples, &used_fits, &best, pos_sign, up.axis.unit());
     warnings.extend(notes.into_iter().map(|s| format!("robust: {s}")));
@@ -435,7 +438,7 @@ fn order_short_chains(
             }
         };
         let ((here, here_raw), (there, there_raw)) = (reading(x, k), reading(k, x));
-        if (here - there).abs() > 0.15 * here.max(there) && !rigid(s, x, k) {
+        if (here - there).abs() > CHAIN_TIE * here.max(there) && !rigid(s, x, k) {
             let geometry_only =
                 (here_raw - there_raw).abs() < ((here - here_raw) - (there - there_raw)).abs();
             if geometry_only && spread_in_hub(s, hub, k) < spread_in_hub(s, hub, x) {
@@ -461,6 +464,41 @@ fn order_short_chains(
                 "robust: a two-sensor chain fits both ways round and its sensors move alike in the hub's frame ({:.3} against {:.3}): its order is a guess, kept for review",
                 sx.max(sk),
                 sx.min(sk)
+            ));
+        }
+    }
+    (notes, doubtful)
+}
+
+/// Two readings of a limb chain's edges whose costs differ by less than this share of the
+/// larger fit alike: the fits do not order the chain ([`order_short_chains`],
+/// [`order_rigid_chains`], [`doubt_three_chain_ends`]).
+const CHAIN_TIE: f64 = 0.15;
+
+/// A three-sensor chain with its middle and end swapped costs the same but for the root's
+/// edge to the middle (the elbow or knee, seen from the forearm or the hand). Where the two
+/// readings fit alike and the end moves no more than the middle in the hub's frame
+/// ([`SPREAD_TIE`]: a hand or foot, further out, moves more), neither cue orders the chain:
+/// its middle and end are returned among the doubtful sensors (capped for review,
+/// [`DOUBT`]), with a warning.
+fn doubt_three_chain_ends(plan: &Plan, s: &Samples, joint: &[f64]) -> (Vec<String>, Vec<usize>) {
+    let n = s.n;
+    let mut notes = Vec::new();
+    let mut doubtful = Vec::new();
+    for c in &plan.chains {
+        let [u, w, x] = c.sensors[..] else { continue };
+        let hub = if c.limb == kokkaku_model::Limb::Arm {
+            plan.chest
+        } else {
+            plan.hips
+        };
+        let chosen = joint[u * n + w] + joint[w * n + x];
+        let swapped = joint[u * n + x] + joint[x * n + w];
+        let (sw, sx) = (spread_in_hub(s, hub, w), spread_in_hub(s, hub, x));
+        if (swapped - chosen).abs() < CHAIN_TIE * swapped.max(chosen) && sx < SPREAD_TIE * sw {
+            doubtful.extend([w, x]);
+            notes.push(format!(
+                "robust: a three-sensor chain fits about as well with its middle and end swapped (edge costs {chosen:.4} and {swapped:.4}) and its end moves no more than its middle in the hub's frame ({sx:.3} against {sw:.3}): the order is a guess, kept for review"
             ));
         }
     }
@@ -514,7 +552,7 @@ fn order_rigid_chains(plan: &mut Plan, joint: &[f64], heights: &[f64]) -> Vec<St
             plan.hips
         };
         let (ju, jk) = (joint[hub * n + u], joint[hub * n + k]);
-        if (ju - jk).abs() < 0.15 * ju.max(jk) && heights[k] > heights[u] {
+        if (ju - jk).abs() < CHAIN_TIE * ju.max(jk) && heights[k] > heights[u] {
             c.sensors.reverse();
             notes.push(format!(
                 "robust: a rigid limb chain fits both ways round; ordered by height in upright frames (joint costs {ju:.4} and {jk:.4})"
