@@ -1435,12 +1435,10 @@ mod tests {
         assert!(!c.valid(3, 30));
     }
 
-    #[test]
-    fn artefacts_inside_long_calm_runs_are_all_found() {
-        // A long take, so that most samples go through the sweep's block path: each artefact
-        // sits in the middle of a run of calm samples.
-        let mut r = rec(800);
-        let s = &mut r.sensors[1];
+    /// One artefact of each kind in the middle of a calm run of an 800-frame sensor: an
+    /// infinite orientation at 100, a NaN position at 150, a zero record at 200, a reader-invalid
+    /// sample at 250, a lone position spike at 300, and a hemisphere flip over 400..420.
+    fn break_by_hand(s: &mut Sensor) {
         s.orientations.as_mut().unwrap()[100].z = f64::INFINITY;
         s.positions[150].y = f64::NAN;
         s.positions[200] = DVec3::ZERO;
@@ -1449,6 +1447,15 @@ mod tests {
         for t in 400..420 {
             s.positions[t] = -s.positions[t];
         }
+    }
+
+    #[test]
+    fn artefacts_inside_long_calm_runs_are_all_found() {
+        // A long take, so that most samples go through the sweep's block path: each artefact
+        // sits in the middle of a run of calm samples.
+        let mut r = rec(800);
+        let s = &mut r.sensors[1];
+        break_by_hand(s);
         let o = s.orientations.as_mut().unwrap();
         o[500] = DQuat::from_rotation_x(2.0) * o[500];
         s.positions[600] = s.positions[599];
@@ -1506,15 +1513,8 @@ mod tests {
         }
         let mut r = rec(800);
         let s = &mut r.sensors[2];
-        s.orientations.as_mut().unwrap()[100].z = f64::INFINITY;
+        break_by_hand(s);
         s.orientations.as_mut().unwrap()[130] *= 1.5;
-        s.positions[150].y = f64::NAN;
-        s.positions[200] = DVec3::ZERO;
-        s.valid[250] = false;
-        s.positions[300] += DVec3::new(0.5, 0.0, 0.0);
-        for t in 400..420 {
-            s.positions[t] = -s.positions[t];
-        }
         takes.push(r);
         let stripped: Vec<Recording> = takes
             .iter()

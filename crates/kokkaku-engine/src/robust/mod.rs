@@ -321,11 +321,7 @@ fn resolve_middles(
     for ci in 0..plan.chains.len() {
         let c = plan.chains[ci].clone();
         let [x, end] = c.sensors[..] else { continue };
-        let hub = if c.limb == kokkaku_model::Limb::Arm {
-            plan.chest
-        } else {
-            plan.hips
-        };
+        let hub = plan.hub_of(c.limb);
         let prox = joint[hub * n + x] + skip[x * n + end];
         let mid = skip[hub * n + x] + joint[x * n + end];
         if (prox - mid).abs() > 0.2 * prox.min(mid) {
@@ -420,13 +416,10 @@ fn order_short_chains(
         Some(b) if skip[i] < joint[i] => b[i].rms,
         _ => fits.joint[i].rms,
     };
-    for c in &mut plan.chains {
+    for ci in 0..plan.chains.len() {
+        let hub = plan.hub_of(plan.chains[ci].limb);
+        let c = &mut plan.chains[ci];
         let [x, k] = c.sensors[..] else { continue };
-        let hub = if c.limb == kokkaku_model::Limb::Arm {
-            plan.chest
-        } else {
-            plan.hips
-        };
         // (cost, residual) of the cheaper reading of the chain in this order.
         let reading = |a: usize, b: usize| {
             let prox = joint[hub * n + a] + skip[a * n + b];
@@ -487,11 +480,7 @@ fn doubt_three_chain_ends(plan: &Plan, s: &Samples, joint: &[f64]) -> (Vec<Strin
     let mut doubtful = Vec::new();
     for c in &plan.chains {
         let [u, w, x] = c.sensors[..] else { continue };
-        let hub = if c.limb == kokkaku_model::Limb::Arm {
-            plan.chest
-        } else {
-            plan.hips
-        };
+        let hub = plan.hub_of(c.limb);
         let chosen = joint[u * n + w] + joint[w * n + x];
         let swapped = joint[u * n + x] + joint[x * n + w];
         let (sw, sx) = (spread_in_hub(s, hub, w), spread_in_hub(s, hub, x));
@@ -544,13 +533,10 @@ fn spread_in_hub(s: &Samples, hub: usize, i: usize) -> f64 {
 fn order_rigid_chains(plan: &mut Plan, joint: &[f64], heights: &[f64]) -> Vec<String> {
     let n = heights.len();
     let mut notes = Vec::new();
-    for c in &mut plan.chains {
+    for ci in 0..plan.chains.len() {
+        let hub = plan.hub_of(plan.chains[ci].limb);
+        let c = &mut plan.chains[ci];
         let [u, _, k] = c.sensors[..] else { continue };
-        let hub = if c.limb == kokkaku_model::Limb::Arm {
-            plan.chest
-        } else {
-            plan.hips
-        };
         let (ju, jk) = (joint[hub * n + u], joint[hub * n + k]);
         if (ju - jk).abs() < CHAIN_TIE * ju.max(jk) && heights[k] > heights[u] {
             c.sensors.reverse();
@@ -608,11 +594,7 @@ fn raw_residual(plan: &Plan, fits: &FitTable) -> f64 {
         fits.joint[plan.hips * n + plan.chest].rms + fits.joint[plan.chest * n + plan.head].rms;
     let mut count = 2;
     for c in &plan.chains {
-        let hub = if c.limb == kokkaku_model::Limb::Arm {
-            plan.chest
-        } else {
-            plan.hips
-        };
+        let hub = plan.hub_of(c.limb);
         let mut prev = hub;
         for (k, &s) in c.sensors.iter().enumerate() {
             let skip = c.sensors.len() == 2

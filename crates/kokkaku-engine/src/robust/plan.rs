@@ -53,6 +53,15 @@ pub(crate) struct Plan {
 }
 
 impl Plan {
+    /// The hub a limb chain hangs from: the chest for an arm, the hips for a leg.
+    pub(crate) fn hub_of(&self, limb: Limb) -> usize {
+        if limb == Limb::Arm {
+            self.chest
+        } else {
+            self.hips
+        }
+    }
+
     /// A role key per sensor, independent of left and right: (kind, place, end sensor).
     pub(crate) fn roles(&self, n: usize) -> Vec<Role> {
         let mut r = vec![(255, 0, usize::MAX); n];

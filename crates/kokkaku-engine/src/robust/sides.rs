@@ -67,11 +67,7 @@ fn rot_vec(m: DMat3) -> DVec3 {
 }
 
 fn hinge(s: &Samples, fits: &FitTable, plan: &Plan, chain: &Chain) -> Hinge {
-    let hub = if chain.limb == Limb::Arm {
-        plan.chest
-    } else {
-        plan.hips
-    };
+    let hub = plan.hub_of(chain.limb);
     let (p, d, end) = hinge_pair(chain, hub);
     let first_skip = chain.places[0] == 1;
     let hub_pt = fits.hub_point(hub, chain.sensors[0], first_skip);
