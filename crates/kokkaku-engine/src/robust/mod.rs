@@ -483,8 +483,11 @@ fn doubt_three_chain_ends(plan: &Plan, s: &Samples, joint: &[f64]) -> (Vec<Strin
         let hub = plan.hub_of(c.limb);
         let chosen = joint[u * n + w] + joint[w * n + x];
         let swapped = joint[u * n + x] + joint[x * n + w];
+        if (swapped - chosen).abs() >= CHAIN_TIE * swapped.max(chosen) {
+            continue;
+        }
         let (sw, sx) = (spread_in_hub(s, hub, w), spread_in_hub(s, hub, x));
-        if (swapped - chosen).abs() < CHAIN_TIE * swapped.max(chosen) && sx < SPREAD_TIE * sw {
+        if sx < SPREAD_TIE * sw {
             doubtful.extend([w, x]);
             notes.push(format!(
                 "robust: a three-sensor chain fits about as well with its middle and end swapped (edge costs {chosen:.4} and {swapped:.4}) and its end moves no more than its middle in the hub's frame ({sx:.3} against {sw:.3}): the order is a guess, kept for review"
