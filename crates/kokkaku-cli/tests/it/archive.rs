@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::support::{Scratch, convert_killed_when, kokkaku, root, stderr};
+use crate::support::{Scratch, convert_killed_when, kokkaku, root, stderr, summary, yaml_file};
 
 /// A committed take small enough to convert quickly.
 fn take() -> Vec<u8> {
@@ -249,9 +249,7 @@ fn inputs_that_would_share_an_output_each_get_their_own() {
         assert_ne!(outputs[0], outputs[1], "two inputs, two outputs");
         // Each output is its own input's report.
         for e in entries {
-            let report: serde_yaml::Value =
-                serde_yaml::from_str(&std::fs::read_to_string(field(e, "output")).unwrap())
-                    .unwrap();
+            let report = yaml_file(field(e, "output"));
             assert_eq!(field(&report, "source"), field(e, "input"));
         }
     }
@@ -289,9 +287,7 @@ fn an_output_never_replaces_an_input() {
             before,
             "the input is untouched"
         );
-        let y: serde_yaml::Value =
-            serde_yaml::from_str(&std::fs::read_to_string(a.join("kokkaku-summary.yaml")).unwrap())
-                .unwrap();
+        let y = summary(&a);
         let e = &y["inputs"][0];
         assert_eq!(field(e, "outcome"), "failed", "{e:?}");
         assert!(
@@ -314,9 +310,7 @@ fn an_output_never_replaces_an_input() {
 /// The summary's entries with their details but not their outcome and reason (which say
 /// converted or skipped), and output paths as given.
 fn details(out: &Path) -> Vec<String> {
-    let y: serde_yaml::Value =
-        serde_yaml::from_str(&std::fs::read_to_string(out.join("kokkaku-summary.yaml")).unwrap())
-            .unwrap();
+    let y = summary(out);
     y["inputs"]
         .as_sequence()
         .unwrap()
@@ -621,12 +615,9 @@ fn an_output_written_for_another_input_is_not_skipped_as_its_own() {
     };
     run(&["d1", "d2"]);
     run(&["d0", "d1", "d2"]);
-    let y: serde_yaml::Value =
-        serde_yaml::from_str(&std::fs::read_to_string(out.join("kokkaku-summary.yaml")).unwrap())
-            .unwrap();
+    let y = summary(&out);
     for e in y["inputs"].as_sequence().unwrap() {
-        let report: serde_yaml::Value =
-            serde_yaml::from_str(&std::fs::read_to_string(field(e, "output")).unwrap()).unwrap();
+        let report = yaml_file(field(e, "output"));
         assert_eq!(
             field(&report, "source"),
             field(e, "input"),

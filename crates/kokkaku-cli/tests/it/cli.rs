@@ -1,6 +1,6 @@
 //! The command-line contract of `shared/spec/cli.md`: commands, exit codes, report keys.
 
-use crate::support::{kokkaku, stderr, stdout};
+use crate::support::{kokkaku, stderr, stdout, yaml_file};
 
 #[test]
 fn formats_lists_every_reader_with_its_endings() {
@@ -110,8 +110,7 @@ fn label_writes_the_contract_report() {
         stdout(&o).is_empty(),
         "with -o the report goes to the file only"
     );
-    let y: serde_yaml::Value =
-        serde_yaml::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let y = yaml_file(&out);
     for key in [
         "source", "format", "method", "frames", "sensors", "missing", "skeleton", "warnings",
     ] {

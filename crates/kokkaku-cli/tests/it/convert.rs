@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use crate::support::{Scratch, convert_killed_when, kokkaku, root, scenes, stderr};
+use crate::support::{Scratch, convert_killed_when, kokkaku, root, scenes, stderr, summary};
 
 /// Every file below `dir` with its bytes, by relative path.
 fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
@@ -63,11 +63,6 @@ fn collection(dir: &Path) -> usize {
     std::fs::write(broken.join("noise.bin"), noise).unwrap();
     std::fs::write(broken.join("two_segments.bva"), bva).unwrap(); // readable but too few sensors
     good
-}
-
-fn summary(out: &Path) -> serde_yaml::Value {
-    serde_yaml::from_str(&std::fs::read_to_string(out.join("kokkaku-summary.yaml")).unwrap())
-        .unwrap()
 }
 
 #[test]

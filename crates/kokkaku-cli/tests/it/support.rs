@@ -100,3 +100,13 @@ pub(crate) fn scenes() -> Vec<String> {
     }
     out
 }
+
+/// A YAML file read and parsed (a report or a summary the binary wrote).
+pub(crate) fn yaml_file(path: impl AsRef<Path>) -> serde_yaml::Value {
+    serde_yaml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The bulk summary a `convert --out-dir OUT` run wrote.
+pub(crate) fn summary(out: &Path) -> serde_yaml::Value {
+    yaml_file(out.join("kokkaku-summary.yaml"))
+}
