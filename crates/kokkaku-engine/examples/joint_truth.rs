@@ -22,7 +22,7 @@ use glam::DMat3;
 use kokkaku_engine::determined::undetermined_in;
 use kokkaku_engine::{Handedness, LabelOptions, clean, estimate_skeleton, label_clean};
 use kokkaku_model::{MissingParts, Part, Recording, SkeletonJoint};
-use kokkaku_synth::{catalogue, generate_fixture, joint_name};
+use kokkaku_synth::{catalogue, generate_fixture};
 
 /// The residual RMS a joint counts as undetermined from, as the Blender test uses it.
 const RESIDUAL_LIMIT_M: f64 = 0.02;
@@ -111,12 +111,7 @@ fn main() {
                     (s.orientations.as_ref().unwrap()[t], s.positions[t])
                 };
                 for (part, p) in skeleton.world_joints_with(mode, pose) {
-                    let truth = |name: &str| take.truth.joints[name][t];
-                    let want = if part == Part::Hips {
-                        (truth("left_hip") + truth("right_hip")) / 2.0
-                    } else {
-                        truth(joint_name(part))
-                    };
+                    let want = take.truth.joint_of(part, t).unwrap();
                     sums[part.index()] += p.distance_squared(want);
                     seen[part.index()] = true;
                 }

@@ -42,12 +42,7 @@ fn joint_errors(take: &Take) -> (Vec<JointError>, Skeleton) {
             (s.orientations.as_ref().unwrap()[t], s.positions[t])
         };
         for (part, p) in skeleton.world_joints(pose) {
-            let truth = |name: &str| take.truth.joints[name][t];
-            let want = if part == Part::Hips {
-                (truth("left_hip") + truth("right_hip")) / 2.0
-            } else {
-                truth(joint_name(part))
-            };
+            let want = take.truth.joint_of(part, t).unwrap();
             sums[part.index()] += p.distance_squared(want);
         }
     }

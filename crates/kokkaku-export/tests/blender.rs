@@ -270,12 +270,7 @@ fn every_fixture_imports_into_blender_where_the_engine_and_the_truth_put_the_joi
             for (part, p) in f.skeleton.world_joints_with(mode, |i| poses.at(i, t)) {
                 let b = blender[part.name()] / 100.0;
                 engine_err = engine_err.max(b.distance(p));
-                let truth = |name: &str| c.truth.joints[name][ti];
-                let want = if part == Part::Hips {
-                    (truth("left_hip") + truth("right_hip")) / 2.0
-                } else {
-                    truth(kokkaku_synth::joint_name(part))
-                };
+                let want = c.truth.joint_of(part, ti).unwrap();
                 let e = per_joint.entry(part).or_default();
                 e.0 += (b.distance(to_bvh * want) * metres).powi(2);
                 e.1 += 1;

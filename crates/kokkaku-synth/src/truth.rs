@@ -119,6 +119,18 @@ impl Truth {
         self.sensors.iter().find(|s| s.name == name).map(|s| s.part)
     }
 
+    /// The true position of the joint a skeleton places for `part` (its proximal joint; the
+    /// hips' is midway between the hip joints) at the `k`-th of
+    /// [`joint_frames`](Self::joint_frames). `None` where the truth holds no such joint.
+    pub fn joint_of(&self, part: Part, k: usize) -> Option<DVec3> {
+        let at = |name: &str| self.joints.get(name)?.get(k).copied();
+        if part == Part::Hips {
+            Some((at("left_hip")? + at("right_hip")?) / 2.0)
+        } else {
+            at(crate::joint_name(part))
+        }
+    }
+
     /// The truth file: YAML, joint centres subsampled and rounded (see the module doc).
     ///
     /// # Panics

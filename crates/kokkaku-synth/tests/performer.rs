@@ -542,3 +542,22 @@ fn every_joint_turns_about_two_axes_and_every_hinge_bends() {
         }
     }
 }
+
+#[test]
+fn a_parts_true_joint_is_its_proximal_joint_and_the_hips_midway_between_the_hips() {
+    let take = generate(&spec(Motion::Kata, 3));
+    let j = &take.truth.joints;
+    for k in [0, 100, 239] {
+        let hips = take.truth.joint_of(Part::Hips, k).unwrap();
+        assert_eq!(hips, (j["left_hip"][k] + j["right_hip"][k]) / 2.0);
+        assert_eq!(
+            take.truth.joint_of(Part::LeftShin, k),
+            Some(j[joint_name(Part::LeftShin)][k])
+        );
+    }
+    assert_eq!(
+        take.truth.joint_of(Part::Head, 240),
+        None,
+        "past the frames held"
+    );
+}
